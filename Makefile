@@ -1,0 +1,18 @@
+# The two entry points of the README. Both run the idempotent set-up first.
+.PHONY: setup demo test lint bench clean
+
+setup:
+	@bash scripts/setup.sh
+
+demo: setup
+	@.venv/bin/telemoma demo
+
+test: setup
+	@bash scripts/test.sh
+
+lint: setup
+	@.venv/bin/ruff check python tests bench
+	@.venv/bin/vermin -q --no-tips --violations -t=3.8- python
+
+clean:
+	rm -rf build .venv python/telemoma/msgs/_generated

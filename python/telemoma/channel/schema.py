@@ -1,0 +1,291 @@
+"""The action and observation structures of the teleoperation channel.
+
+Units are SI; arm deltas are expressed in the arm's base frame, base twists in base_footprint
+(REP-103/105). Every part command carries the (monotonic) time it was produced and the name of the
+device that produced it. Construction validates: a NaN, a wrong shape or an out-of-range value
+raises InvalidCommand naming the field and the value, so bad values never reach a robot.
+"""
+
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Dict, Optional, Sequence, Tuple, Union
+
+import numpy as np
+
+ARM_PARTS = ("left_arm", "right_arm")
+GRIPPER_PARTS = ("left_gripper", "right_gripper")
+PARTS = ARM_PARTS + GRIPPER_PARTS + ("base", "torso", "head")
+SIDES = ("left", "right")
+
+
+class InvalidCommand(ValueError):
+    """A command or observation value that must not reach a robot."""
+
+
+def now() -> float:
+    """The channel's clock: monotonic seconds (immune to wall-clock jumps)."""
+    return time.monotonic()
+
+
+def _vector(name: str, value: Sequence[float], n: int, limit: Optional[float] = None) -> np.ndarray:
+    try:
+        arr = np.array(value, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise InvalidCommand(f"{name}: not a numeric vector ({value!r})") from exc
+    if arr.shape != (n,):
+        raise InvalidCommand(f"{name}: expected {n} values, got shape {arr.shape} ({value!r})")
+    if not np.all(np.isfinite(arr)):
+        raise InvalidCommand(f"{name}: non-finite value in {arr.tolist()}")
+    if limit is not None and np.any(np.abs(arr) > limit):
+        raise InvalidCommand(f"{name}: {arr.tolist()} exceeds the sanity bound |x| <= {limit}")
+    arr.setflags(write=False)
+    return arr
+
+
+def _scalar(name: str, value: float, lo: float = -math.inf, hi: float = math.inf) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
+        raise InvalidCommand(f"{name}: expected a number, got {value!r}")
+    v = float(value)
+    if not math.isfinite(v):
+        raise InvalidCommand(f"{name}: non-finite value {v}")
+    if v < lo or v > hi:
+        raise InvalidCommand(f"{name}: {v} is outside [{lo}, {hi}]")
+    return v
+
+
+def _quat(name: str, value: Sequence[float]) -> np.ndarray:
+    q = _vector(name, value, 4)
+    n = float(np.linalg.norm(q))
+    if abs(n - 1.0) > 1e-3:
+        raise InvalidCommand(f"{name}: quaternion {q.tolist()} is not unit length (norm {n:.6f})")
+    out = q / n
+    out.setflags(write=False)
+    return out
+
+
+def _meta(part: str, stamp: Optional[float], source: str) -> Tuple[float, str]:
+    if not isinstance(source, str) or not source:
+        raise InvalidCommand(f"{part}.source: a device name is required, got {source!r}")
+    t = now() if stamp is None else _scalar(f"{part}.stamp", stamp, 0.0)
+    return t, source
+
+
+# Sanity bounds on a single command: far beyond any legal motion, they catch unit and parsing errors
+# (mm sent as m, degrees as rad). Per-robot limits are applied later by the channel.
+MAX_DELTA_M = 0.5
+MAX_DELTA_RAD = math.pi
+MAX_TWIST = 5.0
+
+
+@dataclass(frozen=True)
+class ArmCommand:
+    """One arm's end-effector motion. Exactly one of delta / pose / joints is set.
+
+    delta: (dx, dy, dz, rx, ry, rz) since the device's previous sample, in the arm base frame.
+    pose:  absolute target (x, y, z, qx, qy, qz, qw) in the arm base frame.
+    joints: joint-space target (the robot checks the length).
+    engaged: the operator's deadman for this arm (VR grip held, hand visible, key held). A rising
+    edge re-anchors: the robot target restarts from the measured end-effector pose.
+    """
+
+    side: str
+    source: str
+    delta: Optional[np.ndarray] = None
+    pose: Optional[np.ndarray] = None
+    joints: Optional[np.ndarray] = None
+    engaged: bool = True
+    stamp: Optional[float] = None
+
+    def __post_init__(self) -> None:
+        if self.side not in SIDES:
+            raise InvalidCommand(f"arm side: unknown side {self.side!r}; expected one of {SIDES}")
+        part = f"{self.side}_arm"
+        t, _ = _meta(part, self.stamp, self.source)
+        object.__setattr__(self, "stamp", t)
+        given = [n for n in ("delta", "pose", "joints") if getattr(self, n) is not None]
+        if len(given) != 1:
+            raise InvalidCommand(f"{part}: exactly one of delta, pose, joints must be set (got {given})")
+        if self.delta is not None:
+            d = _vector(f"{part}.delta", self.delta, 6)
+            if np.linalg.norm(d[:3]) > MAX_DELTA_M:
+                raise InvalidCommand(f"{part}.delta: translation {d[:3].tolist()} m exceeds {MAX_DELTA_M} m")
+            if np.linalg.norm(d[3:]) > MAX_DELTA_RAD:
+                raise InvalidCommand(f"{part}.delta: rotation {d[3:].tolist()} rad exceeds pi")
+            object.__setattr__(self, "delta", d)
+        if self.pose is not None:
+            p = _vector(f"{part}.pose", self.pose, 7, limit=10.0)
+            q = _quat(f"{part}.pose.orientation", p[3:])
+            full = np.concatenate([p[:3], q])
+            full.setflags(write=False)
+            object.__setattr__(self, "pose", full)
+        if self.joints is not None:
+            j = np.array(self.joints, dtype=np.float64).ravel()
+            object.__setattr__(self, "joints", _vector(f"{part}.joints", j, j.size, limit=10.0))
+        if not isinstance(self.engaged, (bool, np.bool_)):
+            raise InvalidCommand(f"{part}.engaged: expected a bool, got {self.engaged!r}")
+        object.__setattr__(self, "engaged", bool(self.engaged))
+
+    @property
+    def part(self) -> str:
+        return f"{self.side}_arm"
+
+
+@dataclass(frozen=True)
+class GripperCommand:
+    """Gripper opening in [0, 1] (1 = fully open)."""
+
+    side: str
+    opening: float
+    source: str
+    stamp: Optional[float] = None
+
+    def __post_init__(self) -> None:
+        if self.side not in SIDES:
+            raise InvalidCommand(f"gripper side: unknown side {self.side!r}; expected one of {SIDES}")
+        part = f"{self.side}_gripper"
+        t, _ = _meta(part, self.stamp, self.source)
+        object.__setattr__(self, "stamp", t)
+        object.__setattr__(self, "opening", _scalar(f"{part}.opening", self.opening, 0.0, 1.0))
+
+    @property
+    def part(self) -> str:
+        return f"{self.side}_gripper"
+
+
+@dataclass(frozen=True)
+class BaseCommand:
+    """Base twist (vx, vy, wz) in m/s and rad/s in base_footprint."""
+
+    twist: np.ndarray
+    source: str
+    stamp: Optional[float] = None
+    part = "base"
+
+    def __post_init__(self) -> None:
+        t, _ = _meta("base", self.stamp, self.source)
+        object.__setattr__(self, "stamp", t)
+        object.__setattr__(self, "twist", _vector("base.twist", self.twist, 3, limit=MAX_TWIST))
+
+
+@dataclass(frozen=True)
+class TorsoCommand:
+    """Torso height change in m since the device's previous sample (or an absolute height)."""
+
+    source: str
+    delta: Optional[float] = None
+    height: Optional[float] = None
+    stamp: Optional[float] = None
+    part = "torso"
+
+    def __post_init__(self) -> None:
+        t, _ = _meta("torso", self.stamp, self.source)
+        object.__setattr__(self, "stamp", t)
+        if (self.delta is None) == (self.height is None):
+            raise InvalidCommand("torso: exactly one of delta, height must be set")
+        if self.delta is not None:
+            object.__setattr__(self, "delta", _scalar("torso.delta", self.delta, -MAX_DELTA_M, MAX_DELTA_M))
+        if self.height is not None:
+            object.__setattr__(self, "height", _scalar("torso.height", self.height, -2.0, 2.0))
+
+
+@dataclass(frozen=True)
+class HeadCommand:
+    """Head pan/tilt in rad: a change since the previous sample (relative) or absolute angles."""
+
+    pan: float
+    tilt: float
+    source: str
+    relative: bool = True
+    stamp: Optional[float] = None
+    part = "head"
+
+    def __post_init__(self) -> None:
+        t, _ = _meta("head", self.stamp, self.source)
+        object.__setattr__(self, "stamp", t)
+        object.__setattr__(self, "pan", _scalar("head.pan", self.pan, -2 * math.pi, 2 * math.pi))
+        object.__setattr__(self, "tilt", _scalar("head.tilt", self.tilt, -2 * math.pi, 2 * math.pi))
+
+
+@dataclass(frozen=True)
+class SafetySignal:
+    """Emergency stop and deadman signals from any device (key, button, CAN box, pedal)."""
+
+    source: str
+    estop: bool = False
+    reset: bool = False  # an explicit operator reset releases the e-stop latch
+    deadman: Optional[bool] = None  # None: this sample says nothing about the deadman
+    stamp: Optional[float] = None
+    part = "safety"
+
+    def __post_init__(self) -> None:
+        t, _ = _meta("safety", self.stamp, self.source)
+        object.__setattr__(self, "stamp", t)
+
+
+PartCommand = Union[ArmCommand, GripperCommand, BaseCommand, TorsoCommand, HeadCommand]
+Sample = Union[ArmCommand, GripperCommand, BaseCommand, TorsoCommand, HeadCommand, SafetySignal]
+
+
+# ---------------------------------------------------------------------------------------------
+# Consolidated per-tick action (what the robot interface receives)
+
+
+@dataclass
+class ArmAction:
+    """What one arm does this tick. mode: 'hold' | 'delta' | 'pose' | 'joints'."""
+
+    mode: str = "hold"
+    delta: np.ndarray = field(default_factory=lambda: np.zeros(6))
+    pose: Optional[np.ndarray] = None
+    joints: Optional[np.ndarray] = None
+    engaged: bool = False
+    reanchor: bool = False  # engaged rose this tick: restart the target from the measured pose
+    clamped: bool = False  # the delta was cut to the per-tick step limit
+    source: str = ""
+    stamp: float = 0.0
+
+
+@dataclass
+class Action:
+    """One control tick's consolidated command. Missing parts have already fallen back."""
+
+    stamp: float
+    arms: Dict[str, ArmAction]  # side -> ArmAction
+    grippers: Dict[str, Optional[float]]  # side -> opening in [0, 1], None = keep
+    base: np.ndarray  # (vx, vy, wz)
+    torso_delta: float = 0.0
+    torso_height: Optional[float] = None
+    head: Optional[Tuple[float, float, bool]] = None  # (pan, tilt, relative)
+    estopped: bool = False
+    sources: Dict[str, str] = field(default_factory=dict)  # part -> device that produced it
+    stale: Tuple[str, ...] = ()  # parts that fell back because their stream went silent
+
+
+# ---------------------------------------------------------------------------------------------
+# Observation (what flows back from the robot)
+
+
+@dataclass
+class ArmState:
+    position: np.ndarray  # (3,) m, arm base frame
+    orientation: np.ndarray  # (4,) unit quaternion x, y, z, w
+    gripper: float  # opening in [0, 1]
+    frame: str = ""
+
+    def __post_init__(self) -> None:
+        self.position = _vector("arm_state.position", self.position, 3)
+        self.orientation = _quat("arm_state.orientation", self.orientation)
+        self.gripper = _scalar("arm_state.gripper", self.gripper, -0.05, 1.05)
+
+
+@dataclass
+class Observation:
+    stamp: float
+    arms: Dict[str, ArmState] = field(default_factory=dict)  # side -> state
+    base_pose: np.ndarray = field(default_factory=lambda: np.zeros(3))  # x, y, yaw since reset
+    base_velocity: np.ndarray = field(default_factory=lambda: np.zeros(3))  # vx, vy, wz
+    torso: Optional[float] = None
+    head: Optional[Tuple[float, float]] = None
+    joints: Dict[str, float] = field(default_factory=dict)
+    images: Dict[str, np.ndarray] = field(default_factory=dict)

@@ -1,0 +1,127 @@
+"""Rotations and rigid transforms (numpy). Quaternions are (x, y, z, w), as in ROS messages."""
+
+from typing import Sequence, Tuple
+
+import numpy as np
+
+_EPS = 1e-12
+
+
+def as_vector(value: Sequence[float], n: int, name: str = "value") -> np.ndarray:
+    """`value` as a float64 vector of length n, or ValueError naming the field."""
+    arr = np.asarray(value, dtype=np.float64)
+    if arr.shape != (n,):
+        raise ValueError(f"{name}: expected {n} values, got shape {arr.shape} ({value!r})")
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"{name}: non-finite value in {arr.tolist()}")
+    return arr
+
+
+def quat_normalize(q: Sequence[float]) -> np.ndarray:
+    q = np.asarray(q, dtype=np.float64)
+    n = float(np.linalg.norm(q))
+    if not np.isfinite(n) or n < 1e-9:
+        raise ValueError(f"quaternion {np.asarray(q).tolist()} has no direction (norm {n})")
+    return q / n
+
+
+def quat_multiply(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    ax, ay, az, aw = a
+    bx, by, bz, bw = b
+    return np.array(
+        [
+            aw * bx + ax * bw + ay * bz - az * by,
+            aw * by - ax * bz + ay * bw + az * bx,
+            aw * bz + ax * by - ay * bx + az * bw,
+            aw * bw - ax * bx - ay * by - az * bz,
+        ]
+    )
+
+
+def quat_conjugate(q: np.ndarray) -> np.ndarray:
+    return np.array([-q[0], -q[1], -q[2], q[3]])
+
+
+def quat_from_rotvec(rv: Sequence[float]) -> np.ndarray:
+    rv = np.asarray(rv, dtype=np.float64)
+    angle = float(np.linalg.norm(rv))
+    if angle < _EPS:
+        # second-order accurate for tiny rotations
+        return quat_normalize(np.array([rv[0] / 2, rv[1] / 2, rv[2] / 2, 1.0]))
+    axis = rv / angle
+    s = np.sin(angle / 2)
+    return np.array([axis[0] * s, axis[1] * s, axis[2] * s, np.cos(angle / 2)])
+
+
+def rotvec_from_quat(q: Sequence[float]) -> np.ndarray:
+    q = quat_normalize(q)
+    if q[3] < 0:  # shortest rotation
+        q = -q
+    s = float(np.linalg.norm(q[:3]))
+    if s < _EPS:
+        return 2.0 * q[:3]
+    angle = 2.0 * np.arctan2(s, q[3])
+    return q[:3] / s * angle
+
+
+def matrix_from_quat(q: Sequence[float]) -> np.ndarray:
+    x, y, z, w = quat_normalize(q)
+    return np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+        ]
+    )
+
+
+def quat_from_matrix(m: np.ndarray) -> np.ndarray:
+    m = np.asarray(m, dtype=np.float64)
+    tr = m[0, 0] + m[1, 1] + m[2, 2]
+    if tr > 0:
+        s = np.sqrt(tr + 1.0) * 2
+        q = [(m[2, 1] - m[1, 2]) / s, (m[0, 2] - m[2, 0]) / s, (m[1, 0] - m[0, 1]) / s, 0.25 * s]
+    elif m[0, 0] > m[1, 1] and m[0, 0] > m[2, 2]:
+        s = np.sqrt(1.0 + m[0, 0] - m[1, 1] - m[2, 2]) * 2
+        q = [0.25 * s, (m[0, 1] + m[1, 0]) / s, (m[0, 2] + m[2, 0]) / s, (m[2, 1] - m[1, 2]) / s]
+    elif m[1, 1] > m[2, 2]:
+        s = np.sqrt(1.0 + m[1, 1] - m[0, 0] - m[2, 2]) * 2
+        q = [(m[0, 1] + m[1, 0]) / s, 0.25 * s, (m[1, 2] + m[2, 1]) / s, (m[0, 2] - m[2, 0]) / s]
+    else:
+        s = np.sqrt(1.0 + m[2, 2] - m[0, 0] - m[1, 1]) * 2
+        q = [(m[0, 2] + m[2, 0]) / s, (m[1, 2] + m[2, 1]) / s, 0.25 * s, (m[1, 0] - m[0, 1]) / s]
+    return quat_normalize(q)
+
+
+def quat_from_yaw(yaw: float) -> np.ndarray:
+    return np.array([0.0, 0.0, np.sin(yaw / 2), np.cos(yaw / 2)])
+
+
+def yaw_from_quat(q: Sequence[float]) -> float:
+    x, y, z, w = q
+    return float(np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z)))
+
+
+def wrap_angle(a: float) -> float:
+    return float((a + np.pi) % (2 * np.pi) - np.pi)
+
+
+def rotation_angle_between(a: np.ndarray, b: np.ndarray) -> float:
+    """Angle (rad) of the rotation taking quaternion a to b."""
+    d = abs(float(np.dot(quat_normalize(a), quat_normalize(b))))
+    return float(2.0 * np.arccos(min(1.0, d)))
+
+
+def apply_delta(
+    pos: np.ndarray, quat: np.ndarray, dpos: np.ndarray, drot: np.ndarray
+) -> Tuple[np.ndarray, np.ndarray]:
+    """Pose moved by a delta expressed in the same (arm base) frame: p + dp, R(drot) * q."""
+    return pos + dpos, quat_normalize(quat_multiply(quat_from_rotvec(drot), quat))
+
+
+def relative_delta(
+    prev_pos: np.ndarray, prev_quat: np.ndarray, pos: np.ndarray, quat: np.ndarray
+) -> Tuple[np.ndarray, np.ndarray]:
+    """Inverse of apply_delta: (dp, drot) such that apply_delta(prev, dp, drot) == current."""
+    dq = quat_multiply(quat_normalize(quat), quat_conjugate(quat_normalize(prev_quat)))
+    return pos - prev_pos, rotvec_from_quat(dq)

@@ -1,0 +1,84 @@
+#!/usr/bin/env bash
+# Idempotent set-up for a fresh Debian 12/13 machine: Debian's ROS 1 packages, a CPython 3.11
+# venv at .venv/ that also sees Debian's pure-Python ROS packages, the Python dependencies and the
+# C++ extension. Every step says what it does; a step that cannot succeed says how to fix it.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+ROOT=$(pwd)
+say() { printf '\033[1m[setup]\033[0m %s\n' "$*"; }
+die() { printf '\033[1;31m[setup] error:\033[0m %s\n' "$*" >&2; exit 1; }
+
+APT_PACKAGES=(
+  ros-core python3-rospy python3-rosbag python3-roslaunch python3-rostopic python3-rosnode
+  python3-rosservice python3-rosparam python3-actionlib python3-actionlib-msgs python3-genpy
+  python3-genmsg python3-std-msgs python3-std-srvs python3-geometry-msgs python3-sensor-msgs
+  python3-nav-msgs python3-trajectory-msgs python3-tf2-msgs python3-visualization-msgs
+  liborocos-kdl-dev liburdfdom-dev libeigen3-dev libusb-1.0-0 g++ make
+)
+
+[ -r /etc/debian_version ] || die "this set-up targets Debian 12 or 13 (no /etc/debian_version here)"
+say "Debian $(cat /etc/debian_version)"
+
+missing=()
+for p in "${APT_PACKAGES[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q 'install ok installed' || missing+=("$p")
+done
+if [ ${#missing[@]} -gt 0 ]; then
+  if [ "$(id -u)" -ne 0 ]; then
+    command -v sudo >/dev/null || die "missing Debian packages (${missing[*]}); rerun as root: sudo $0"
+    SUDO=sudo
+  else
+    SUDO=
+  fi
+  say "installing ${#missing[@]} Debian packages: ${missing[*]}"
+  $SUDO apt-get update -qq || die "apt-get update failed; check the network/apt sources and rerun"
+  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}" \
+    || die "apt-get install failed for: ${missing[*]}"
+else
+  say "Debian packages present"
+fi
+
+# A CPython 3.11: Debian 12's own, or pyenv's on machines where the system Python is 3.13.
+PY=""
+for c in "${TELEMOMA_PYTHON:-}" python3.11 /usr/bin/python3.11 /root/.pyenv/versions/3.11*/bin/python3.11 /usr/local/bin/python3.11; do
+  [ -n "$c" ] || continue
+  if command -v "$c" >/dev/null 2>&1 && "$c" -c 'import sys, venv; assert sys.version_info[:2] == (3, 11)' 2>/dev/null; then
+    PY=$(command -v "$c"); break
+  fi
+done
+[ -n "$PY" ] || die "no CPython 3.11 with venv found; install python3.11 (or set TELEMOMA_PYTHON) and rerun"
+
+if [ ! -x .venv/bin/python ]; then
+  say "creating .venv with $PY"
+  "$PY" -m venv .venv || die "could not create .venv with $PY"
+fi
+VPY=$ROOT/.venv/bin/python
+SITE=$("$VPY" -c 'import sysconfig; print(sysconfig.get_paths()["purelib"])')
+# Debian's ROS packages are pure Python; appended *after* the venv's site-packages so compiled
+# modules installed in the venv (PyYAML, numpy) shadow the system ones built for another Python.
+echo "/usr/lib/python3/dist-packages" > "$SITE/zz_debian_ros.pth"
+
+stamp=.venv/.telemoma-deps
+if [ ! -f "$stamp" ] || [ requirements.txt -nt "$stamp" ] || [ requirements-nodeps.txt -nt "$stamp" ]; then
+  say "installing Python dependencies into .venv (requirements.txt)"
+  "$VPY" -m pip install -q --upgrade pip >/dev/null || die "pip upgrade failed"
+  "$VPY" -m pip install -q -r requirements.txt || die "pip install -r requirements.txt failed"
+  if [ -s requirements-nodeps.txt ]; then
+    # MediaPipe's declared dependencies drag in jax and a GUI OpenCV that fights the headless one.
+    "$VPY" -m pip install -q --no-deps -r requirements-nodeps.txt || die "pip install --no-deps -r requirements-nodeps.txt failed"
+  fi
+  touch "$stamp"
+else
+  say "Python dependencies present"
+fi
+
+say "building the C++ extension and installing telemoma into .venv"
+"$VPY" -m pip install -q --no-build-isolation -e . \
+  -Cbuild-dir=build/{wheel_tag} || die "building telemoma failed (see the compiler output above)"
+
+if "$VPY" -c "import telemoma.msgs.generate" 2>/dev/null; then
+  say "generating control_msgs Python classes"
+"$VPY" -m telemoma.msgs.generate --quiet || die "control_msgs generation failed"
+fi
+
+say "ready: .venv/bin/telemoma --help"
