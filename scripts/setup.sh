@@ -14,6 +14,7 @@ APT_PACKAGES=(
   python3-genmsg python3-std-msgs python3-std-srvs python3-geometry-msgs python3-sensor-msgs
   python3-nav-msgs python3-trajectory-msgs python3-tf2-msgs python3-visualization-msgs
   liborocos-kdl-dev liburdfdom-dev libeigen3-dev libusb-1.0-0 g++ make
+  chromium chromium-driver   # headless browser for the phone/Quest page tests
 )
 
 [ -r /etc/debian_version ] || die "this set-up targets Debian 12 or 13 (no /etc/debian_version here)"
@@ -54,12 +55,13 @@ if [ ! -x .venv/bin/python ]; then
 fi
 VPY=$ROOT/.venv/bin/python
 SITE=$("$VPY" -c 'import sysconfig; print(sysconfig.get_paths()["purelib"])')
-# Debian's ROS packages are pure Python; appended *after* the venv's site-packages so compiled
-# modules installed in the venv (PyYAML, numpy) shadow the system ones built for another Python.
-echo "/usr/lib/python3/dist-packages" > "$SITE/zz_debian_ros.pth"
+PTH="$SITE/zz_debian_ros.pth"
+# pip must not see Debian's packages while it installs, or it would count Debian's PyYAML (built for
+# the system Python) as already satisfying the venv's requirement.
+rm -f "$PTH"
 
 stamp=.venv/.telemoma-deps
-if [ ! -f "$stamp" ] || [ requirements.txt -nt "$stamp" ] || [ requirements-nodeps.txt -nt "$stamp" ]; then
+if [ ! -f "$stamp" ] || ! "$VPY" -c "import yaml, numpy" 2>/dev/null || [ requirements.txt -nt "$stamp" ] || [ requirements-nodeps.txt -nt "$stamp" ]; then
   say "installing Python dependencies into .venv (requirements.txt)"
   "$VPY" -m pip install -q --upgrade pip >/dev/null || die "pip upgrade failed"
   "$VPY" -m pip install -q -r requirements.txt || die "pip install -r requirements.txt failed"
@@ -71,6 +73,9 @@ if [ ! -f "$stamp" ] || [ requirements.txt -nt "$stamp" ] || [ requirements-node
 else
   say "Python dependencies present"
 fi
+# Debian's ROS packages are pure Python; appended *after* the venv's site-packages so compiled
+# modules installed in the venv (PyYAML, numpy, netifaces) shadow the system ones.
+echo "/usr/lib/python3/dist-packages" > "$PTH"
 
 say "building the C++ extension and installing telemoma into .venv"
 "$VPY" -m pip install -q --no-build-isolation -e . \

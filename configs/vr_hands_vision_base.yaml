@@ -1,0 +1,9 @@
+description: The paper's best combination - VR controllers for the arms and grippers, the camera
+  watching the operator's hips for the base and torso.
+devices:
+  vr:
+    type: vr
+    parts: [left_arm, right_arm, left_gripper, right_gripper]
+  cam:
+    type: vision
+    parts: [base, torso]

@@ -1,0 +1,305 @@
+"""Consolidation: asynchronous device samples in, one safe action per control tick out.
+
+Devices call `Channel.submit` from their own threads at their own rates. Each tick the loop calls
+`Channel.consolidate`, which takes the newest sample of every part and applies, in this order:
+
+- ownership: a sample for a part its device was not assigned is dropped (logged once);
+- the emergency-stop latch: everything holds, the base gets a zero twist, until an explicit reset,
+  after which each arm must be released and engaged again;
+- staleness: a part whose newest sample is older than its timeout falls back
+  (base -> zero twist, arm -> hold, torso -> hold, gripper -> keep); an old sample is never replayed;
+- the deadman: an arm moves only while its device says the operator is engaged (and, when a
+  safety device provides one, while the deadman pedal/button is held); a rising edge re-anchors;
+- per-robot limits: end-effector step per tick, base velocity, torso speed and range.
+
+Deltas (arm, torso, relative head) are accumulated between ticks and consumed once, so a device
+slower than the loop is not applied twice and a faster one loses nothing.
+"""
+
+import logging
+import threading
+from typing import Callable, Dict, Optional, Set, Tuple
+
+import numpy as np
+
+from ..frames import quat_from_rotvec, quat_multiply, rotvec_from_quat
+from ..robots.profile import RobotProfile
+from .assignment import Assignment
+from .schema import (
+    SIDES,
+    Action,
+    ArmAction,
+    ArmCommand,
+    BaseCommand,
+    GripperCommand,
+    HeadCommand,
+    InvalidCommand,
+    Observation,
+    SafetySignal,
+    Sample,
+    TorsoCommand,
+    now,
+)
+
+log = logging.getLogger("telemoma.channel")
+
+# A sample stamped further in the future than this is a clock bug, not a command.
+MAX_FUTURE_S = 0.05
+# Backlog of arm motion carried over when a tick's step limit clips it, in ticks' worth of steps.
+MAX_BACKLOG_TICKS = 5.0
+
+
+def _compose_rot(acc: np.ndarray, new: np.ndarray) -> np.ndarray:
+    return rotvec_from_quat(quat_multiply(quat_from_rotvec(new), quat_from_rotvec(acc)))
+
+
+class _ArmSlot:
+    __slots__ = ("last", "acc", "prev_engaged", "need_release")
+
+    def __init__(self) -> None:
+        self.last: Optional[ArmCommand] = None
+        self.acc = np.zeros(6)
+        self.prev_engaged = False
+        self.need_release = False
+
+
+class Channel:
+    def __init__(
+        self,
+        profile: RobotProfile,
+        assignment: Optional[Assignment] = None,
+        rate_hz: float = 100.0,
+        require_deadman: bool = False,
+        clock: Callable[[], float] = now,
+    ) -> None:
+        self.profile = profile
+        self.assignment = assignment
+        self.dt = 1.0 / rate_hz
+        self.require_deadman = require_deadman
+        self.clock = clock
+        self._lock = threading.Lock()
+        self._arms: Dict[str, _ArmSlot] = {s: _ArmSlot() for s in SIDES}
+        self._grippers: Dict[str, Optional[GripperCommand]] = {s: None for s in SIDES}
+        self._base: Optional[BaseCommand] = None
+        self._torso_last: Optional[TorsoCommand] = None
+        self._torso_acc = 0.0
+        self._head_last: Optional[HeadCommand] = None
+        self._head_acc = np.zeros(2)
+        self._estop = False
+        self._estop_source = ""
+        self._reset_at = -np.inf
+        self._deadman: Dict[str, bool] = {}
+        self._warned: Set[Tuple[str, str]] = set()
+        self.observation: Optional[Observation] = None
+        self.counts = {"accepted": 0, "rejected": 0, "dropped_stale": 0, "dropped_foreign": 0}
+
+    # ---------------------------------------------------------------- input side (any thread)
+    def _warn_once(self, key: Tuple[str, str], msg: str, *args: object) -> None:
+        if key not in self._warned:
+            self._warned.add(key)
+            log.warning(msg, *args)
+
+    def submit(self, sample: Sample) -> bool:
+        """Take one device sample; returns whether it was accepted. Never raises for bad samples."""
+        t = self.clock()
+        part = getattr(sample, "part", None)
+        source = getattr(sample, "source", "?")
+        if not isinstance(sample, (ArmCommand, GripperCommand, BaseCommand, TorsoCommand, HeadCommand,
+                                   SafetySignal)):
+            self.counts["rejected"] += 1
+            self._warn_once(("type", type(sample).__name__), "rejected a %s: not a channel sample",
+                            type(sample).__name__)
+            return False
+        if sample.stamp > t + MAX_FUTURE_S:
+            self.counts["rejected"] += 1
+            self._warn_once((source, "future"), "rejected %s sample from %s stamped %.3f s in the future",
+                            part, source, sample.stamp - t)
+            return False
+        if isinstance(sample, SafetySignal):
+            return self._safety(sample, t)
+        if self.assignment is not None:
+            owner = self.assignment.owner.get(part)
+            if owner != source:
+                self.counts["dropped_foreign"] += 1
+                self._warn_once((source, part), "ignoring %s commands from %s: the config assigns it to %s",
+                                part, source, owner)
+                return False
+        with self._lock:
+            if sample.stamp < self._reset_at:  # produced before an e-stop reset: never replay
+                self.counts["dropped_stale"] += 1
+                return False
+            if isinstance(sample, ArmCommand):
+                slot = self._arms[sample.side]
+                if sample.delta is not None and slot.last is not None and slot.last.engaged and sample.engaged:
+                    d = sample.delta
+                    slot.acc[:3] += d[:3]
+                    slot.acc[3:] = _compose_rot(slot.acc[3:], d[3:])
+                elif not sample.engaged:
+                    slot.acc[:] = 0.0
+                slot.last = sample
+            elif isinstance(sample, GripperCommand):
+                self._grippers[sample.side] = sample
+            elif isinstance(sample, BaseCommand):
+                self._base = sample
+            elif isinstance(sample, TorsoCommand):
+                if sample.delta is not None:
+                    self._torso_acc += sample.delta
+                self._torso_last = sample
+            elif isinstance(sample, HeadCommand):
+                if sample.relative:
+                    self._head_acc += (sample.pan, sample.tilt)
+                self._head_last = sample
+            self.counts["accepted"] += 1
+        return True
+
+    def _safety(self, s: SafetySignal, t: float) -> bool:
+        with self._lock:
+            if s.estop and not self._estop:
+                log.error("EMERGENCY STOP from %s: all motion stopped (latched until reset)", s.source)
+                self._estop, self._estop_source = True, s.source
+            elif s.reset and self._estop and not s.estop:
+                log.warning("e-stop reset by %s: release and re-engage each arm to move again", s.source)
+                self._estop = False
+                self._reset_at = t
+                self._base = None
+                for slot in self._arms.values():
+                    slot.need_release = True
+                    slot.acc[:] = 0.0
+                self._torso_acc = 0.0
+            if s.deadman is not None:
+                self._deadman[s.source] = bool(s.deadman)
+        return True
+
+    def emergency_stop(self, source: str = "operator") -> None:
+        self.submit(SafetySignal(source=source, estop=True))
+
+    @property
+    def estopped(self) -> bool:
+        return self._estop
+
+    # ---------------------------------------------------------------- output side (loop thread)
+    def _deadman_held(self) -> bool:
+        if not self.require_deadman:
+            return True
+        return bool(self._deadman) and all(self._deadman.values())
+
+    def consolidate(self, t: Optional[float] = None) -> Action:
+        t = self.clock() if t is None else t
+        lim = self.profile.limits
+        to = self.profile.timeouts
+        stale = []
+        sources: Dict[str, str] = {}
+        with self._lock:
+            estop = self._estop
+            motion_ok = not estop and self._deadman_held()
+            arms: Dict[str, ArmAction] = {}
+            for side in self.profile.arms:
+                slot = self._arms[side]
+                act = ArmAction()
+                last = slot.last
+                if last is not None and t - last.stamp > to.arm:
+                    stale.append(f"{side}_arm")
+                    slot.last, last = None, None
+                    slot.acc[:] = 0.0
+                engaged = last is not None and last.engaged and motion_ok
+                if slot.need_release:
+                    if last is not None and not last.engaged:
+                        slot.need_release = False
+                    engaged = False
+                if engaged and last is not None:
+                    act.engaged = True
+                    act.reanchor = not slot.prev_engaged
+                    act.source, act.stamp = last.source, last.stamp
+                    sources[f"{side}_arm"] = last.source
+                    if last.pose is not None:
+                        act.mode, act.pose = "pose", last.pose
+                    elif last.joints is not None:
+                        act.mode, act.joints = "joints", last.joints
+                    else:
+                        # submit() already dropped the delta that came with the engaging sample:
+                        # the motion before engaging is not the robot's to follow.
+                        act.mode = "delta"
+                        act.delta, act.clamped = self._take_step(slot, lim.ee_step_m, lim.ee_step_rad)
+                else:
+                    slot.acc[:] = 0.0
+                slot.prev_engaged = engaged
+                arms[side] = act
+            grippers: Dict[str, Optional[float]] = {}
+            for side in self.profile.arms:
+                g = self._grippers[side]
+                if g is not None and t - g.stamp > to.gripper:
+                    self._grippers[side], g = None, None
+                grippers[side] = None if (g is None or estop) else g.opening
+                if g is not None and not estop:
+                    sources[f"{side}_gripper"] = g.source
+            base = np.zeros(3)
+            b = self._base
+            if b is not None and t - b.stamp > to.base:
+                stale.append("base")
+                self._base, b = None, None
+            if b is not None and motion_ok:
+                vmax = np.asarray(lim.base_max_vel)
+                base = np.clip(b.twist, -vmax, vmax)
+                if self.profile.base == "diff":
+                    base[1] = 0.0
+                sources["base"] = b.source
+            torso_delta, torso_height = 0.0, None
+            tl = self._torso_last
+            if tl is not None and t - tl.stamp > to.torso:
+                stale.append("torso")
+                self._torso_last, tl = None, None
+                self._torso_acc = 0.0
+            if self.profile.torso and tl is not None and motion_ok:
+                step = lim.torso_max_vel * self.dt
+                torso_delta = float(np.clip(self._torso_acc, -step, step))
+                if tl.height is not None:
+                    torso_height = float(np.clip(tl.height, *lim.torso_range))
+                sources["torso"] = tl.source
+            self._torso_acc = 0.0
+            head = None
+            hl = self._head_last
+            if hl is not None and t - hl.stamp > to.head:
+                self._head_last, hl = None, None
+            if self.profile.head and hl is not None and motion_ok:
+                if hl.relative:
+                    step = lim.head_max_vel * self.dt
+                    pan, tilt = np.clip(self._head_acc, -step, step)
+                    head = (float(pan), float(tilt), True)
+                else:
+                    head = (hl.pan, hl.tilt, False)
+                sources["head"] = hl.source
+            self._head_acc[:] = 0.0
+        if stale:
+            self.counts["dropped_stale"] += len(stale)
+        return Action(stamp=t, arms=arms, grippers=grippers, base=base, torso_delta=torso_delta,
+                      torso_height=torso_height, head=head, estopped=estop, sources=sources,
+                      stale=tuple(stale))
+
+    @staticmethod
+    def _take_step(slot: _ArmSlot, max_m: float, max_rad: float) -> Tuple[np.ndarray, bool]:
+        """Consume up to one tick's step from the accumulated delta; keep a bounded backlog."""
+        acc = slot.acc
+        dp, dr = acc[:3].copy(), acc[3:].copy()
+        np_, nr = float(np.linalg.norm(dp)), float(np.linalg.norm(dr))
+        sp = min(1.0, max_m / np_) if np_ > 0 else 1.0
+        sr = min(1.0, max_rad / nr) if nr > 0 else 1.0
+        step = np.concatenate([dp * sp, dr * sr])
+        clamped = sp < 1.0 or sr < 1.0
+        rest_p, rest_r = dp - step[:3], dr - step[3:]
+        # An operator far ahead of the robot must not leave a long tail of motion behind.
+        bp, br = MAX_BACKLOG_TICKS * max_m, MAX_BACKLOG_TICKS * max_rad
+        n = float(np.linalg.norm(rest_p))
+        if n > bp:
+            rest_p *= bp / n
+        n = float(np.linalg.norm(rest_r))
+        if n > br:
+            rest_r *= br / n
+        acc[:3], acc[3:] = rest_p, rest_r
+        return step, clamped
+
+
+def validate_sample(sample: object) -> None:
+    """Raise InvalidCommand unless `sample` is a channel sample (used at untrusted boundaries)."""
+    if not isinstance(sample, (ArmCommand, GripperCommand, BaseCommand, TorsoCommand, HeadCommand,
+                               SafetySignal)):
+        raise InvalidCommand(f"not a channel sample: {type(sample).__name__}")

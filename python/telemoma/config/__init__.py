@@ -1,0 +1,5 @@
+"""Configuration is data: YAML files validated on load, errors with file and line."""
+
+from .yamlfile import ConfigError, LoadedYaml, load_yaml
+
+__all__ = ["ConfigError", "LoadedYaml", "load_yaml"]

@@ -1,0 +1,81 @@
+"""The one small interface every human-interface device implements.
+
+A device is a parser from its own signals (controller poses, key events, landmarks, ...) to parts of
+the channel's action. It runs at its own rate (its own thread or callbacks) and hands each sample to
+`emit`, which is thread-safe and validates. A device never talks to a robot.
+
+Every device can also be fed from a recording: `RAW_TOPICS` names the ROS topics (relative, e.g.
+"left/pose") and message types of its raw readings, and `handle_raw` parses one of them. Live
+sources call `handle_raw` too, so a live session and its recording go through the same code.
+"""
+
+import abc
+import logging
+from dataclasses import dataclass
+from typing import Any, Callable, ClassVar, Dict, FrozenSet, Mapping, Optional, Sequence
+
+from ..channel.schema import Observation, Sample
+
+Emit = Callable[[Sample], None]
+ObservationGetter = Callable[[], Optional[Observation]]
+
+
+class DeviceError(RuntimeError):
+    """A device that cannot start or run; the message says what to do about it."""
+
+
+@dataclass
+class Probe:
+    """Result of `Device.probe()`: is the hardware/runtime there, and what to do if not."""
+
+    kind: str
+    present: bool
+    message: str
+
+
+class Device(abc.ABC):
+    kind: ClassVar[str] = ""
+    drives: ClassVar[FrozenSet[str]] = frozenset()  # parts this device can drive
+    RAW_TOPICS: ClassVar[Dict[str, str]] = {}  # relative topic -> ROS type, e.g. {"joy": "sensor_msgs/Joy"}
+
+    def __init__(
+        self,
+        name: str,
+        parts: Sequence[str],
+        params: Mapping[str, Any],
+        emit: Emit,
+        observation: Optional[ObservationGetter] = None,
+    ) -> None:
+        self.name = name
+        self.parts = frozenset(parts)
+        self.params = dict(params)
+        self._emit = emit
+        self._observation = observation or (lambda: None)
+        self.log = logging.getLogger(f"telemoma.device.{name}")
+
+    def emit(self, sample: Sample) -> None:
+        """Send one sample to the channel, but only for parts this device was assigned."""
+        part = getattr(sample, "part", None)
+        if part != "safety" and part not in self.parts:
+            return
+        self._emit(sample)
+
+    def observation(self) -> Optional[Observation]:
+        return self._observation()
+
+    @abc.abstractmethod
+    def start(self) -> None:
+        """Open the hardware (or recording) and begin emitting. Raise DeviceError if it cannot."""
+
+    @abc.abstractmethod
+    def stop(self) -> None:
+        """Stop emitting and release the hardware; safe to call twice."""
+
+    def handle_raw(self, topic: str, msg: Any, stamp: float) -> None:
+        """Parse one raw reading (live or recorded). `stamp` is the channel clock (monotonic s)."""
+        raise DeviceError(f"device {self.kind!r} has no recorded-stream parser")
+
+    @classmethod
+    def probe(cls) -> Probe:
+        """Cheap check whether this device's hardware/runtime is present (for `telemoma devices`)."""
+        return Probe(cls.kind, True, "no hardware needed")

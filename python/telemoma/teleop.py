@@ -1,0 +1,142 @@
+"""Run devices + teleoperation channel + robot interface in one node (low latency).
+
+With --check, only validate the configuration against the robot profile and exit 0 (valid) or
+1 (errors listed). With --dry-run, a built-in robot logs the consolidated commands instead of
+talking to ROS.
+"""
+
+import argparse
+import logging
+import signal
+import threading
+from typing import Dict, List, Optional
+
+from .channel.assignment import Assignment, check_against_robot, load_assignment
+from .channel.consolidate import Channel
+from .channel.loop import ControlLoop, LoopStats
+from .config import ConfigError
+from .devices.base import Device, DeviceError
+from .devices.registry import device_class
+from .devices.replay import BagReplayer, start_device
+from .robots import ROBOTS, RobotError, RobotInterface, create_robot, load_profile
+from .robots.profile import RobotProfile
+
+log = logging.getLogger("telemoma.teleop")
+
+
+class TeleopSession:
+    """Devices feeding a channel, consolidated at a fixed rate into a robot."""
+
+    def __init__(self, assignment: Assignment, profile: RobotProfile, robot: RobotInterface,
+                 rate_hz: Optional[float] = None, require_deadman: Optional[bool] = None) -> None:
+        self.assignment = assignment
+        self.profile = profile
+        self.robot = robot
+        self.rate_hz = float(rate_hz or assignment.rate_hz)
+        if require_deadman is None:
+            require_deadman = any(assignment.devices[n].params.get("deadman", False)
+                                  for n in assignment.safety_devices)
+        self.channel = Channel(profile, assignment, self.rate_hz, require_deadman=require_deadman)
+        self.loop = ControlLoop(self.channel, robot, self.rate_hz)
+        self.devices: Dict[str, Device] = {}
+        self.replayers: List[BagReplayer] = []
+        have = set(profile.parts)
+        for name, spec in assignment.devices.items():
+            parts = [p for p in spec.parts if p in have]
+            for p in spec.parts:
+                if p not in have:
+                    log.info("%s has no %s: device %s will not drive it", profile.name, p, name)
+            cls = device_class(spec.kind)
+            self.devices[name] = cls(name, parts, spec.params, self.channel.submit,
+                                     lambda: self.channel.observation)
+
+    def start(self) -> None:
+        self.robot.start()
+        started: List[Device] = []
+        try:
+            for dev in self.devices.values():
+                rep = start_device(dev)
+                if rep is not None:
+                    self.replayers.append(rep)
+                started.append(dev)
+                log.info("device %s (%s) drives %s", dev.name, dev.kind, ", ".join(sorted(dev.parts)) or "safety")
+        except Exception:
+            for dev in started:
+                dev.stop()
+            self.robot.stop()
+            raise
+
+    def run(self, duration: Optional[float] = None, stop: Optional[threading.Event] = None) -> LoopStats:
+        return self.loop.run(duration=duration, stop=stop)
+
+    def stop(self) -> None:
+        self.loop.stop()
+        for rep in self.replayers:
+            rep.stop()
+        for dev in self.devices.values():
+            try:
+                dev.stop()
+            except Exception:  # a device failing to close must not keep the robot moving
+                log.exception("device %s failed to stop", dev.name)
+        self.robot.stop()
+
+
+def check(robot: str, config: str) -> int:
+    try:
+        profile = load_profile(robot)
+        a = load_assignment(config)
+    except ConfigError as exc:
+        print(f"error: {exc}")
+        return 1
+    errors, warnings = check_against_robot(a, profile)
+    for w in warnings:
+        print(f"warning: {w}")
+    for e in errors:
+        print(f"error: {e}")
+    if errors:
+        return 1
+    owners = ", ".join(f"{p}<-{d}" for p, d in sorted(a.owner.items()) if p in profile.parts)
+    print(f"ok: {a.path} is valid for {profile.name} ({owners})")
+    return 0
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--robot", required=True, choices=ROBOTS, help="robot to drive")
+    p.add_argument("--config", required=True, help="device assignment: a name in configs/ or a YAML path")
+    p.add_argument("--check", action="store_true", help="validate the config against the robot and exit")
+    p.add_argument("--dry-run", action="store_true", help="log commands instead of talking to ROS")
+    p.add_argument("--rate", type=float, default=None, help="control rate in Hz (default: the config's, 100)")
+    p.add_argument("--duration", type=float, default=None, help="stop after this many seconds")
+
+
+def run(args: argparse.Namespace) -> int:
+    if args.check:
+        return check(args.robot, args.config)
+    try:
+        profile = load_profile(args.robot)
+        a = load_assignment(args.config)
+        errors, warnings = check_against_robot(a, profile)
+        if errors:
+            for e in errors:
+                log.error("%s", e)
+            return 1
+        robot = create_robot(profile, dry_run=args.dry_run)
+        session = TeleopSession(a, profile, robot, args.rate)
+    except (ConfigError, RobotError, DeviceError) as exc:
+        log.error("%s", exc)
+        return 1
+    stop = threading.Event()
+    signal.signal(signal.SIGINT, lambda *_: stop.set())
+    signal.signal(signal.SIGTERM, lambda *_: stop.set())
+    try:
+        session.start()
+    except (RobotError, DeviceError) as exc:
+        log.error("%s", exc)
+        return 1
+    try:
+        stats = session.run(duration=args.duration, stop=stop)
+    finally:
+        session.stop()
+    s = stats.summary(session.rate_hz)
+    log.info("ran %d ticks in %.1f s (%.1f Hz)", s["ticks"], s["duration_s"], s["rate_hz"])
+    return 0

@@ -1,0 +1,132 @@
+"""Shared fixtures: a private roscore on a free port for the whole test session, one rospy node
+for the test process (rospy allows one per process), and child processes that are always reaped."""
+
+import os
+import shutil
+import signal
+import socket
+import subprocess
+import sys
+import tempfile
+import time
+from typing import Dict, Iterator, List, Optional, Sequence
+
+import pytest
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+SHARED = os.path.join(os.path.dirname(ROOT), "shared")
+VENV_BIN = os.path.dirname(sys.executable)
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def _master_up(uri: str) -> bool:
+    import xmlrpc.client
+
+    try:
+        code, _, _ = xmlrpc.client.ServerProxy(uri).getSystemState("/probe")
+        return code == 1
+    except OSError:
+        return False
+
+
+@pytest.fixture(scope="session")
+def ros_master() -> Iterator[str]:
+    """ROS_MASTER_URI of a private roscore, exported to this process and its children."""
+    if shutil.which("roscore") is None:
+        pytest.fail("roscore not found: run `make test` (scripts/setup.sh installs Debian's ros-core)")
+    port = free_port()
+    uri = f"http://127.0.0.1:{port}"
+    home = tempfile.mkdtemp(prefix="telemoma-ros-")
+    env = dict(os.environ, ROS_MASTER_URI=uri, ROS_HOME=home, ROS_IP="127.0.0.1")
+    env.pop("ROS_HOSTNAME", None)
+    proc = subprocess.Popen(["roscore", "-p", str(port)], env=env, stdout=subprocess.DEVNULL,
+                            stderr=subprocess.DEVNULL, start_new_session=True)
+    deadline = time.monotonic() + 30
+    while not _master_up(uri):
+        if proc.poll() is not None or time.monotonic() > deadline:
+            proc.kill()
+            pytest.fail(f"roscore on port {port} did not come up")
+        time.sleep(0.1)
+    os.environ.update(ROS_MASTER_URI=uri, ROS_HOME=home, ROS_IP="127.0.0.1")
+    os.environ.pop("ROS_HOSTNAME", None)
+    yield uri
+    os.killpg(proc.pid, signal.SIGINT)
+    try:
+        proc.wait(10)
+    except subprocess.TimeoutExpired:
+        os.killpg(proc.pid, signal.SIGKILL)
+    shutil.rmtree(home, ignore_errors=True)
+
+
+@pytest.fixture(scope="session")
+def ros_node(ros_master: str) -> str:
+    """The test process's own rospy node (initialised once: rospy allows one node per process)."""
+    import rospy
+
+    rospy.init_node("telemoma_tests", anonymous=True, disable_signals=True)
+    return rospy.get_name()
+
+
+class Processes:
+    """Child processes (nodes, CLIs) started by a test, killed at its end."""
+
+    def __init__(self) -> None:
+        self.procs: List[subprocess.Popen] = []
+
+    def start(self, args: Sequence[str], env: Optional[Dict[str, str]] = None, **kw: object) -> subprocess.Popen:
+        full_env = dict(os.environ)
+        full_env.update(env or {})
+        full_env.setdefault("PYTHONUNBUFFERED", "1")
+        kw.setdefault("stdout", subprocess.PIPE)
+        kw.setdefault("stderr", subprocess.STDOUT)
+        p = subprocess.Popen(list(args), env=full_env, start_new_session=True, text=True, **kw)  # type: ignore[arg-type]
+        self.procs.append(p)
+        return p
+
+    def telemoma(self, *args: str, **kw: object) -> subprocess.Popen:
+        return self.start([os.path.join(VENV_BIN, "telemoma"), *args], **kw)  # type: ignore[arg-type]
+
+    def stop_all(self) -> None:
+        for p in reversed(self.procs):
+            if p.poll() is None:
+                try:
+                    os.killpg(p.pid, signal.SIGINT)
+                    p.wait(5)
+                except (subprocess.TimeoutExpired, ProcessLookupError):
+                    try:
+                        os.killpg(p.pid, signal.SIGKILL)
+                    except ProcessLookupError:
+                        pass
+                    p.wait(5)
+
+
+@pytest.fixture
+def procs() -> Iterator[Processes]:
+    p = Processes()
+    yield p
+    p.stop_all()
+
+
+def wait_for(predicate, timeout: float = 10.0, interval: float = 0.02, what: str = "condition"):
+    """Poll `predicate` until it returns a truthy value; fail the test with `what` on timeout."""
+    deadline = time.monotonic() + timeout
+    while True:
+        v = predicate()
+        if v:
+            return v
+        if time.monotonic() > deadline:
+            pytest.fail(f"timed out after {timeout} s waiting for {what}")
+        time.sleep(interval)
+
+
+@pytest.fixture
+def shared_dir() -> str:
+    """../shared (reference URDFs etc.), or skip with the reason when this checkout has none."""
+    if not os.path.isdir(SHARED):
+        pytest.skip(f"{SHARED} is absent: the upstream reference files live outside the project")
+    return SHARED
