@@ -135,5 +135,6 @@ def check_against_robot(a: Assignment, profile: Any) -> Tuple[List[str], List[st
             # missing (e.g. a head on a robot without one) is also ignored, but said.
             warnings.append(msg)
     if not any(p in have for p in a.owner):
-        errors.append(f"{a.path}: none of the assigned parts exist on {profile.name} (it has {', '.join(sorted(have))})")
+        errors.append(f"{a.path}: none of the assigned parts exist on {profile.name} "
+                      f"(it has {', '.join(sorted(have))})")
     return errors, warnings
