@@ -13,14 +13,25 @@ find_package(pybind11 CONFIG REQUIRED)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(orocos_kdl REQUIRED)
 # urdfdom's CMake config is fine on Debian; kdl_parser's is not (it drags in ament), so the
-# URDF -> KDL conversion lives in this project.
+# URDF -> chain conversion lives in this project (src/telemoma_cpp/urdf_reader.cpp).
 find_package(urdfdom REQUIRED)
 find_package(urdfdom_headers REQUIRED)
 
-file(GLOB TELEMOMA_CPP_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/telemoma_cpp/*.cpp)
+set(TELEMOMA_CPP_SOURCES
+  src/telemoma_cpp/model.cpp
+  src/telemoma_cpp/urdf_reader.cpp
+  src/telemoma_cpp/kinematics.cpp
+  src/telemoma_cpp/global_ik.cpp
+  src/telemoma_cpp/tracking_ik.cpp
+  src/telemoma_cpp/base_mapping.cpp
+  src/telemoma_cpp/kdl_solvers.cpp
+  src/telemoma_cpp/benchmark.cpp
+  src/telemoma_cpp/module.cpp)
 pybind11_add_module(_kinematics MODULE ${TELEMOMA_CPP_SOURCES})
 target_include_directories(_kinematics PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src/telemoma_cpp
   ${orocos_kdl_INCLUDE_DIRS} ${urdfdom_INCLUDE_DIRS} ${urdfdom_headers_INCLUDE_DIRS})
 target_link_libraries(_kinematics PRIVATE Eigen3::Eigen ${orocos_kdl_LIBRARIES} ${urdfdom_LIBRARIES})
 target_compile_options(_kinematics PRIVATE -O3 -Wall -Wextra)
+# Eigen vectorisation without tying the binary to the build machine's CPU.
+target_compile_definitions(_kinematics PRIVATE EIGEN_NO_DEBUG)
 install(TARGETS _kinematics LIBRARY DESTINATION telemoma)

@@ -110,7 +110,7 @@ bool GlobalIK::solve(const Mat3& Rt, const Vec3& pt, const double* seed, double 
     random_config(q);
     ++restarts;
   }
-  for (int i = 0; i < n; ++i) q_out[i] = m_.continuous[i] ? wrap_pi(best[i]) : best[i];
+  for (int i = 0; i < n; ++i) q_out[i] = (m_.continuous[i] && !m_.has_mimic[i]) ? wrap_pi(best[i]) : best[i];
   if (stats) {
     stats->iterations = iterations;
     stats->restarts = restarts;

@@ -1,0 +1,32 @@
+// KDL side: KDL::Chain built from a Model (for the parse cross-check and the benchmark comparison
+// with KDL's ChainIkSolverPos_NR_JL / ChainIkSolverPos_LMA).
+#pragma once
+
+#include <kdl/chain.hpp>
+#include <memory>
+#include <string>
+
+#include "model.hpp"
+
+namespace telemoma {
+
+// Throws std::invalid_argument when the chain has mimic (coupled) joints, which KDL chains cannot express.
+KDL::Chain to_kdl_chain(const Model& m);
+
+// Tip pose from KDL's ChainFkSolverPos_recursive (independent of forward()).
+void kdl_forward(const Model& m, const KDL::Chain& chain, const double* q, Mat3& R, Vec3& p);
+
+// KDL position IK with random restarts until success or timeout (as in the TRAC-IK benchmark).
+class KdlIK {
+ public:
+  enum class Kind { NR_JL, LMA };
+  KdlIK(const Model& m, Kind kind, double tol, uint64_t seed = 7);
+  ~KdlIK();
+  bool solve(const Mat3& Rt, const Vec3& pt, const double* seed, double timeout_ms, double* q_out);
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace telemoma

@@ -1,0 +1,47 @@
+// Per-tick tracking IK for teleoperation: weighted damped least squares with joint position and
+// velocity limits (saturation in the null space), a posture task in the null space and a Cartesian
+// step limit. One call = one control tick.
+#pragma once
+
+#include "model.hpp"
+
+namespace telemoma {
+
+struct TrackingOptions {
+  Eigen::VectorXd weights;       // per-variable cost (>0); larger = the joint moves less. Empty = ones.
+  Eigen::VectorXd posture;       // preferred configuration (null-space task). Empty = nominal.
+  double damping = 1e-4;         // constant part of the squared damping (near singularities)
+  double error_damping = 0.5;    // squared damping grows by this times the squared task step
+  double posture_gain = 0.5;     // 1/s, pull toward the posture inside the null space
+  double gain = 1.0;             // fraction of the remaining error corrected per tick (0, 1]
+  double max_linear_speed = 1.0;   // m/s, EE speed limit of the commanded correction
+  double max_angular_speed = 3.0;  // rad/s
+};
+
+struct TrackingResult {
+  Eigen::VectorXd q;         // next joint positions
+  Eigen::VectorXd dq;        // q - q_in
+  bool clamped = false;      // the step could not realise the requested correction (limits, reach)
+  double pos_error = 0.0;    // m, after the step
+  double rot_error = 0.0;    // rad, after the step
+  Vec3 base_twist = Vec3::Zero();  // virtual-base chains: (vx, vy, wz) in base_footprint, else zeros
+};
+
+class TrackingIK {
+ public:
+  TrackingIK(const Model& model, const TrackingOptions& options);
+
+  // q: current joints; (Rt, pt): target tip pose in the chain base frame; dt: tick length (s).
+  void step(const double* q, const Mat3& Rt, const Vec3& pt, double dt, TrackingResult& out);
+
+  const TrackingOptions& options() const { return opt_; }
+  const Model& model() const { return m_; }
+
+ private:
+  const Model& m_;
+  TrackingOptions opt_;
+  Data data_;
+  Eigen::VectorXd winv_;
+};
+
+}  // namespace telemoma
