@@ -17,6 +17,7 @@ slower than the loop is not applied twice and a faster one loses nothing.
 """
 
 import logging
+import math
 import threading
 from typing import Callable, Dict, Optional, Set, Tuple
 
@@ -277,25 +278,26 @@ class Channel:
 
     @staticmethod
     def _take_step(slot: _ArmSlot, max_m: float, max_rad: float) -> Tuple[np.ndarray, bool]:
-        """Consume up to one tick's step from the accumulated delta; keep a bounded backlog."""
-        acc = slot.acc
-        dp, dr = acc[:3].copy(), acc[3:].copy()
-        np_, nr = float(np.linalg.norm(dp)), float(np.linalg.norm(dr))
-        sp = min(1.0, max_m / np_) if np_ > 0 else 1.0
-        sr = min(1.0, max_rad / nr) if nr > 0 else 1.0
-        step = np.concatenate([dp * sp, dr * sr])
-        clamped = sp < 1.0 or sr < 1.0
-        rest_p, rest_r = dp - step[:3], dr - step[3:]
-        # An operator far ahead of the robot must not leave a long tail of motion behind.
-        bp, br = MAX_BACKLOG_TICKS * max_m, MAX_BACKLOG_TICKS * max_rad
-        n = float(np.linalg.norm(rest_p))
-        if n > bp:
-            rest_p *= bp / n
-        n = float(np.linalg.norm(rest_r))
-        if n > br:
-            rest_r *= br / n
-        acc[:3], acc[3:] = rest_p, rest_r
-        return step, clamped
+        """Consume up to one tick's step from the accumulated delta; keep a bounded backlog.
+
+        Plain float arithmetic: on 3-vectors it is several times faster than numpy calls."""
+        acc = slot.acc.tolist()
+        out = [0.0] * 6
+        clamped = False
+        for k, limit in ((0, max_m), (3, max_rad)):
+            x, y, z = acc[k], acc[k + 1], acc[k + 2]
+            n = math.sqrt(x * x + y * y + z * z)
+            scale = 1.0 if n <= limit else limit / n
+            clamped = clamped or scale < 1.0
+            out[k], out[k + 1], out[k + 2] = x * scale, y * scale, z * scale
+            # what is left over stays for the next tick, but an operator far ahead of the robot
+            # must not leave a long tail of motion behind
+            rest = n - n * scale
+            cap = MAX_BACKLOG_TICKS * limit
+            keep = 0.0 if n == 0 else (1.0 - scale) * (1.0 if rest <= cap else cap / rest)
+            acc[k], acc[k + 1], acc[k + 2] = x * keep, y * keep, z * keep
+        slot.acc[:] = acc
+        return np.array(out), clamped
 
 
 def validate_sample(sample: object) -> None:
