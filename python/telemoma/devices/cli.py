@@ -1,0 +1,98 @@
+"""List every input device type and whether its hardware/runtime is present and working.
+
+Each device type's `probe()` is called (with a time limit); a device whose module is not part of
+this installation says "not installed", and one whose probe fails says why - never a crash.
+With --types, list the device types, the parts each can drive, and exit without probing.
+"""
+
+import argparse
+import json
+import threading
+from dataclasses import asdict, dataclass
+from typing import List, Optional
+
+from .registry import DEVICE_TYPES, DeviceType
+
+STATUSES = ("present", "absent", "not installed", "error")
+
+
+@dataclass
+class DeviceStatus:
+    kind: str
+    status: str  # one of STATUSES
+    message: str
+    summary: str
+
+
+def probe_type(t: DeviceType, timeout: float = 10.0) -> DeviceStatus:
+    """Import one device type and run its probe in a thread, so a hanging runtime cannot hang us."""
+    result: List[DeviceStatus] = []
+
+    def work() -> None:
+        import importlib
+
+        modname = f"telemoma.devices.{t.module}"
+        try:
+            mod = importlib.import_module(modname)
+        except ImportError as exc:
+            own = exc.name is not None and modname.startswith(exc.name)
+            msg = "not installed (no module in this installation)" if own else f"missing dependency: {exc}"
+            result.append(DeviceStatus(t.kind, "not installed", msg, t.summary))
+            return
+        except Exception as exc:  # a broken module must not break the listing
+            result.append(DeviceStatus(t.kind, "error", f"import failed: {type(exc).__name__}: {exc}", t.summary))
+            return
+        cls = getattr(mod, t.cls, None)
+        if cls is None:
+            result.append(DeviceStatus(t.kind, "not installed", f"{modname} has no {t.cls} yet", t.summary))
+            return
+        try:
+            p = cls.probe()
+            result.append(DeviceStatus(t.kind, "present" if p.present else "absent", str(p.message), t.summary))
+        except Exception as exc:
+            result.append(DeviceStatus(t.kind, "error", f"probe failed: {type(exc).__name__}: {exc}", t.summary))
+
+    th = threading.Thread(target=work, name=f"probe-{t.kind}", daemon=True)
+    th.start()
+    th.join(timeout)
+    if not result:
+        return DeviceStatus(t.kind, "error", f"probe did not answer within {timeout:.0f} s", t.summary)
+    return result[0]
+
+
+def probe_all(kinds: Optional[List[str]] = None, timeout: float = 10.0) -> List[DeviceStatus]:
+    return [probe_type(DEVICE_TYPES[k], timeout) for k in (kinds or list(DEVICE_TYPES))]
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("kinds", nargs="*", metavar="TYPE", help="device types to check (default: all)")
+    p.add_argument("--json", action="store_true", help="print a JSON list instead of a table")
+    p.add_argument("--types", action="store_true", help="list device types and the parts they can drive")
+    p.add_argument("--timeout", type=float, default=10.0, help="seconds to wait for each probe (default 10)")
+
+
+def run(args: argparse.Namespace) -> int:
+    unknown = [k for k in args.kinds if k not in DEVICE_TYPES]
+    if unknown:
+        print(f"error: unknown device type(s) {', '.join(unknown)}; known: {', '.join(DEVICE_TYPES)}")
+        return 2
+    if not args.timeout > 0:
+        print(f"error: --timeout must be > 0, got {args.timeout}")
+        return 2
+    kinds = args.kinds or list(DEVICE_TYPES)
+    if args.types:
+        rows = [{"kind": k, "drives": sorted(DEVICE_TYPES[k].drives), "summary": DEVICE_TYPES[k].summary}
+                for k in kinds]
+        if args.json:
+            print(json.dumps(rows, indent=2))
+        else:
+            for r in rows:
+                print(f"{r['kind']:<11} {r['summary']}\n{'':<11} drives: {', '.join(r['drives']) or 'safety only'}")
+        return 0
+    statuses = probe_all(kinds, args.timeout)
+    if args.json:
+        print(json.dumps([asdict(s) for s in statuses], indent=2))
+    else:
+        for s in statuses:
+            print(f"{s.kind:<11} {s.status:<14} {s.message}")
+    return 0
