@@ -13,8 +13,14 @@ from telemoma.channel.assignment import parse_assignment
 from telemoma.channel.consolidate import Channel
 from telemoma.devices.base import DeviceError
 from telemoma.devices.replay import start_device
-from telemoma.devices.vr import QUEST, VIVE, OpenVRDevice, explain_init_error, joy_from_controller_state, \
-    pose_from_matrix34
+from telemoma.devices.vr import (
+    QUEST,
+    VIVE,
+    OpenVRDevice,
+    explain_init_error,
+    joy_from_controller_state,
+    pose_from_matrix34,
+)
 from telemoma.frames import matrix_from_quat
 from telemoma.robots import load_profile
 
@@ -90,8 +96,8 @@ devices:
   vr:
     type: vr
     parts: [left_arm, right_arm, left_gripper, right_gripper, base, torso]
-    params: {source: bag, bag: %s, rate: 2.0, gripper_mode: toggle}
-""" % os.path.join(DATA, "vr_reanchor.bag"))
+    params: {{source: bag, bag: {}, rate: 2.0, gripper_mode: toggle}}
+""".format(os.path.join(DATA, "vr_reanchor.bag")))
     profile = load_profile("tiago")
     ch = Channel(profile, a, rate_hz=100.0)
     dev = OpenVRDevice("vr", list(a.devices["vr"].parts), a.devices["vr"].params, ch.submit)
