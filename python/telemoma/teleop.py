@@ -107,9 +107,20 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--dry-run", action="store_true", help="log commands instead of talking to ROS")
     p.add_argument("--rate", type=float, default=None, help="control rate in Hz (default: the config's, 100)")
     p.add_argument("--duration", type=float, default=None, help="stop after this many seconds")
+    # roslaunch appends remapping arguments (__name:=..., __log:=...) to a node's command line.
+    p.add_argument("ros_args", nargs="*", help=argparse.SUPPRESS)
+
+
+def _check_ros_args(args: argparse.Namespace) -> Optional[str]:
+    bad = [a for a in getattr(args, "ros_args", []) or [] if ":=" not in a]
+    return f"unexpected arguments: {' '.join(bad)}" if bad else None
 
 
 def run(args: argparse.Namespace) -> int:
+    err = _check_ros_args(args)
+    if err:
+        log.error("%s", err)
+        return 2
     if args.check:
         return check(args.robot, args.config)
     try:
@@ -120,6 +131,10 @@ def run(args: argparse.Namespace) -> int:
             for e in errors:
                 log.error("%s", e)
             return 1
+        if not args.dry_run:
+            from .robots.ros_io import ensure_node
+
+            ensure_node("telemoma_teleop")  # once, before devices and robot subscribe
         robot = create_robot(profile, dry_run=args.dry_run)
         session = TeleopSession(a, profile, robot, args.rate)
     except (ConfigError, RobotError, DeviceError) as exc:
@@ -136,7 +151,7 @@ def run(args: argparse.Namespace) -> int:
     try:
         stats = session.run(duration=args.duration, stop=stop)
     finally:
-        session.stop()
+        session.stop()  # stops the devices, then the robot: zero twist to the base
     s = stats.summary(session.rate_hz)
     log.info("ran %d ticks in %.1f s (%.1f Hz)", s["ticks"], s["duration_s"], s["rate_hz"])
     return 0

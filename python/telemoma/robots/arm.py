@@ -1,0 +1,163 @@
+"""Per-arm end-effector target tracking: consolidated arm actions -> joint targets via tracking IK.
+
+The target lives in the chain's base frame. On re-anchor it restarts from the measured pose, each
+delta moves it, and every tick one tracking-IK step moves the joints toward it within position and
+velocity limits. A target the IK cannot follow (out of reach, at a limit) is pulled back to within
+`max_lead` of the reachable pose, so letting go never makes the arm lunge to a far-away target.
+
+The IK integrates from the joints it last commanded (smooth commands, no controller lag in the
+loop); it re-syncs to the measured joints on re-anchor and whenever the controller has fallen far
+behind (a blocked or stopped controller must not accumulate a distant command).
+
+For chains with a virtual planar base (HSR whole-body), the first three variables are the base
+(x, y, yaw) relative to the current base frame: they restart from zero every tick, their step
+becomes `base_twist`, and the target is moved into the base frame the step predicts.
+"""
+
+import logging
+import math
+from dataclasses import dataclass
+from typing import Any, Optional
+
+import numpy as np
+
+from ..channel.schema import ArmAction
+from ..frames import apply_delta, quat_conjugate, quat_from_rotvec, quat_from_yaw, quat_multiply, rotvec_from_quat
+
+log = logging.getLogger("telemoma.robot.arm")
+
+
+@dataclass(frozen=True)
+class ArmSettings:
+    max_lead_m: float = 0.03  # how far the target may run ahead of the reachable pose
+    max_lead_rad: float = 0.3
+    resync_rad: float = 0.35  # commanded vs measured joints beyond this: restart from measured
+    hold_settle_s: float = 0.5  # after a hold, keep converging on the target for at most this long
+    settle_m: float = 2e-4
+    settle_rad: float = 2e-3
+
+
+class ArmTracker:
+    def __init__(self, side: str, chain: Any, ik: Any, settings: ArmSettings) -> None:
+        self.side = side
+        self.chain = chain
+        self.ik = ik
+        self.s = settings
+        self.virtual = bool(getattr(chain, "virtual_planar_base", False))
+        self.lower = np.asarray(chain.lower, dtype=float)
+        self.upper = np.asarray(chain.upper, dtype=float)
+        self.q_ref: Optional[np.ndarray] = None  # last commanded chain configuration
+        self.target_pos: Optional[np.ndarray] = None
+        self.target_quat: Optional[np.ndarray] = None
+        self.base_twist = np.zeros(3)
+        self.active = False  # commanding (engaged, or settling after a hold)
+        self._hold_time = 0.0
+        self._warned = set()
+        self.resyncs = 0
+        self.pullbacks = 0
+
+    def _warn_once(self, key: str, msg: str, *args: object) -> None:
+        if key not in self._warned:
+            self._warned.add(key)
+            log.warning(msg, *args)
+
+    def anchor(self, q_meas: np.ndarray) -> None:
+        """Restart the target from the measured configuration (no jump on engage)."""
+        self.q_ref = q_meas.copy()
+        self.target_pos, self.target_quat = (np.asarray(v, dtype=float) for v in self.chain.fk(q_meas))
+
+    def step(self, action: ArmAction, q_meas: Optional[np.ndarray], dt: float) -> Optional[np.ndarray]:
+        """Joint targets (the whole chain vector) to send this tick, or None to send nothing."""
+        self.base_twist = np.zeros(3)
+        if q_meas is None:
+            if action.mode != "hold":
+                self._warn_once("nostate", "%s arm: no joint state yet; not moving", self.side)
+            return None
+        mode = action.mode
+        if mode == "hold":
+            if not self.active:
+                return None
+            self._hold_time += dt
+            if self._hold_time > self.s.hold_settle_s:
+                self.active = False
+                return None
+        else:
+            self._hold_time = 0.0
+            if action.reanchor or self.q_ref is None or not self.active:
+                self.anchor(q_meas)
+            self.active = True
+        assert self.q_ref is not None and self.target_pos is not None and self.target_quat is not None
+        if mode == "delta":
+            self.target_pos, self.target_quat = apply_delta(self.target_pos, self.target_quat, action.delta[:3],
+                                                            action.delta[3:])
+        elif mode == "pose" and action.pose is not None:
+            self.target_pos, self.target_quat = action.pose[:3].copy(), action.pose[3:].copy()
+        elif mode == "joints" and action.joints is not None:
+            return self._joints(action.joints)
+        if np.max(np.abs(self.q_ref - q_meas)) > self.s.resync_rad:
+            # The controller is not following (blocked, stopped, preempted): do not run away from it.
+            self.resyncs += 1
+            self._warn_once("resync", "%s arm: the controller is not following the commands; restarting "
+                            "from the measured joints", self.side)
+            self.q_ref = q_meas.copy()
+        q_in = self.q_ref
+        if self.virtual:
+            q_in = q_in.copy()
+            q_in[:3] = 0.0
+        res = self.ik.step(q_in, self.target_pos, self.target_quat, dt)
+        q_new = np.asarray(res.q, dtype=float)
+        if res.pos_error > self.s.max_lead_m or res.rot_error > self.s.max_lead_rad:
+            self._pull_back(q_new)
+        if self.virtual:
+            self._move_base(q_new, dt)
+        self.q_ref = q_new
+        if mode == "hold" and res.pos_error < self.s.settle_m and res.rot_error < self.s.settle_rad:
+            self.active = False
+        return q_new
+
+    def _joints(self, joints: np.ndarray) -> Optional[np.ndarray]:
+        n = self.chain.dof - (3 if self.virtual else 0)
+        if joints.shape != (n,):
+            self._warn_once("jlen", "%s arm: joint command has %d values, the arm has %d joints; ignored",
+                            self.side, joints.size, n)
+            return None
+        q = self.q_ref.copy()
+        q[-n:] = joints
+        q = np.clip(q, self.lower, self.upper)
+        self.anchor(q)
+        return q
+
+    def _pull_back(self, q_new: np.ndarray) -> None:
+        """Keep the target within max_lead of the pose the IK actually reached."""
+        pos, quat = (np.asarray(v, dtype=float) for v in self.chain.fk(q_new))
+        err = self.target_pos - pos
+        n = float(np.linalg.norm(err))
+        pulled = False
+        if n > self.s.max_lead_m:
+            self.target_pos = pos + err * (self.s.max_lead_m / n)
+            pulled = True
+        rv = rotvec_from_quat(quat_multiply(self.target_quat, quat_conjugate(quat)))
+        a = float(np.linalg.norm(rv))
+        if a > self.s.max_lead_rad:
+            self.target_quat = quat_multiply(quat_from_rotvec(rv * (self.s.max_lead_rad / a)), quat)
+            pulled = True
+        if pulled:
+            self.pullbacks += 1
+            self._warn_once("reach", "%s arm: target out of reach or at a joint limit; holding it at the "
+                            "reachable pose", self.side)
+
+    def _move_base(self, q_new: np.ndarray, dt: float) -> None:
+        bx, by, byaw = (float(v) for v in q_new[:3])
+        c, s = math.cos(byaw), math.sin(byaw)
+        d = self.target_pos - np.array([bx, by, 0.0])
+        self.target_pos = np.array([c * d[0] + s * d[1], -s * d[0] + c * d[1], d[2]])
+        self.target_quat = quat_multiply(quat_conjugate(quat_from_yaw(byaw)), self.target_quat)
+        self.base_twist = np.array([bx, by, byaw]) / dt if dt > 0 else np.zeros(3)
+        q_new[:3] = 0.0
+
+    def error(self, q_meas: np.ndarray) -> Optional[float]:
+        """Distance (m) between the target and the measured end effector, when there is a target."""
+        if self.target_pos is None:
+            return None
+        pos, _ = self.chain.fk(q_meas)
+        return float(np.linalg.norm(self.target_pos - np.asarray(pos)))
