@@ -1,0 +1,97 @@
+"""Absolute 3-D keypoints from the aligned depth image (MediaPipe gives only relative depth).
+
+Each pose landmark takes the median depth of a small window around its pixel, after dropping holes
+(0, NaN, out of range) and readings far from the window's median (edges onto the background); too
+few valid readings leave the point unknown (NaN) rather than guessing. Hands are small and their
+fingers thin, so a hand takes one robust depth for its palm and keeps MediaPipe's relative finger
+depths (scaled by that depth) for its shape.
+"""
+
+from dataclasses import dataclass
+from typing import Optional, Tuple
+
+import numpy as np
+
+from .camera import Intrinsics
+from .landmarks import PALM, HandPoints, Keypoints
+
+
+@dataclass(frozen=True)
+class DepthParams:
+    window_px: int = 7  # side of the square window sampled around a keypoint
+    min_m: float = 0.3
+    max_m: float = 6.0
+    outlier_m: float = 0.12  # readings further than this from the window median are not the body
+    min_valid: float = 0.25  # fraction of the window that must be valid
+
+    def __post_init__(self) -> None:
+        if not 1 <= self.window_px <= 51:
+            raise ValueError(f"depth window_px must be in [1, 51], got {self.window_px}")
+        if not 0 < self.min_m < self.max_m:
+            raise ValueError(f"depth range must satisfy 0 < min_m < max_m, got {self.min_m}, {self.max_m}")
+        if not self.outlier_m > 0 or not 0 < self.min_valid <= 1:
+            raise ValueError("depth outlier_m must be > 0 and min_valid in (0, 1]")
+
+
+def sample_depth(depth: np.ndarray, u: float, v: float, p: DepthParams) -> float:
+    """Robust depth (m) at pixel (u, v), or NaN when the window holds too few consistent readings."""
+    h, w = depth.shape
+    if not (np.isfinite(u) and np.isfinite(v)):
+        return float("nan")
+    ui, vi = int(round(u)), int(round(v))
+    if not (0 <= ui < w and 0 <= vi < h):
+        return float("nan")
+    r = p.window_px // 2
+    win = depth[max(0, vi - r): vi + r + 1, max(0, ui - r): ui + r + 1].ravel()
+    n = p.window_px * p.window_px
+    good = win[np.isfinite(win) & (win >= p.min_m) & (win <= p.max_m)]
+    if good.size < p.min_valid * n:
+        return float("nan")
+    med = float(np.median(good))
+    close = good[np.abs(good - med) <= p.outlier_m]
+    if close.size < p.min_valid * n:
+        return float("nan")
+    return float(np.median(close))
+
+
+def deproject(intr: Intrinsics, u: np.ndarray, v: np.ndarray, z: np.ndarray) -> np.ndarray:
+    """Pixels (u, v) at depth z (m) -> (N, 3) points in the camera optical frame (x right, y down, z forward)."""
+    x = (u - intr.cx) / intr.fx * z
+    y = (v - intr.cy) / intr.fy * z
+    return np.stack([x, y, z], axis=-1)
+
+
+def _pixels(uv: np.ndarray, intr: Intrinsics) -> Tuple[np.ndarray, np.ndarray]:
+    return uv[:, 0] * intr.width, uv[:, 1] * intr.height
+
+
+def lift_hand(hand: HandPoints, depth: np.ndarray, intr: Intrinsics, p: DepthParams) -> Optional[np.ndarray]:
+    u, v = _pixels(hand.uvz[:, :2], intr)
+    zs = np.array([sample_depth(depth, u[i], v[i], p) for i in PALM])
+    zs = zs[np.isfinite(zs)]
+    if zs.size < 2:
+        return None
+    z_palm = float(np.median(zs))
+    rel = hand.uvz[:, 2] - float(np.mean(hand.uvz[list(PALM), 2]))
+    # MediaPipe's hand z is in the units of the normalised image width.
+    z = z_palm + rel * intr.width * z_palm / intr.fx
+    z = np.clip(z, p.min_m, p.max_m)
+    return deproject(intr, u, v, z)
+
+
+def lift(kp: Keypoints, depth: Optional[np.ndarray], intr: Intrinsics, p: Optional[DepthParams] = None) -> Keypoints:
+    """Fill kp.pose_xyz and each hand's xyz from `depth` (in place; returns kp). No depth: all stay NaN."""
+    p = p or DepthParams()
+    kp.pose_xyz = np.full_like(kp.pose_xyz, np.nan)
+    for hand in kp.hands.values():
+        hand.xyz = None
+    if depth is None or kp.pose_uv is None:
+        return kp
+    if depth.shape != (intr.height, intr.width):
+        raise ValueError(f"depth image {depth.shape[::-1]} does not match the colour image {intr.width}x{intr.height}")
+    u, v = _pixels(kp.pose_uv, intr)
+    z = np.array([sample_depth(depth, u[i], v[i], p) for i in range(len(u))])
+    kp.pose_xyz = deproject(intr, u, v, z)
+    for hand in kp.hands.values():
+        hand.xyz = lift_hand(hand, depth, intr, p)
+    return kp
