@@ -11,7 +11,7 @@ test: setup
 	@bash scripts/test.sh
 
 lint: setup
-	@.venv/bin/ruff check python tests bench
+	@.venv/bin/ruff check python tests
 	@.venv/bin/vermin -q --no-tips --violations -t=3.8- python
 
 clean:

@@ -44,7 +44,7 @@ PY=""
 for c in "${TELEMOMA_PYTHON:-}" python3.11 /usr/bin/python3.11 /root/.pyenv/versions/3.11*/bin/python3.11 /usr/local/bin/python3.11; do
   [ -n "$c" ] || continue
   if command -v "$c" >/dev/null 2>&1 && "$c" -c 'import sys, venv; assert sys.version_info[:2] == (3, 11)' 2>/dev/null; then
-    PY=$(command -v "$c"); break
+    PY=$("$c" -c 'import sys; print(sys.executable)'); break  # the real binary, not a pyenv shim
   fi
 done
 [ -n "$PY" ] || die "no CPython 3.11 with venv found; install python3.11 (or set TELEMOMA_PYTHON) and rerun"

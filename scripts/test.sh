@@ -4,7 +4,8 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 say() { printf '\033[1m[test]\033[0m %s\n' "$*"; }
 say "ruff"
-.venv/bin/ruff check python tests bench
+lint_dirs=(python tests); [ -d bench ] && lint_dirs+=(bench)
+.venv/bin/ruff check "${lint_dirs[@]}"
 say "vermin -t=3.8- python/"
 .venv/bin/vermin -q --no-tips --violations -t=3.8- python
 say "pytest"
