@@ -22,7 +22,7 @@ speeds:                # at full key hold
   head: 0.6            # rad/s
 
 timing:
-  tap: 0.1             # s: a single press moves its DoF this long (one preset step)
+  tap: 0.25            # s: a single press moves its DoF this long (one preset step)
   initial_delay: 0.7   # s: longest wait for the terminal's first auto-repeat of a held key
   repeat_timeout: 0.15 # s: no repeat for this long after repeats started = key released
 

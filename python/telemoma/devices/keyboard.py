@@ -150,6 +150,9 @@ def _normalize_key(y: LoadedYaml, raw: Any) -> str:
     key = str(raw)
     if key in NAMED_KEYS:
         return key
+    named = _BY_BYTES.get(key.encode("latin-1", errors="replace"))
+    if named is not None:  # " " and "space" are the same key
+        return named
     if len(key) == 1 and key.isprintable():
         return key
     raise y.error(f"key {key!r}: not a single character or one of {', '.join(NAMED_KEYS)}", "keys", raw)
@@ -171,7 +174,7 @@ def _numbers(y: LoadedYaml, section: str, names: Tuple[str, ...], defaults: Dict
 
 DEFAULT_SPEEDS = {"arm_linear": 0.05, "arm_angular": 0.4, "base_linear": 0.25, "base_angular": 0.6,
                   "torso": 0.04, "head": 0.6}
-DEFAULT_TIMING = {"tap": 0.1, "initial_delay": 0.7, "repeat_timeout": 0.15}
+DEFAULT_TIMING = {"tap": 0.25, "initial_delay": 0.7, "repeat_timeout": 0.15}
 
 
 def parse_keymap(y: LoadedYaml) -> Keymap:

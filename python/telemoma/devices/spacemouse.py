@@ -110,7 +110,8 @@ def find_spacemice() -> List[Tuple[str, HidReport]]:
         # A receiver may expose several interfaces; the 6-DoF one is usage page 1 (generic desktop).
         if d.get("usage_page") not in (None, 0, 1):
             continue
-        path = d["path"].decode() if isinstance(d["path"], bytes) else str(d["path"])
+        raw = d["path"]
+        path = str(raw, "utf-8", "replace") if isinstance(raw, bytes) else str(raw)
         found.setdefault(path, m)
     return sorted(found.items())
 

@@ -1,0 +1,126 @@
+"""The keyboard on a real pseudo-terminal: cbreak mode while running, restored on stop, on an
+uncaught exception and on SIGTERM; key bytes written into the master side drive commands."""
+
+import os
+import signal
+import subprocess
+import sys
+import termios
+import textwrap
+import time
+from typing import List
+
+import pytest
+
+from conftest import wait_for
+from telemoma.channel.schema import BaseCommand, SafetySignal
+from telemoma.devices.base import DeviceError
+from telemoma.devices.keyboard import KeyboardDevice
+
+
+@pytest.fixture
+def pty_pair():
+    master, slave = os.openpty()
+    yield master, slave, os.ttyname(slave)
+    for fd in (master, slave):
+        try:
+            os.close(fd)
+        except OSError:
+            pass
+
+
+def lflag(fd: int) -> int:
+    return termios.tcgetattr(fd)[3]
+
+
+def cbreak(fd: int) -> bool:
+    lf = lflag(fd)
+    return not lf & termios.ICANON and not lf & termios.ECHO and bool(lf & termios.ISIG)
+
+
+def drain(fd: int) -> bytes:
+    import select
+
+    out = b""
+    while select.select([fd], [], [], 0.05)[0]:
+        try:
+            out += os.read(fd, 4096)
+        except OSError:
+            break
+    return out
+
+
+def test_live_terminal_keys_drive_the_base_and_mode_is_restored(pty_pair) -> None:
+    master, slave, path = pty_pair
+    before = termios.tcgetattr(slave)
+    assert not cbreak(slave)
+    samples: List[object] = []
+    dev = KeyboardDevice("keys", ["base"], {"tty": path, "rate_hz": 100}, samples.append)
+    dev.start()
+    try:
+        assert cbreak(slave)
+        printed = drain(master).decode()
+        assert "base.vx+" in printed and "estop" in printed  # the key map is shown at start
+        os.write(master, b"w")
+        wait_for(lambda: any(isinstance(s, BaseCommand) and s.twist[0] > 0 for s in samples), 3, what="forward")
+        # a held key: repeats every 33 ms keep it moving steadily
+        for _ in range(15):
+            os.write(master, b"w")
+            time.sleep(0.033)
+        assert samples[-1].twist[0] > 0
+        time.sleep(0.4)  # released: no repeat within repeat_timeout
+        last = [s for s in samples if isinstance(s, BaseCommand)][-1]
+        assert last.twist[0] == 0.0
+        os.write(master, b" ")
+        wait_for(lambda: any(isinstance(s, SafetySignal) and s.estop for s in samples), 3, what="e-stop")
+    finally:
+        dev.stop()
+    assert termios.tcgetattr(slave) == before
+
+
+def test_not_a_terminal_is_a_clear_error() -> None:
+    dev = KeyboardDevice("keys", ["base"], {"tty": "/dev/null"}, lambda s: None)
+    with pytest.raises(DeviceError, match="/dev/null is not a terminal"):
+        dev.start()
+    dev2 = KeyboardDevice("keys", ["base"], {"tty": "/nonexistent/tty"}, lambda s: None)
+    with pytest.raises(DeviceError, match="cannot open terminal"):
+        dev2.start()
+
+
+CHILD = textwrap.dedent("""
+    import sys, time
+    from telemoma.devices.keyboard import KeyboardDevice
+    dev = KeyboardDevice("keys", ["base"], {"tty": sys.argv[1]}, lambda s: None)
+    dev.start()
+    print("ready", flush=True)
+    if sys.argv[2] == "raise":
+        time.sleep(0.3)
+        raise RuntimeError("operator code crashed")
+    time.sleep(30)
+""")
+
+
+@pytest.mark.parametrize("how", ["raise", "sigterm", "sighup"])
+def test_terminal_restored_when_the_process_dies(pty_pair, how: str) -> None:
+    master, slave, path = pty_pair
+    before = termios.tcgetattr(slave)
+    env = dict(os.environ, PYTHONUNBUFFERED="1")
+    p = subprocess.Popen([sys.executable, "-c", CHILD, path, how], stdout=subprocess.PIPE,
+                         stderr=subprocess.PIPE, text=True, env=env, start_new_session=True)
+    try:
+        assert p.stdout.readline().strip() == "ready"
+        assert cbreak(slave)
+        if how == "sigterm":
+            p.send_signal(signal.SIGTERM)
+        elif how == "sighup":
+            p.send_signal(signal.SIGHUP)
+        rc = p.wait(10)
+    finally:
+        if p.poll() is None:
+            p.kill()
+            p.wait()
+    if how == "raise":
+        assert rc == 1 and "operator code crashed" in p.stderr.read()
+    else:
+        assert rc == -(signal.SIGTERM if how == "sigterm" else signal.SIGHUP)  # the signal still ends it
+    assert termios.tcgetattr(slave) == before
