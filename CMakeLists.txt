@@ -16,6 +16,7 @@ find_package(orocos_kdl REQUIRED)
 # URDF -> chain conversion lives in this project (src/telemoma_cpp/urdf_reader.cpp).
 find_package(urdfdom REQUIRED)
 find_package(urdfdom_headers REQUIRED)
+find_package(console_bridge REQUIRED)  # urdfdom's error messages are collected into the exceptions
 
 set(TELEMOMA_CPP_SOURCES
   src/telemoma_cpp/model.cpp
@@ -29,8 +30,9 @@ set(TELEMOMA_CPP_SOURCES
   src/telemoma_cpp/module.cpp)
 pybind11_add_module(_kinematics MODULE ${TELEMOMA_CPP_SOURCES})
 target_include_directories(_kinematics PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src/telemoma_cpp
-  ${orocos_kdl_INCLUDE_DIRS} ${urdfdom_INCLUDE_DIRS} ${urdfdom_headers_INCLUDE_DIRS})
-target_link_libraries(_kinematics PRIVATE Eigen3::Eigen ${orocos_kdl_LIBRARIES} ${urdfdom_LIBRARIES})
+  ${orocos_kdl_INCLUDE_DIRS} ${urdfdom_INCLUDE_DIRS} ${urdfdom_headers_INCLUDE_DIRS} ${console_bridge_INCLUDE_DIRS})
+target_link_libraries(_kinematics PRIVATE Eigen3::Eigen ${orocos_kdl_LIBRARIES} ${urdfdom_LIBRARIES}
+  ${console_bridge_LIBRARIES})
 target_compile_options(_kinematics PRIVATE -O3 -Wall -Wextra)
 # Eigen vectorisation without tying the binary to the build machine's CPU.
 target_compile_definitions(_kinematics PRIVATE EIGEN_NO_DEBUG)

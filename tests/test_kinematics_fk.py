@@ -1,12 +1,26 @@
 """FK of the project's chains vs the upstream descriptions, plus URDF reading details and the Jacobian."""
 
+import importlib.util
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 from telemoma import kinematics as kin
-from test_kinematics_refmodel import REFERENCE_DIR, ReferenceRobot, rotation_angle
+
+
+def _load_refmodel():
+    """The independent numpy URDF FK next to this file (loaded by path: no reliance on sys.path)."""
+    path = Path(__file__).with_name("test_kinematics_refmodel.py")
+    spec = importlib.util.spec_from_file_location("telemoma_tests_kinematics_refmodel", str(path))
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+_ref = _load_refmodel()
+REFERENCE_DIR, ReferenceRobot, rotation_angle = _ref.REFERENCE_DIR, _ref.ReferenceRobot, _ref.rotation_angle
 
 needs_reference = pytest.mark.skipif(
     not REFERENCE_DIR.is_dir(),

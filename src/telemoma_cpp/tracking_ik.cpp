@@ -68,6 +68,25 @@ void TrackingIK::step(const double* q_in, const Mat3& Rt, const Vec3& pt, double
   for (int i = 0; i < n; ++i) posture_step[i] = opt_.posture_gain * dt * (opt_.posture[i] - q[i]);
   if (m_.virtual_base) posture_step.head<3>().setZero();  // the base has no preferred pose
 
+  // Velocity scaling: if the unconstrained weighted solution would exceed a joint velocity limit, the
+  // whole correction is scaled down (direction and joint distribution kept) instead of recruiting the
+  // heavily weighted joints (base, torso) to go faster.
+  {
+    const Mat6X JW0 = J * winv_.asDiagonal();
+    Mat6 A0 = JW0 * J.transpose();
+    A0.diagonal().array() += lambda2;
+    const VecX dq0 = JW0.transpose() * A0.ldlt().solve(dx);
+    double scale = 1.0;
+    for (int i = 0; i < n; ++i) {
+      if (!std::isfinite(m_.velocity[i])) continue;
+      scale = std::max(scale, std::abs(dq0[i]) / (m_.velocity[i] * dt));
+    }
+    if (scale > 1.0 + 1e-9) {
+      dx /= scale;
+      clamped = true;
+    }
+  }
+
   // Weighted damped least squares; joints that would leave the box are saturated one at a time and the
   // remaining joints re-solve the rest of the task (saturation in the null space).
   VecX dq(n), dq_sat = VecX::Zero(n), wf(n);
@@ -78,12 +97,24 @@ void TrackingIK::step(const double* q_in, const Mat3& Rt, const Vec3& pt, double
     const Mat6X JW = J * wf.asDiagonal();
     Mat6 A = JW * J.transpose();
     A.diagonal().array() += lambda2;
-    const auto ldlt = A.ldlt();
-    VecX z(n);
-    for (int i = 0; i < n; ++i) z[i] = free_[i] ? posture_step[i] : 0.0;
-    // task part + projected posture part
-    const Vec6 y = ldlt.solve(r - J * z);
-    dq = dq_sat + z + JW.transpose() * y;
+    // Only primary joints (weight <= 1, i.e. not the base or a heavily weighted torso) take part in the
+    // posture task, so that the posture never makes the base/torso move.
+    VecX z(n), wp(n);
+    for (int i = 0; i < n; ++i) {
+      const bool primary = free_[i] && opt_.weights[i] <= 1.0;
+      z[i] = primary ? posture_step[i] : 0.0;
+      wp[i] = primary ? winv_[i] : 0.0;
+    }
+    // Task: damped (robust near singularities). Posture: projected with an almost undamped projector
+    // so that it does not leak into the task (no steady-state EE error from the posture pull).
+    const Vec6 y = A.ldlt().solve(r);
+    dq = dq_sat + JW.transpose() * y;
+    if (opt_.posture_gain > 0) {
+      const Mat6X JP = J * wp.asDiagonal();
+      Mat6 B = JP * J.transpose();
+      B.diagonal().array() += 1e-10;
+      dq += z - JP.transpose() * B.ldlt().solve(J * z);
+    }
     int worst = -1;
     double worst_excess = 0.0;
     for (int i = 0; i < n; ++i) {
@@ -103,7 +134,7 @@ void TrackingIK::step(const double* q_in, const Mat3& Rt, const Vec3& pt, double
 
   // Did the step realise the requested correction (to first order)?
   const double residual = (J * dq - dx).norm();
-  if (residual > 0.1 * dx.norm() + 1e-7) clamped = true;
+  if (residual > 0.2 * dx.norm() + 1e-7) clamped = true;
 
   out.q.resize(n);
   out.dq.resize(n);

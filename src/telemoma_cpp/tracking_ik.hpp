@@ -10,7 +10,8 @@ namespace telemoma {
 struct TrackingOptions {
   Eigen::VectorXd weights;       // per-variable cost (>0); larger = the joint moves less. Empty = ones.
   Eigen::VectorXd posture;       // preferred configuration (null-space task). Empty = nominal.
-  double damping = 1e-4;         // constant part of the squared damping (near singularities)
+                                 // Only joints with weight <= 1 take part in the posture task.
+  double damping = 1e-5;         // constant part of the squared damping (near singularities)
   double error_damping = 0.5;    // squared damping grows by this times the squared task step
   double posture_gain = 0.5;     // 1/s, pull toward the posture inside the null space
   double gain = 1.0;             // fraction of the remaining error corrected per tick (0, 1]

@@ -1,5 +1,6 @@
 #include "urdf_reader.hpp"
 
+#include <console_bridge/console.h>
 #include <urdf_model/model.h>
 #include <urdf_parser/urdf_parser.h>
 
@@ -25,6 +26,19 @@ struct PathJoint {
   std::string child;
 };
 
+// Collects urdfdom's error messages (console_bridge) during parsing, so that the exception can say
+// what is wrong instead of only "could not parse"; also keeps them off stderr.
+class CollectingOutputHandler : public console_bridge::OutputHandler {
+ public:
+  void log(const std::string& text, console_bridge::LogLevel level, const char*, int) override {
+    if (level >= console_bridge::CONSOLE_BRIDGE_LOG_ERROR) {
+      if (!errors.empty()) errors += "; ";
+      errors += text;
+    }
+  }
+  std::string errors;
+};
+
 std::string known_links_hint(const urdf::ModelInterface& model) {
   std::vector<std::string> names;
   for (const auto& kv : model.links_) names.push_back(kv.first);
@@ -46,14 +60,17 @@ Model build_model(const std::string& urdf_xml, const std::string& base, const st
                   const ChainOptions& options) {
   require(!urdf_xml.empty(), "URDF text is empty");
   urdf::ModelInterfaceSharedPtr urdf_model;
+  CollectingOutputHandler handler;
+  console_bridge::useOutputHandler(&handler);
   try {
     urdf_model = urdf::parseURDF(urdf_xml);
   } catch (const std::exception& e) {
+    console_bridge::restorePreviousOutputHandler();
     throw std::invalid_argument(std::string("malformed URDF: ") + e.what());
   }
+  console_bridge::restorePreviousOutputHandler();
   require(urdf_model != nullptr,
-          "malformed URDF: urdfdom could not parse it (check that it is well-formed XML with one <robot> "
-          "element, unique link/joint names and a single root link)");
+          "malformed URDF: " + (handler.errors.empty() ? std::string("urdfdom could not parse it") : handler.errors));
   const urdf::ModelInterface& um = *urdf_model;
   require(um.getLink(base) != nullptr, "unknown base link '" + base + "'" + known_links_hint(um));
   require(um.getLink(tip) != nullptr, "unknown tip link '" + tip + "'" + known_links_hint(um));

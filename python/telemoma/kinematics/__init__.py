@@ -77,8 +77,8 @@ CHAINS: Dict[str, Dict[str, Tuple[str, str, Dict[str, Any]]]] = {
 }
 
 # Per-joint cost for whole-body tracking: the base and the torso move only when the arm needs them.
-DEFAULT_WEIGHTS = {"base_x": 20.0, "base_y": 20.0, "base_yaw": 20.0, "torso_lift_joint": 10.0,
-                   "arm_lift_joint": 10.0}
+# (HSR's arm_lift_joint is an arm joint -- the torso follows it -- so it keeps weight 1.)
+DEFAULT_WEIGHTS = {"base_x": 50.0, "base_y": 50.0, "base_yaw": 50.0, "torso_lift_joint": 500.0}
 
 
 def urdf_dir() -> Path:
