@@ -422,13 +422,13 @@ class VRMapper:
 # ------------------------------------------------------------------------------------ raw stream
 def pose_msg(pos: Sequence[float], quat: Sequence[float], frame: str = VR_FRAME, wall: Optional[float] = None) -> Any:
     """A geometry_msgs/PoseStamped of the raw stream (NaN position = lost tracking)."""
-    import rospy
+    from genpy import Time
     from geometry_msgs.msg import PoseStamped
 
     m = PoseStamped()
     m.header.frame_id = frame
     if wall is not None:
-        m.header.stamp = rospy.Time.from_sec(wall)
+        m.header.stamp = Time.from_sec(wall)
     m.pose.position.x, m.pose.position.y, m.pose.position.z = (float(v) for v in pos)
     o = m.pose.orientation
     o.x, o.y, o.z, o.w = (float(v) for v in quat)
@@ -436,12 +436,12 @@ def pose_msg(pos: Sequence[float], quat: Sequence[float], frame: str = VR_FRAME,
 
 
 def joy_msg(axes: Sequence[float], buttons: Sequence[int], wall: Optional[float] = None) -> Any:
-    import rospy
+    from genpy import Time
     from sensor_msgs.msg import Joy
 
     m = Joy()
     if wall is not None:
-        m.header.stamp = rospy.Time.from_sec(wall)
+        m.header.stamp = Time.from_sec(wall)
     m.axes = [float(a) for a in axes]
     m.buttons = [int(b) for b in buttons]
     return m

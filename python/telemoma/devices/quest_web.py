@@ -1,0 +1,119 @@
+"""A Meta Quest in its own browser: WebXR immersive-vr, no SteamVR, no cable, no sideloaded app.
+
+Open https://<robot-pc>:<port>/quest in the Quest's browser and press "Enter VR". The page streams the
+headset pose and both controllers' grip poses with their xr-standard gamepad state (or, with hand
+tracking, the wrist pose and finger tips) over the same WebSocket server as the phone. Each frame is
+turned into the VR raw stream (vr_mapping.VR_RAW_TOPICS, recorded under /telemoma/raw/quest_web/) and
+parsed exactly like OpenVR's, so the mapping (grip = deadman, trigger = gripper, sticks = base/torso,
+menu = re-align) is the same:
+
+- gamepad (xr-standard): trigger = buttons[0], grip = buttons[1], stick = axes[2], -axes[3] (the
+  gamepad's y is + down), stick press = buttons[3], A/X = buttons[4], B/Y = buttons[5]; "menu" is
+  B/Y, as with Touch controllers through SteamVR (the Quest keeps its own menu button);
+- hands: grip = thumb-middle pinch, trigger = thumb-index pinch, no sticks.
+
+    params: port, host, token, cert_dir, silence_ms, max_rate_hz, burst (as the phone) + every key of
+    vr_mapping.VRMappingParams (gain, gripper_mode, base_max_vel, torso_speed, ...)
+"""
+
+import math
+import threading
+import time
+from typing import Any, List, Optional, Tuple
+
+import numpy as np
+
+from ..channel.schema import ARM_PARTS, GRIPPER_PARTS, SIDES, BaseCommand
+from .base import Device
+from .vr_mapping import (
+    REPLAY_PARAMS,
+    VR_RAW_TOPICS,
+    ParamReader,
+    VRMapper,
+    VRMappingParams,
+    VRStream,
+    joy_msg,
+    pose_msg,
+)
+from .web.protocol import Message, XRFrame, XRInput, hand_pinch
+from .web.server import Endpoint, ServerSettings, WebServer, configure_endpoint
+
+_NAN_POS = np.full(3, math.nan)
+_NO_ROT = np.array([0.0, 0.0, 0.0, 1.0])
+
+
+def _at(values: Tuple[float, ...], i: int) -> float:
+    return values[i] if i < len(values) else 0.0
+
+
+def joy_from_xr(inp: XRInput) -> Tuple[List[float], List[int]]:
+    """xr-standard gamepad (or hand pinches) -> the contract's Joy axes and buttons."""
+    if inp.hand is not None and not inp.buttons:
+        trigger, grip = hand_pinch(inp.hand, "index"), hand_pinch(inp.hand, "middle")
+        return [trigger, grip, 0.0, 0.0], [int(grip >= 0.5), int(trigger >= 0.5), 0, 0, 0, 0]
+    b, a = inp.buttons, inp.axes
+    sx, sy = (_at(a, 2), -_at(a, 3)) if len(a) >= 4 else (_at(a, 0), -_at(a, 1))
+    trigger, grip = _at(b, 0), _at(b, 1)
+    pressed = [int(_at(b, i) >= 0.5) for i in range(6)]
+    return [trigger, grip, sx, sy], [pressed[1], pressed[0], pressed[5], pressed[3], pressed[4], pressed[5]]
+
+
+def pose_from_xr(inp: XRInput) -> Tuple[np.ndarray, np.ndarray]:
+    pose = inp.pose if inp.pose is not None else (inp.hand.wrist if inp.hand is not None else None)
+    if pose is None:
+        return _NAN_POS, _NO_ROT  # not tracked this frame: the parser disengages the arm
+    return pose.position, pose.orientation
+
+
+class QuestWebDevice(Device, Endpoint):
+    kind = "quest_web"
+    role = "quest"
+    drives = frozenset(ARM_PARTS + GRIPPER_PARTS + ("base", "torso"))
+    RAW_TOPICS = dict(VR_RAW_TOPICS)
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        r = ParamReader(self.name, self.params, REPLAY_PARAMS)
+        self.mapping = VRMappingParams.read(r)
+        self.server_settings = ServerSettings.read(r)
+        configure_endpoint(self, r)
+        r.finish()
+        self.side = None
+        self.mapper = VRMapper(self.name, self.mapping, self.emit, self.log)
+        self.stream = VRStream(self.mapper, self.log)
+        self._lock = threading.Lock()
+        self.server: Optional[WebServer] = None
+        self.frames = 0
+
+    def start(self) -> None:
+        self.server = WebServer.acquire(self.server_settings, self)
+        self.log.info("Quest: open %s in the Quest's browser and press Enter VR", self.server.urls("/quest")[-1])
+
+    def stop(self) -> None:
+        if self.server is not None:
+            self.server.release(self)
+            self.server = None
+        self.on_silent("stopped", time.monotonic())
+
+    def handle_raw(self, topic: str, msg: Any, stamp: float) -> None:
+        with self._lock:
+            self.stream.handle(topic, msg, stamp)
+
+    def on_message(self, msg: Message, stamp: float) -> None:
+        assert isinstance(msg, XRFrame)
+        if msg.head is not None:
+            self.handle_raw("hmd/pose", pose_msg(msg.head.position, msg.head.orientation), stamp)
+        for side, inp in msg.inputs.items():
+            axes, buttons = joy_from_xr(inp)
+            self.handle_raw(f"{side}/joy", joy_msg(axes, buttons), stamp)
+            pos, quat = pose_from_xr(inp)
+            self.handle_raw(f"{side}/pose", pose_msg(pos, quat), stamp)
+        self.frames += 1
+
+    def on_silent(self, reason: str, stamp: float) -> None:
+        # (the server has logged why)
+        with self._lock:
+            for side in SIDES:
+                self.mapper.joy[side] = None  # no fresh grip: nothing re-engages until the Quest sends again
+                self.emit(self.mapper.arms[side].disengage(stamp))
+            self.emit(BaseCommand(twist=np.zeros(3), source=self.name, stamp=stamp))

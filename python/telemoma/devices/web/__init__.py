@@ -1,0 +1,1 @@
+"""The phone / Quest web front end: HTTPS page + WebSocket server, protocol, certificates."""

@@ -1,0 +1,392 @@
+"""The HTTPS + WebSocket server behind the phone and Quest-browser devices.
+
+One server per (host, port), shared by every device configured on that port: two phones (one per
+arm) and a Quest can use one address. It serves the static pages from `static/` (a fixed list, no
+file-system paths from the network) and a WebSocket at /ws speaking protocol.py:
+
+1. the client's first message is `hello` (role phone|quest, arm left|right|auto, optional token);
+   the server checks the shared token (constant-time) and gives the connection to a free device
+   (an arm, or the Quest) — or says why not and closes;
+2. then pose / xr messages: size-bounded (the library closes a connection that sends more), rate
+   limited per connection (the excess is dropped), validated; a message that fails validation
+   disengages the device's arms and is answered with an error; seq must increase;
+3. a connection that goes silent for the device's `silence_s`, or closes, disengages its arms.
+
+The server runs its own asyncio loop in a thread; devices get callbacks on that thread.
+"""
+
+import abc
+import asyncio
+import hmac
+import logging
+import os
+import ssl
+import threading
+from dataclasses import dataclass
+from http import HTTPStatus
+from typing import Any, ClassVar, Dict, List, Optional, Tuple
+
+from ...channel.schema import now
+from ..base import DeviceError
+from .certs import default_cert_dir, ensure_certificate, fingerprint, local_addresses
+from .protocol import MAX_MESSAGE_BYTES, Hello, Message, PhonePose, ProtocolError, XRFrame, parse_message, reply
+from .ratelimit import TokenBucket
+
+log = logging.getLogger("telemoma.web")
+
+STATIC_DIR = os.path.join(os.path.dirname(os.path.abspath(__file__)), "static")
+# URL path -> (file in static/, content type). Nothing else is served.
+PAGES: Dict[str, Tuple[str, str]] = {
+    "/": ("index.html", "text/html; charset=utf-8"),
+    "/phone": ("phone.html", "text/html; charset=utf-8"),
+    "/quest": ("quest.html", "text/html; charset=utf-8"),
+    "/static/client.js": ("client.js", "text/javascript; charset=utf-8"),
+    "/static/phone.js": ("phone.js", "text/javascript; charset=utf-8"),
+    "/static/quest.js": ("quest.js", "text/javascript; charset=utf-8"),
+    "/static/style.css": ("style.css", "text/css; charset=utf-8"),
+}
+WS_PATH = "/ws"
+HELLO_TIMEOUT_S = 5.0
+MAX_CONSECUTIVE_ERRORS = 50  # then the connection is closed: a client that only sends garbage
+_LOG_EVERY = 100  # repeated per-connection problems are logged on the 1st and every 100th time
+
+
+class Endpoint(abc.ABC):
+    """What a device offers the server: one connection at a time feeds it."""
+
+    role: str = ""  # "phone" | "quest"
+    side: Optional[str] = None  # the arm of a phone endpoint
+    silence_s: float = 0.3
+    rate_hz: float = 100.0
+    burst: float = 20.0
+
+    @abc.abstractmethod
+    def on_message(self, msg: Message, stamp: float) -> None:
+        """A validated pose/xr message (server thread). Exceptions are logged, not fatal."""
+
+    @abc.abstractmethod
+    def on_silent(self, reason: str, stamp: float) -> None:
+        """The stream stopped or broke: disengage (idempotent)."""
+
+    def describe(self) -> str:
+        return f"{self.role} {self.side}" if self.side else self.role
+
+
+@dataclass(frozen=True)
+class ServerSettings:
+    host: str = "0.0.0.0"
+    port: int = 8443
+    cert_dir: str = ""  # "" = ~/.cache/telemoma/web
+    token: str = ""  # "" = no token required
+
+    @classmethod
+    def read(cls, r: Any) -> "ServerSettings":
+        """From a device's params (a vr_mapping.ParamReader)."""
+        token = r.text("token", "") or ""
+        if token and (len(token) < 8 or len(token) > 256 or not token.isprintable() or " " in token):
+            raise DeviceError(f"device {r.device}: params.token must be 8-256 printable characters without spaces")
+        return cls(host=r.text("host", cls.host) or cls.host, port=int(r.number("port", cls.port, 0, 65535)),
+                   cert_dir=r.text("cert_dir", "") or "", token=token)
+
+
+def configure_endpoint(endpoint: Endpoint, r: Any) -> None:
+    """An endpoint's connection supervision from its device's params."""
+    endpoint.silence_s = r.number("silence_ms", 300.0, 50.0, 10000.0) / 1000.0
+    endpoint.rate_hz = r.number("max_rate_hz", 100.0, 1.0, 1000.0)
+    endpoint.burst = r.number("burst", 20.0, 1.0, 1000.0)
+
+
+class _Claim:
+    def __init__(self, peer: str) -> None:
+        self.peer = peer
+        self.last_rx = now()
+        self.ws: Any = None
+
+
+class WebServer:
+    _shared: ClassVar[Dict[Tuple[str, int], "WebServer"]] = {}
+    _shared_lock: ClassVar[threading.Lock] = threading.Lock()
+
+    def __init__(self, settings: ServerSettings) -> None:
+        self.settings = settings
+        self.port = settings.port
+        self._lock = threading.Lock()
+        self._endpoints: List[Endpoint] = []
+        self._claims: Dict[int, _Claim] = {}  # id(endpoint) -> connection holding it
+        self._users = 0
+        self._thread: Optional[threading.Thread] = None
+        self._loop: Optional[asyncio.AbstractEventLoop] = None
+        self._stop: Optional[asyncio.Event] = None
+        self._ready = threading.Event()
+        self._error: Optional[str] = None
+        self.cert_path = ""
+        self.stats = {"connections": 0, "messages": 0, "rejected": 0, "rate_limited": 0}
+
+    # ------------------------------------------------------------------ sharing between devices
+    @classmethod
+    def acquire(cls, settings: ServerSettings, endpoint: Endpoint) -> "WebServer":
+        """The (started) server for these settings, shared by every device on the same port."""
+        key = (settings.host, settings.port)
+        with cls._shared_lock:
+            srv = cls._shared.get(key) if settings.port else None
+            if srv is not None and srv.settings != settings:
+                raise DeviceError(f"devices sharing port {settings.port} must have the same host, cert_dir and "
+                                  f"token params (or use different ports)")
+            if srv is None:
+                srv = cls(settings)
+                srv._start()
+                cls._shared[(settings.host, srv.port)] = srv
+            srv._attach(endpoint)
+            srv._users += 1
+            return srv
+
+    def release(self, endpoint: Endpoint) -> None:
+        with self._shared_lock:
+            self._detach(endpoint)
+            self._users -= 1
+            if self._users > 0:
+                return
+            self._shared.pop((self.settings.host, self.port), None)
+        self._shutdown()
+
+    def _attach(self, endpoint: Endpoint) -> None:
+        with self._lock:
+            for e in self._endpoints:
+                if e.role == endpoint.role and e.side == endpoint.side:
+                    raise DeviceError(f"two devices on port {self.port} both want the {endpoint.describe()} "
+                                      f"connection; give one a different arm or port")
+            self._endpoints.append(endpoint)
+
+    def _detach(self, endpoint: Endpoint) -> None:
+        with self._lock:
+            if endpoint in self._endpoints:
+                self._endpoints.remove(endpoint)
+            claim = self._claims.pop(id(endpoint), None)
+        if claim is not None and claim.ws is not None and self._loop is not None:
+            asyncio.run_coroutine_threadsafe(claim.ws.close(1001, "device stopped"), self._loop)
+
+    def urls(self, path: str = "/") -> List[str]:
+        host = self.settings.host
+        hosts = local_addresses() if host in ("0.0.0.0", "") else [host]
+        q = f"?token={self.settings.token}" if self.settings.token else ""
+        return [f"https://{h}:{self.port}{path}{q}" for h in hosts]
+
+    # ------------------------------------------------------------------ lifecycle
+    def _start(self) -> None:
+        cert_dir = self.settings.cert_dir or default_cert_dir()
+        try:
+            self.cert_path, key_path = ensure_certificate(cert_dir)
+        except OSError as exc:
+            raise DeviceError(f"cannot create the page's TLS certificate in {cert_dir}: {exc}") from exc
+        ctx = ssl.SSLContext(ssl.PROTOCOL_TLS_SERVER)
+        ctx.minimum_version = ssl.TLSVersion.TLSv1_2
+        ctx.load_cert_chain(self.cert_path, key_path)
+        self._thread = threading.Thread(target=self._main, args=(ctx,), name=f"web-{self.port}", daemon=True)
+        self._thread.start()
+        if not self._ready.wait(10.0):
+            raise DeviceError(f"the teleop web server on port {self.port} did not start within 10 s")
+        if self._error:
+            raise DeviceError(self._error)
+        log.info("teleop page at %s (self-signed certificate SHA-256 %s: accept it once in the browser)",
+                 " or ".join(self.urls()), fingerprint(self.cert_path)[:29] + "...")
+
+    def _shutdown(self) -> None:
+        if self._loop is not None and self._stop is not None:
+            self._loop.call_soon_threadsafe(self._stop.set)
+        if self._thread is not None:
+            self._thread.join(timeout=5.0)
+            self._thread = None
+
+    def _main(self, ctx: ssl.SSLContext) -> None:
+        loop = asyncio.new_event_loop()
+        self._loop = loop
+        try:
+            loop.run_until_complete(self._serve(ctx))
+        finally:
+            loop.close()
+
+    async def _serve(self, ctx: ssl.SSLContext) -> None:
+        try:
+            from websockets.asyncio.server import serve
+        except ImportError:
+            self._error = ("the phone/Quest page needs the python package websockets >= 13 "
+                           "(.venv/bin/pip install 'websockets>=13')")
+            self._ready.set()
+            return
+        self._stop = asyncio.Event()
+        ws_log = logging.getLogger("telemoma.web.ws")
+        if ws_log.level == logging.NOTSET:  # the library logs every connection at INFO; ours already does
+            ws_log.setLevel(logging.WARNING)
+        try:
+            server = await serve(self._handle, self.settings.host, self.settings.port, ssl=ctx,
+                                 process_request=self._http, max_size=MAX_MESSAGE_BYTES, max_queue=4,
+                                 logger=ws_log)
+        except OSError as exc:
+            self._error = (f"cannot serve the teleop page on {self.settings.host}:{self.settings.port}: "
+                           f"{exc.strerror or exc} (another teleop running? set params.port)")
+            self._ready.set()
+            return
+        self.port = server.sockets[0].getsockname()[1] if server.sockets else self.port
+        self._ready.set()
+        await self._stop.wait()
+        server.close()
+        await server.wait_closed()
+
+    # ------------------------------------------------------------------ HTTP
+    def _http(self, connection: Any, request: Any) -> Any:
+        from websockets.datastructures import Headers
+        from websockets.http11 import Response
+
+        path = request.path.split("?", 1)[0]
+        if path == WS_PATH:
+            return None  # continue with the WebSocket handshake
+        headers = Headers()
+        headers["Cache-Control"] = "no-store"
+        headers["X-Content-Type-Options"] = "nosniff"
+        page = PAGES.get(path)
+        if page is None:
+            headers["Content-Type"] = "text/plain; charset=utf-8"
+            return Response(404, "Not Found", headers, b"not found\n")
+        with open(os.path.join(STATIC_DIR, page[0]), "rb") as f:
+            body = f.read()
+        headers["Content-Type"] = page[1]
+        headers["Content-Security-Policy"] = "default-src 'self'; connect-src 'self'; img-src 'self' data:"
+        return Response(int(HTTPStatus.OK), "OK", headers, body)
+
+    # ------------------------------------------------------------------ WebSocket
+    def _claim(self, hello: Hello, peer: str) -> Tuple[Optional[Endpoint], str]:
+        """A free endpoint for this client, or (None, why not)."""
+        with self._lock:
+            cands = [e for e in self._endpoints if e.role == hello.role]
+            if hello.role == "phone" and hello.arm != "auto":
+                cands = [e for e in cands if e.side == hello.arm]
+            if not cands:
+                what = f"{hello.role} for the {hello.arm} arm" if hello.role == "phone" else hello.role
+                have = ", ".join(e.describe() for e in self._endpoints) or "nothing"
+                return None, f"this teleop session has no {what} (it takes: {have})"
+            cands.sort(key=lambda e: e.side or "")
+            t = now()
+            for e in cands:
+                held = self._claims.get(id(e))
+                if held is None or t - held.last_rx > max(1.0, 3 * e.silence_s):
+                    if held is not None and held.ws is not None:  # a dead phone must not block its arm
+                        log.warning("%s: connection from %s went silent; %s takes over", e.describe(), held.peer,
+                                    peer)
+                        asyncio.ensure_future(held.ws.close(1008, "replaced by a new connection"))
+                    self._claims[id(e)] = _Claim(peer)
+                    return e, ""
+            return None, ("already driven by another connected device "
+                          f"({', '.join(self._claims[id(e)].peer for e in cands)})")
+
+    async def _send(self, ws: Any, text: str) -> None:
+        try:
+            await ws.send(text)
+        except Exception:  # the client is gone; its close is handled by the receive loop
+            pass
+
+    async def _refuse(self, ws: Any, peer: str, why: str) -> None:
+        self.stats["rejected"] += 1
+        log.warning("refused WebSocket client %s: %s", peer, why)
+        await self._send(ws, reply("error", message=why, fatal=True))
+        await ws.close(1008, why[:120])
+
+    async def _handle(self, ws: Any) -> None:
+        from websockets.exceptions import ConnectionClosed
+
+        peer = f"{ws.remote_address[0]}:{ws.remote_address[1]}" if ws.remote_address else "?"
+        self.stats["connections"] += 1
+        try:
+            raw = await asyncio.wait_for(ws.recv(), HELLO_TIMEOUT_S)
+            hello = parse_message(raw)
+            if not isinstance(hello, Hello):
+                raise ProtocolError("the first message must be a hello")
+        except asyncio.TimeoutError:
+            await self._refuse(ws, peer, f"no hello within {HELLO_TIMEOUT_S:.0f} s")
+            return
+        except ProtocolError as exc:
+            await self._refuse(ws, peer, f"bad hello: {exc}")
+            return
+        except ConnectionClosed:
+            return
+        token = self.settings.token
+        if token and not hmac.compare_digest(hello.token.encode(), token.encode()):
+            await self._refuse(ws, peer, "wrong or missing token (open the URL the teleop node printed)")
+            return
+        endpoint, why = self._claim(hello, peer)
+        if endpoint is None:
+            await self._refuse(ws, peer, why)
+            return
+        claim = self._claims[id(endpoint)]
+        claim.ws = ws
+        log.info("%s connected from %s (%s)", endpoint.describe(), peer, hello.client or "unnamed client")
+        await self._send(ws, reply("welcome", role=endpoint.role, arm=endpoint.side,
+                                   max_rate_hz=endpoint.rate_hz, silence_ms=int(endpoint.silence_s * 1000)))
+        try:
+            await self._receive(ws, endpoint, claim, peer)
+        except ConnectionClosed as exc:
+            code = getattr(exc.rcvd, "code", None) or getattr(exc.sent, "code", None)
+            if code == 1009:
+                log.warning("%s (%s) sent a message larger than %d bytes: connection closed", endpoint.describe(),
+                            peer, MAX_MESSAGE_BYTES)
+        finally:
+            endpoint.on_silent("disconnected", now())
+            with self._lock:
+                if self._claims.get(id(endpoint)) is claim:
+                    del self._claims[id(endpoint)]
+            log.info("%s disconnected (%s): its arm is disengaged", endpoint.describe(), peer)
+
+    async def _receive(self, ws: Any, endpoint: Endpoint, claim: _Claim, peer: str) -> None:
+        bucket = TokenBucket(endpoint.rate_hz, endpoint.burst)
+        last_seq = -1
+        silent = False
+        errors = consecutive = 0
+        want = PhonePose if endpoint.role == "phone" else XRFrame
+        name = endpoint.describe()
+        while True:
+            try:
+                raw = await asyncio.wait_for(ws.recv(), endpoint.silence_s)
+            except asyncio.TimeoutError:
+                if not silent:
+                    log.warning("%s (%s): no message for %.0f ms: disengaged until it sends again", name, peer,
+                                endpoint.silence_s * 1000)
+                    endpoint.on_silent("silent", now())
+                    silent = True
+                continue
+            stamp = now()
+            claim.last_rx = stamp
+            if not bucket.allow():
+                self.stats["rate_limited"] += 1
+                if bucket.dropped % _LOG_EVERY == 1:
+                    log.warning("%s (%s) sends faster than %.0f messages/s: dropping the excess (%d so far)", name,
+                                peer, endpoint.rate_hz, bucket.dropped)
+                continue
+            try:
+                msg = parse_message(raw)
+                if not isinstance(msg, want):
+                    raise ProtocolError(f"a {endpoint.role} connection sends {want.__name__} messages, "
+                                        f"not {type(msg).__name__}")
+                if msg.seq <= last_seq:
+                    raise ProtocolError(f"seq {msg.seq} after {last_seq}: replayed or reordered message")
+            except ProtocolError as exc:
+                errors += 1
+                consecutive += 1
+                if errors % _LOG_EVERY == 1:
+                    log.warning("%s (%s): invalid message (%s); arm disengaged (%d invalid so far)", name, peer, exc,
+                                errors)
+                endpoint.on_silent("invalid message", stamp)
+                await self._send(ws, reply("error", message=str(exc)[:300]))
+                if consecutive >= MAX_CONSECUTIVE_ERRORS:
+                    await self._refuse(ws, peer, f"{consecutive} invalid messages in a row")
+                    return
+                continue
+            consecutive = 0
+            last_seq = msg.seq
+            if silent:
+                log.info("%s (%s) is sending again", name, peer)
+                silent = False
+            self.stats["messages"] += 1
+            try:
+                endpoint.on_message(msg, stamp)
+            except Exception:  # a device bug must not take the server down
+                log.exception("%s failed to handle a message", name)
+                endpoint.on_silent("device error", stamp)
