@@ -36,10 +36,11 @@ import math
 import os
 import threading
 from dataclasses import dataclass, field
-from typing import Any, Dict, List, Optional, Tuple
+from typing import Any, Callable, Dict, List, Optional, Tuple
 
 from ..channel.schema import SafetySignal, now
 from ..config import ConfigError, load_yaml
+from ..paths import configs_dir
 from .base import Device, DeviceError, Probe
 
 SIGNALS = ("estop", "reset", "deadman", "left_engage", "right_engage", "mode")
@@ -94,15 +95,15 @@ def _field(where: str, d: Any, dlc: int) -> BitField:
     return BitField(byte, bit, length, low)
 
 
-def parse_frames(frames: Any, where: str) -> List[FrameSpec]:
-    """Validate a frame layout (a list of frame mappings); errors name the field."""
+def parse_frames(frames: Any, where: str, where_frame: Optional[Callable[[int], str]] = None) -> List[FrameSpec]:
+    """Validate a frame layout (a list of frame mappings); errors name the field (and file:line)."""
     if not isinstance(frames, list) or not frames:
         raise ConfigError(f"{where}: frames: expected a non-empty list of frame layouts")
     out: List[FrameSpec] = []
     ids: Dict[Tuple[int, bool], str] = {}
     allowed = ("name", "id", "dlc", "extended", "timeout", "signals", "counter", "checksum")
     for i, f in enumerate(frames):
-        w = f"{where}: frames[{i}]"
+        w = f"{where_frame(i) if where_frame else where}: frames[{i}]"
         if not isinstance(f, dict):
             raise ConfigError(f"{w}: expected a mapping")
         for k in f:
@@ -141,6 +142,14 @@ def parse_frames(frames: Any, where: str) -> List[FrameSpec]:
         out.append(FrameSpec(name, fid, dlc, ext, None if timeout is None else float(timeout), signals,
                              counter, checksum))
     return out
+
+
+def layout_path(name: str) -> str:
+    """A layout given by path, or by file name in configs/ (like configs/can_safety_layout.yaml)."""
+    if os.path.isabs(name) or os.path.exists(name):
+        return name
+    cand = os.path.join(configs_dir(), name if name.endswith(".yaml") else name + ".yaml")
+    return cand if os.path.exists(cand) else name
 
 
 def checksum(data: bytes, skip: int, kind: str) -> int:
@@ -187,12 +196,11 @@ class CanSafetyDevice(Device):
         where = f"can device {self.name}"
         try:
             if "layout" in p:
-                y = load_yaml(str(p["layout"]))
+                y = load_yaml(layout_path(str(p["layout"])))
                 frames = y.data.get("frames") if isinstance(y.data, dict) else None
-                where = y.where("frames")
+                self.frames = parse_frames(frames, y.where("frames"), lambda i: y.where("frames", i))
             else:
-                frames = p.get("frames")
-            self.frames = parse_frames(frames, where)
+                self.frames = parse_frames(p.get("frames"), where)
         except ConfigError as exc:
             raise DeviceError(str(exc)) from exc
         self.by_id: Dict[Tuple[int, bool], FrameSpec] = {(f.id, f.extended): f for f in self.frames}
