@@ -1,0 +1,94 @@
+"""Fake-controller simulator: one ROS node exposing a robot's real controller topics, actions and state.
+
+`telemoma sim --robot tiago|hsr|fetch` (needs a running ROS master). The robot's interfaces, joints,
+timeouts and initial pose come from telemoma/sim/robots/<robot>.yaml (or --config). Ctrl-C stops it.
+"""
+
+import argparse
+import logging
+import os
+import sys
+
+from .config import ROBOTS
+
+log = logging.getLogger("telemoma.sim")
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--robot", choices=ROBOTS, help="robot to simulate (required unless --config is given)")
+    p.add_argument("--config", metavar="YAML", help="a sim config file instead of the bundled one")
+    p.add_argument("--camera", action="store_true",
+                   help="also publish a synthetic head-camera image + camera_info (+ /compressed) at a few Hz")
+    p.add_argument("--rate", type=float, metavar="HZ", help="integration rate (default: the config's rate_hz)")
+    p.add_argument("--name", default="telemoma_sim", help="ROS node name (default telemoma_sim)")
+    p.add_argument("--keep-description", action="store_true",
+                   help="never set /robot_description (by default it is set from the bundled URDF if absent)")
+    p.add_argument("--list", action="store_true", help="print what the node exposes once it is up, then exit")
+    # roslaunch appends __name:=... __log:=... remappings: accept them here, rospy reads them from sys.argv
+    p.add_argument("ros_args", nargs="*", help=argparse.SUPPRESS)
+
+
+def run(args: argparse.Namespace) -> int:
+    bad = [a for a in args.ros_args if ":=" not in a]
+    if bad:
+        print(f"telemoma sim: unexpected arguments {bad} (see --help)", file=sys.stderr)
+        return 2
+    if args.robot is None and args.config is None:
+        print(f"telemoma sim: give --robot {{{','.join(ROBOTS)}}} or --config YAML", file=sys.stderr)
+        return 2
+    if args.rate is not None and not (args.rate > 0 and args.rate <= 1000):
+        print(f"telemoma sim: --rate must be in (0, 1000] Hz, got {args.rate}", file=sys.stderr)
+        return 2
+
+    from telemoma.config import ConfigError
+
+    from . import config as simconfig
+
+    try:
+        cfg = simconfig.load(args.robot, args.config)
+    except ConfigError as exc:
+        print(f"telemoma sim: {exc}", file=sys.stderr)
+        return 2
+    if args.rate is not None:
+        import dataclasses
+
+        cfg = dataclasses.replace(cfg, rate_hz=args.rate)
+
+    import rosgraph
+
+    uri = os.environ.get("ROS_MASTER_URI", "http://localhost:11311")
+    if not rosgraph.is_master_online():
+        print(f"telemoma sim: no ROS master at {uri}: start roscore (or set ROS_MASTER_URI)", file=sys.stderr)
+        return 1
+
+    try:
+        import telemoma.msgs  # noqa: F401  (makes control_msgs importable)
+        from telemoma.msgs import MessagesNotGenerated, control_msgs
+
+        control_msgs()
+    except MessagesNotGenerated as exc:
+        print(f"telemoma sim: {exc}", file=sys.stderr)
+        return 1
+
+    import rospy
+
+    from .node import SimNode
+
+    try:
+        node = SimNode(cfg, camera=args.camera, set_description=not args.keep_description)
+    except (OSError, ValueError) as exc:
+        print(f"telemoma sim: {exc}", file=sys.stderr)
+        return 1
+    rospy.init_node(args.name, anonymous=False)
+    node.start()
+    rospy.loginfo("telemoma sim (%s, %s) ready at %.0f Hz; exposes:\n  %s", cfg.robot, cfg.path, cfg.rate_hz,
+                  "\n  ".join(node.exposed))
+    if args.list:
+        print("\n".join(node.exposed))
+        return 0
+    try:
+        node.spin()
+    finally:
+        node.stop()
+    rospy.loginfo("telemoma sim: stopped")
+    return 0
