@@ -196,6 +196,7 @@ class SpaceMouseDevice(Device):
         self._axes = np.zeros(6)
         self._buttons: List[int] = []
         self._warned_missing = False
+        self.connect_attempts = 0
 
     @property
     def mode(self) -> Optional[str]:
@@ -319,6 +320,7 @@ class SpaceMouseDevice(Device):
         return mice[self.index]
 
     def _connect(self, t: float) -> None:
+        self.connect_attempts += 1
         try:
             path, model = self._select()
             self._handle = _HidHandle(path, model)
