@@ -1,0 +1,62 @@
+"""`telemoma devices`: every registered device type listed with a status, --json, --types, errors."""
+
+import json
+import os
+import subprocess
+import sys
+
+from telemoma.devices.cli import STATUSES, probe_type
+from telemoma.devices.registry import DEVICE_TYPES, DeviceType
+
+TELEMOMA = os.path.join(os.path.dirname(sys.executable), "telemoma")
+
+
+def run(*args: str) -> subprocess.CompletedProcess:
+    return subprocess.run([TELEMOMA, "-q", "devices", *args], capture_output=True, text=True, timeout=120,
+                          stdin=subprocess.DEVNULL)
+
+
+def test_json_lists_every_device_type_with_a_status() -> None:
+    r = run("--json")
+    assert r.returncode == 0, r.stderr
+    rows = {row["kind"]: row for row in json.loads(r.stdout)}
+    assert set(rows) == set(DEVICE_TYPES)
+    for row in rows.values():
+        assert row["status"] in STATUSES and row["message"]
+    assert rows["scripted"]["status"] == "present"
+    # no hardware on this machine: each says why, in words a user can act on
+    assert rows["keyboard"]["status"] == "absent" and "not a terminal" in rows["keyboard"]["message"]
+    assert rows["can"]["status"] in ("absent", "present")
+    assert "SocketCAN" in rows["can"]["message"]
+    if rows["spacemouse"]["status"] == "absent":
+        assert "SpaceMouse" in rows["spacemouse"]["message"]
+
+
+def test_table_and_selection() -> None:
+    r = run("keyboard", "scripted")
+    assert r.returncode == 0
+    lines = r.stdout.strip().splitlines()
+    assert [ln.split()[0] for ln in lines] == ["keyboard", "scripted"]
+    assert "present" in lines[1]
+
+
+def test_types_lists_what_each_device_drives() -> None:
+    r = run("--types", "--json")
+    rows = {row["kind"]: row for row in json.loads(r.stdout)}
+    assert rows["can"]["drives"] == [] and "base" in rows["spacemouse"]["drives"]
+    assert "drives: safety only" in run("--types", "can").stdout
+
+
+def test_unknown_type_and_bad_timeout_are_errors() -> None:
+    r = run("hovercraft")
+    assert r.returncode == 2 and "unknown device type(s) hovercraft" in r.stdout
+    assert run("--timeout", "0").returncode == 2
+
+
+def test_missing_module_and_failing_probe_never_crash() -> None:
+    missing = probe_type(DeviceType("ghost", "no_such_module", "Ghost", frozenset(), "a ghost"))
+    assert missing.status == "not installed" and "not installed" in missing.message
+    no_cls = probe_type(DeviceType("ghost", "base", "NoSuchClass", frozenset(), "a ghost"))
+    assert no_cls.status == "not installed" and "has no NoSuchClass" in no_cls.message
+    broken = probe_type(DeviceType("ghost", "registry", "DeviceType", frozenset(), "no probe()"))
+    assert broken.status == "error" and "probe failed: AttributeError" in broken.message
