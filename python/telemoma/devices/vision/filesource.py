@@ -41,6 +41,19 @@ def read_depth_png(path: str, scale: float = 0.001) -> np.ndarray:
     raise CameraError(f"depth image {path!r} has pixel type {d.dtype}; expected 16-bit mm or 32-bit float m")
 
 
+def letterbox(rgb: np.ndarray, width: int = 640, height: int = 480) -> np.ndarray:
+    """`rgb` scaled to fit width x height without distortion, centred on black (camera-sized test frames)."""
+    import cv2
+
+    h, w = rgb.shape[:2]
+    s = min(width / w, height / h)
+    nw, nh = max(1, int(round(w * s))), max(1, int(round(h * s)))
+    out = np.zeros((height, width, 3), dtype=np.uint8)
+    x0, y0 = (width - nw) // 2, (height - nh) // 2
+    out[y0:y0 + nh, x0:x0 + nw] = cv2.resize(rgb, (nw, nh), interpolation=cv2.INTER_AREA)
+    return out
+
+
 def constant_depth(depth_m: Optional[float], width: int, height: int) -> Optional[np.ndarray]:
     if depth_m is None:
         return None

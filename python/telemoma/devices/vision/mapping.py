@@ -43,6 +43,11 @@ def dead_zone(x: float, zone: float, gain: float, limit: float) -> float:
     return math.copysign(min(limit, gain * m), x)
 
 
+def backlash(follower: np.ndarray, target: np.ndarray, band: float) -> np.ndarray:
+    """`follower` moved just enough to be within +-band of `target` per axis (mechanical play)."""
+    return target - np.clip(target - follower, -band, band)
+
+
 def rot_z(yaw: float) -> np.ndarray:
     c, s = math.cos(yaw), math.sin(yaw)
     return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
@@ -89,6 +94,7 @@ class BodyMapper:
         self._yaw_unwrapped: Optional[float] = None
         self._hands = {s: _HandTrack(fp) for s in SIDES}
         self._ref: Optional[Reference] = None
+        self._arm_frame: Optional[np.ndarray] = None  # (x, y, z, yaw) of the hip frame the hands use
         self._torso_ref: Optional[float] = None  # robot torso position when the reference was taken
         self._torso_target = 0.0
         self.torso_position: Optional[float] = None  # set by the device from the robot's observation
@@ -151,6 +157,7 @@ class BodyMapper:
             log.error("%s: base command rejected (%s): stopping the base", self.name, exc)
             out.append(BaseCommand(twist=np.zeros(3), source=self.name, stamp=stamp))
         st.base = tuple(float(v) for v in out[-1].twist)  # type: ignore[assignment]
+        self._update_arm_frame(f)
         for side in SIDES:
             out.extend(self._arm(side, f, stamp))
         torso = self._torso(f, stamp)
@@ -172,11 +179,25 @@ class BodyMapper:
             wz = dead_zone(dyaw, p.yaw_dead_zone_rad, p.yaw_gain, p.yaw_max_vel)
         return np.array([vx, vy, wz])
 
+    def _update_arm_frame(self, f: BodyState) -> None:
+        if f.hip_center is None or f.hip_yaw is None:
+            self._arm_frame = None
+            return
+        now = np.array([*f.hip_center, f.hip_yaw])
+        if self._arm_frame is None:
+            self._arm_frame = now
+            return
+        prev = self._arm_frame
+        yaw = prev[3] + math.remainder(now[3] - prev[3], 2 * math.pi)  # unwrapped next to the follower
+        p = self.p
+        self._arm_frame = np.concatenate([backlash(prev[:3], now[:3], p.arm_frame_band_m),
+                                          backlash(prev[3:], np.array([yaw]), p.arm_frame_band_rad)])
+
     def _arm(self, side: str, f: BodyState, stamp: float) -> List[Sample]:
         track = self._hands[side]
         h = f.hands[side]
         st = self.status
-        ok = (self._ref is not None and h.tracked and f.hip_center is not None and f.hip_yaw is not None
+        ok = (self._ref is not None and h.tracked and self._arm_frame is not None
               and h.position is not None and h.orientation is not None)
         if not ok:
             if st.engaged[side]:
@@ -184,9 +205,9 @@ class BodyMapper:
             track.lose()
             st.engaged[side] = False
             return [ArmCommand(side=side, source=self.name, delta=np.zeros(6), engaged=False, stamp=stamp)]
-        assert h.position is not None and h.orientation is not None and f.hip_center is not None
-        yaw = float(f.hip_yaw)  # type: ignore[arg-type]
-        pos = rot_z(-yaw) @ (h.position - f.hip_center)
+        assert h.position is not None and h.orientation is not None and self._arm_frame is not None
+        yaw = float(self._arm_frame[3])
+        pos = rot_z(-yaw) @ (h.position - self._arm_frame[:3])
         quat = quat_multiply(quat_from_yaw(-yaw), h.orientation)
         p = self.p
         delta = np.zeros(6)

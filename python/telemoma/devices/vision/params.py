@@ -41,6 +41,10 @@ class MappingParams:
     arm_gain: float = 1.0  # robot EE metres per operator hand metre
     arm_rotation: bool = True  # follow the palm's orientation too
     rotation_gain: float = 1.0
+    # The hip frame the hands are measured in follows the hips through a small backlash: tracking
+    # noise inside the band does not shake the arms; walking and turning are followed (lag <= band).
+    arm_frame_band_m: float = 0.015
+    arm_frame_band_rad: float = 0.06
     max_hand_step_m: float = 0.15  # a larger jump between frames is a tracking glitch: re-anchor
     max_hand_step_rad: float = 1.0
     torso_gain: float = 1.0  # robot torso metres per metre of hip-ankle change
@@ -54,7 +58,8 @@ class MappingParams:
                   "max_hand_step_m", "max_hand_step_rad", "torso_gain"):
             if not getattr(self, k) > 0:
                 raise ParamsError(f"vision mapping.{k} must be > 0, got {getattr(self, k)}")
-        for k in ("base_dead_zone_m", "yaw_dead_zone_rad", "torso_dead_zone_m"):
+        for k in ("base_dead_zone_m", "yaw_dead_zone_rad", "torso_dead_zone_m", "arm_frame_band_m",
+                  "arm_frame_band_rad"):
             if not getattr(self, k) >= 0:
                 raise ParamsError(f"vision mapping.{k} must be >= 0, got {getattr(self, k)}")
         if not 0 < self.grip_close < self.grip_open:
@@ -67,10 +72,10 @@ class MappingParams:
 @dataclass(frozen=True)
 class FilterParams:
     enabled: bool = True
-    min_cutoff: float = 1.0  # Hz, when still
-    beta: float = 20.0  # cut-off rise per m/s of speed
+    min_cutoff: float = 0.5  # Hz, when still (tuned with `telemoma bench vision`)
+    beta: float = 40.0  # cut-off rise per m/s of speed
     d_cutoff: float = 1.0
-    rot_min_cutoff: float = 1.0
+    rot_min_cutoff: float = 0.2
     rot_beta: float = 2.0  # per rad/s (quaternion units)
 
     def __post_init__(self) -> None:
