@@ -4,6 +4,8 @@ devices:
   mouse:
     type: spacemouse
     parts: [left_arm, right_arm, left_gripper, right_gripper]
+    params:
+      modes: [left_arm, right_arm]   # the side button switches between the arms only
   keys:
     type: keyboard
     parts: [base, torso, head]

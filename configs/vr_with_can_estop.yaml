@@ -10,5 +10,5 @@ devices:
       interface: socketcan     # any python-can interface
       channel: can0
       deadman: true            # motion only while the pedal is held
-      layout: can_safety_layout   # frame ids and bits: configs/can_safety_layout.yaml
+      layout: can_safety_layout   # frame ids and bits: configs/devices/can_safety_layout.yaml
       on_malformed: ignore     # or estop

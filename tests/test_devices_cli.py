@@ -60,3 +60,23 @@ def test_missing_module_and_failing_probe_never_crash() -> None:
     assert no_cls.status == "not installed" and "has no NoSuchClass" in no_cls.message
     broken = probe_type(DeviceType("ghost", "registry", "DeviceType", frozenset(), "no probe()"))
     assert broken.status == "error" and "probe failed: AttributeError" in broken.message
+
+
+def test_bundled_configs_construct_their_keyboard_spacemouse_and_can_devices() -> None:
+    """The params in configs/*.yaml are valid for these device types (checked by the devices)."""
+    from telemoma.channel.assignment import load_assignment
+    from telemoma.devices.registry import device_class
+    from telemoma.paths import configs_dir
+
+    built = []
+    for f in sorted(os.listdir(configs_dir())):
+        if not f.endswith(".yaml"):
+            continue
+        a = load_assignment(f[:-5])
+        for name, spec in a.devices.items():
+            if spec.kind in ("keyboard", "spacemouse", "can"):
+                device_class(spec.kind)(name, spec.parts, spec.params, lambda s: None)
+                built.append((f, spec.kind, spec.params.get("index")))
+    assert ("two_spacemice_keyboard_base.yaml", "spacemouse", 0) in built
+    assert ("two_spacemice_keyboard_base.yaml", "spacemouse", 1) in built
+    assert ("vr_with_can_estop.yaml", "can", None) in built

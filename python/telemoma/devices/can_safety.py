@@ -145,10 +145,10 @@ def parse_frames(frames: Any, where: str, where_frame: Optional[Callable[[int], 
 
 
 def layout_path(name: str) -> str:
-    """A layout given by path, or by file name in configs/ (like configs/can_safety_layout.yaml)."""
+    """A layout given by path, or by file name in configs/devices/ (like can_safety_layout.yaml)."""
     if os.path.isabs(name) or os.path.exists(name):
         return name
-    cand = os.path.join(configs_dir(), name if name.endswith(".yaml") else name + ".yaml")
+    cand = os.path.join(configs_dir(), "devices", name if name.endswith(".yaml") else name + ".yaml")
     return cand if os.path.exists(cand) else name
 
 

@@ -1,7 +1,7 @@
 """Terminal keyboard: one key per degree of freedom, works over SSH and without a display.
 
     params:
-      keymap: configs/keyboard_keymap.yaml   # key -> action map (default: the bundled one)
+      keymap: my_keys.yaml   # a path or a file in configs/devices/ (default: keyboard_keymap.yaml)
       tty: /dev/pts/3        # read this terminal instead of stdin
       rate_hz: 50            # command rate while running
       speeds: {arm_linear: 0.05}            # override the keymap's speeds / timing
@@ -214,11 +214,21 @@ def _check_timing(t: Dict[str, float], where: str) -> None:
 
 
 def default_keymap_path() -> str:
-    return os.path.join(configs_dir(), "keyboard_keymap.yaml")
+    return os.path.join(configs_dir(), "devices", "keyboard_keymap.yaml")
+
+
+def keymap_path(name: Optional[str]) -> str:
+    """A key map by path, or by file name in configs/devices/ (default: keyboard_keymap.yaml there)."""
+    if not name:
+        return default_keymap_path()
+    if os.path.isabs(name) or os.path.exists(name):
+        return name
+    cand = os.path.join(configs_dir(), "devices", name if name.endswith(".yaml") else name + ".yaml")
+    return cand if os.path.exists(cand) else name
 
 
 def load_keymap(path: Optional[str] = None) -> Keymap:
-    return parse_keymap(load_yaml(path or default_keymap_path()))
+    return parse_keymap(load_yaml(keymap_path(path)))
 
 
 # ------------------------------------------------------------------------------------ key hold
