@@ -9,8 +9,8 @@ from typing import Any, Dict
 
 import numpy as np
 import pytest
-from conftest import free_port, wait_for
 
+from conftest import free_port, wait_for
 from telemoma.channel.assignment import parse_assignment
 from telemoma.channel.consolidate import Channel
 from telemoma.devices.phone import PhoneDevice

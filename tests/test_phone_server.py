@@ -14,10 +14,10 @@ from typing import Any, Dict, List, Optional
 
 import numpy as np
 import pytest
-from conftest import free_port, wait_for
 from websockets.exceptions import ConnectionClosed
 from websockets.sync.client import connect
 
+from conftest import free_port, wait_for
 from telemoma.channel.assignment import parse_assignment
 from telemoma.channel.consolidate import Channel
 from telemoma.devices.phone import PhoneDevice
