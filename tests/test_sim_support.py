@@ -1,0 +1,139 @@
+"""Shared helpers for the simulator tests (no tests here): start one simulator per test module, read the
+ROS graph, keep the latest message of a topic, send trajectories."""
+
+import math
+import os
+import time
+import xmlrpc.client
+from typing import Any, Dict, Iterator, List, Sequence, Tuple
+
+import pytest
+from conftest import Processes, wait_for
+
+ACTIVE, PREEMPTED, SUCCEEDED, ABORTED, REJECTED = 1, 2, 3, 4, 5  # actionlib_msgs/GoalStatus
+
+
+def start_sim(tmp_dir: str, robot: str, *extra: str) -> Tuple[Processes, str]:
+    """A simulator subprocess; returns (processes, log path) once it logged that it is ready."""
+    procs = Processes()
+    log_path = os.path.join(tmp_dir, f"sim_{robot}.log")
+    log = open(log_path, "w")  # noqa: SIM115  (the child writes to it; closed at teardown)
+    t0 = time.monotonic()
+    p = procs.telemoma("sim", "--robot", robot, *extra, stdout=log, stderr=log)
+
+    def ready() -> bool:
+        if p.poll() is not None:
+            pytest.fail(f"sim exited with {p.returncode}:\n{open(log_path).read()}")
+        return "ready at" in open(log_path).read()
+
+    wait_for(ready, timeout=20, what=f"the {robot} simulator to start")
+    print(f"{robot} sim ready after {time.monotonic() - t0:.2f} s")
+    return procs, log_path
+
+
+def sim_fixture(robot: str, *extra: str):
+    @pytest.fixture(scope="module")
+    def _sim(ros_master: str, tmp_path_factory) -> Iterator[str]:
+        procs, log_path = start_sim(str(tmp_path_factory.mktemp(f"sim_{robot}")), robot, *extra)
+        yield log_path
+        procs.stop_all()
+
+    return _sim
+
+
+def graph() -> Tuple[Dict[str, str], set, set, set]:
+    """(topic -> type, published topics, subscribed topics, services) from the master."""
+    master = xmlrpc.client.ServerProxy(os.environ["ROS_MASTER_URI"])
+    _, _, types = master.getTopicTypes("/telemoma_tests")
+    _, _, (pubs, subs, srvs) = master.getSystemState("/telemoma_tests")
+    return dict(types), {t for t, _ in pubs}, {t for t, _ in subs}, {s for s, _ in srvs}
+
+
+def assert_action(types: Dict[str, str], ns: str, action_type: str) -> None:
+    """An actionlib server at `ns`: goal/cancel subscribed, status/result/feedback published, real types."""
+    assert types.get(f"{ns}/goal") == f"{action_type}ActionGoal", (ns, types.get(f"{ns}/goal"))
+    assert types.get(f"{ns}/result") == f"{action_type}ActionResult"
+    assert types.get(f"{ns}/feedback") == f"{action_type}ActionFeedback"
+    assert types.get(f"{ns}/status") == "actionlib_msgs/GoalStatusArray"
+    assert types.get(f"{ns}/cancel") == "actionlib_msgs/GoalID"
+
+
+class Latest:
+    """The newest message on a topic, with its arrival time."""
+
+    def __init__(self, topic: str, cls: Any) -> None:
+        import rospy
+
+        self.msg: Any = None
+        self.count = 0
+        self.stamp = 0.0
+        self.sub = rospy.Subscriber(topic, cls, self._cb, queue_size=5)
+
+    def _cb(self, m: Any) -> None:
+        self.msg, self.stamp = m, time.monotonic()
+        self.count += 1
+
+    def wait(self, timeout: float = 5.0) -> Any:
+        wait_for(lambda: self.msg is not None, timeout, what=f"a message on {self.sub.name}")
+        return self.msg
+
+    def fresh(self, timeout: float = 5.0) -> Any:
+        """A message that arrived after this call."""
+        t = time.monotonic()
+        wait_for(lambda: self.stamp > t, timeout, what=f"a new message on {self.sub.name}")
+        return self.msg
+
+    def close(self) -> None:
+        self.sub.unregister()
+
+
+def joint_positions(js_msg: Any) -> Dict[str, float]:
+    return dict(zip(js_msg.name, js_msg.position))
+
+
+def trajectory(joints: Sequence[str], points: Sequence[Tuple[Sequence[float], float]]):
+    import rospy
+    from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
+
+    msg = JointTrajectory(joint_names=list(joints))
+    msg.points = [JointTrajectoryPoint(positions=list(p), time_from_start=rospy.Duration.from_sec(t))
+                  for p, t in points]
+    return msg
+
+
+def action_client(ns: str, timeout: float = 10.0):
+    import actionlib
+    import rospy
+
+    from telemoma.msgs import control_msgs
+
+    client = actionlib.SimpleActionClient(ns, control_msgs().FollowJointTrajectoryAction)
+    assert client.wait_for_server(rospy.Duration(timeout)), f"no action server at {ns}"
+    return client
+
+
+def fjt_goal(joints: Sequence[str], points: Sequence[Tuple[Sequence[float], float]]):
+    from telemoma.msgs import control_msgs
+
+    g = control_msgs().FollowJointTrajectoryGoal()
+    g.trajectory = trajectory(joints, points)
+    return g
+
+
+def publish_for(pub: Any, msg: Any, seconds: float, rate_hz: float = 50.0) -> None:
+    end = time.monotonic() + seconds
+    while time.monotonic() < end:
+        pub.publish(msg)
+        time.sleep(1.0 / rate_hz)
+
+
+def wait_connected(pub: Any, timeout: float = 5.0) -> None:
+    wait_for(lambda: pub.get_num_connections() > 0, timeout, what=f"a subscriber on {pub.name}")
+
+
+def close(a: Sequence[float], b: Sequence[float], tol: float) -> bool:
+    return all(abs(x - y) <= tol for x, y in zip(a, b)) and len(a) == len(b)
+
+
+def finite(values: List[float]) -> bool:
+    return all(math.isfinite(v) for v in values)
