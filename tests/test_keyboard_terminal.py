@@ -2,6 +2,7 @@
 uncaught exception and on SIGTERM; key bytes written into the master side drive commands."""
 
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -123,4 +124,33 @@ def test_terminal_restored_when_the_process_dies(pty_pair, how: str) -> None:
         assert rc == 1 and "operator code crashed" in p.stderr.read()
     else:
         assert rc == -(signal.SIGTERM if how == "sigterm" else signal.SIGHUP)  # the signal still ends it
+    assert termios.tcgetattr(slave) == before
+
+
+def test_teleop_with_the_keyboard_on_a_terminal(pty_pair) -> None:
+    """`telemoma teleop` (dry-run robot) with its stdin on a pty: keys drive the base, the key map is
+    printed, and the terminal is left as it was found."""
+    master, slave, path = pty_pair
+    before = termios.tcgetattr(slave)
+    exe = os.path.join(os.path.dirname(sys.executable), "telemoma")
+    p = subprocess.Popen([exe, "teleop", "--robot", "tiago", "--config", "only_keyboard", "--dry-run",
+                          "--duration", "2.5"], stdin=slave, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                         text=True, start_new_session=True)
+    try:
+        deadline = time.monotonic() + 20
+        while not cbreak(slave):
+            assert time.monotonic() < deadline and p.poll() is None, "teleop never set cbreak mode"
+            time.sleep(0.02)
+        end = time.monotonic() + 1.6
+        while time.monotonic() < end:  # hold w: a press, then repeats
+            os.write(master, b"w")
+            time.sleep(0.033)
+        out, _ = p.communicate(timeout=20)
+    finally:
+        if p.poll() is None:
+            p.kill()
+            p.wait()
+    assert p.returncode == 0, out
+    assert "w  base.vx+" in out and "space  estop" in out
+    assert re.search(r"base=\[0\.25 +0\. +0\. *\]", out), out  # the dry-run robot's log while w was held
     assert termios.tcgetattr(slave) == before

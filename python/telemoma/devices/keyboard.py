@@ -415,19 +415,25 @@ class KeyboardDevice(Device):
             data = data.encode("latin-1", errors="replace")
         if not isinstance(data, (bytes, bytearray)):
             raise DeviceError(f"keyboard: raw 'keys' must carry text, got {type(data).__name__}")
-        self.feed(bytes(data), stamp)
+        if self.feed(bytes(data), stamp):
+            self.tick(stamp)  # a new press is sent now, not at the next tick
         self._ensure_ticker()
 
-    def feed(self, data: bytes, t: float) -> None:
-        """Key bytes read at time `t` (channel clock)."""
+    def feed(self, data: bytes, t: float) -> bool:
+        """Key bytes read at time `t` (channel clock); True if a motion key was newly pressed."""
+        pressed = False
         with self._lock:
             keys, self._pending = decode_keys(data, self._pending)
             for key in keys:
                 b = self.keymap.bindings.get(key)
                 if b is None or not self._relevant(b):
                     continue
-                if self.tracker.event(key, t) and not b.part:
-                    self._on_press(b, t)
+                if self.tracker.event(key, t):
+                    if b.part:
+                        pressed = True
+                    else:
+                        self._on_press(b, t)
+        return pressed
 
     def _on_press(self, b: Binding, t: float) -> None:
         if b.action == "estop":
