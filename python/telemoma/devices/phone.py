@@ -40,6 +40,7 @@ from .vr_mapping import (
     finite_pose,
     heading_of,
     joy_msg,
+    load_raw_message_types,
     pose_msg,
     pose_of_msg,
 )
@@ -79,6 +80,7 @@ class PhoneDevice(Device, Endpoint):
 
     # ------------------------------------------------------------------ lifecycle
     def start(self) -> None:
+        load_raw_message_types()
         self.server = WebServer.acquire(self.server_settings, self)
         self.log.info("phone for the %s arm: open %s on the phone", self.side,
                       self.server.urls("/phone")[-1])

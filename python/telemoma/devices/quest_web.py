@@ -33,6 +33,7 @@ from .vr_mapping import (
     VRMappingParams,
     VRStream,
     joy_msg,
+    load_raw_message_types,
     pose_msg,
 )
 from .web.protocol import Message, XRFrame, XRInput, hand_pinch
@@ -86,6 +87,7 @@ class QuestWebDevice(Device, Endpoint):
         self.frames = 0
 
     def start(self) -> None:
+        load_raw_message_types()
         self.server = WebServer.acquire(self.server_settings, self)
         self.log.info("Quest: open %s in the Quest's browser and press Enter VR", self.server.urls("/quest")[-1])
 

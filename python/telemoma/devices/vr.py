@@ -29,6 +29,7 @@ from .vr_mapping import (
     VRMappingParams,
     VRStream,
     joy_msg,
+    load_raw_message_types,
     pose_msg,
 )
 
@@ -182,6 +183,7 @@ class OpenVRDevice(Device):
     def start(self) -> None:
         openvr = _import_openvr()
         self._system = _init_openvr(openvr, self.application)
+        load_raw_message_types()
         self._openvr = openvr
         self._stop.clear()
         self._thread = threading.Thread(target=self._run, name=f"openvr-{self.name}", daemon=True)

@@ -420,6 +420,13 @@ class VRMapper:
 
 
 # ------------------------------------------------------------------------------------ raw stream
+def load_raw_message_types() -> None:
+    """Import the message classes up front, so the first live reading is not delayed by it."""
+    import genpy  # noqa: F401
+    from geometry_msgs.msg import PoseStamped  # noqa: F401
+    from sensor_msgs.msg import Joy  # noqa: F401
+
+
 def pose_msg(pos: Sequence[float], quat: Sequence[float], frame: str = VR_FRAME, wall: Optional[float] = None) -> Any:
     """A geometry_msgs/PoseStamped of the raw stream (NaN position = lost tracking)."""
     from genpy import Time
