@@ -1,0 +1,166 @@
+"""The Fetch simulator: action-only arm/torso/head controllers (no command/state topics), conflicting
+arm_with_torso_controller, GripperCommand gripper, cmd_vel mux with its select service, diff drive,
+Cartesian twist controller."""
+
+import math
+import time
+
+import pytest
+from conftest import wait_for
+from test_sim_support import (
+    PREEMPTED,
+    SUCCEEDED,
+    Latest,
+    action_client,
+    assert_action,
+    fjt_goal,
+    graph,
+    joint_positions,
+    publish_for,
+    sim_fixture,
+    wait_connected,
+)
+
+pytestmark = pytest.mark.ros
+sim = sim_fixture("fetch")
+ARM = ["shoulder_pan_joint", "shoulder_lift_joint", "upperarm_roll_joint", "elbow_flex_joint",
+       "forearm_roll_joint", "wrist_flex_joint", "wrist_roll_joint"]
+
+
+@pytest.fixture(scope="module")
+def ros(sim, ros_node):
+    from nav_msgs.msg import Odometry
+    from sensor_msgs.msg import JointState
+
+    h = {"js": Latest("/joint_states", JointState), "odom": Latest("/odom", Odometry)}
+    for v in h.values():
+        v.wait(10)
+    yield h
+    for v in h.values():
+        v.close()
+
+
+def test_exposes_the_real_interfaces(ros) -> None:
+    types, pubs, subs, srvs = graph()
+    for ns in ("/arm_controller", "/arm_with_torso_controller", "/torso_controller", "/head_controller"):
+        assert_action(types, f"{ns}/follow_joint_trajectory", "control_msgs/FollowJointTrajectory")
+        assert f"{ns}/command" not in subs and f"{ns}/state" not in pubs  # robot_controllers: action only
+    assert_action(types, "/gripper_controller/gripper_action", "control_msgs/GripperCommand")
+    for t in ("/cmd_vel", "/teleop/cmd_vel", "/base_controller/command"):
+        assert types[t] == "geometry_msgs/Twist" and t in subs
+    assert "/base_controller/command" in pubs  # the mux output
+    assert "/cmd_vel_mux/select" in srvs
+    assert types["/odom"] == "nav_msgs/Odometry" and types["/joint_states"] == "sensor_msgs/JointState"
+    assert types["/arm_controller/cartesian_twist/command"] == "geometry_msgs/TwistStamped"
+
+
+def test_select_service_type_is_topic_tools(ros) -> None:
+    import rosservice
+
+    assert rosservice.get_service_type("/cmd_vel_mux/select") == "topic_tools/MuxSelect"
+
+
+def test_gripper_action(ros) -> None:
+    import actionlib
+    import rospy
+
+    from telemoma.msgs import control_msgs
+
+    cm = control_msgs()
+    c = actionlib.SimpleActionClient("/gripper_controller/gripper_action", cm.GripperCommandAction)
+    assert c.wait_for_server(rospy.Duration(5))
+    c.send_goal(cm.GripperCommandGoal(command=cm.GripperCommand(position=0.02, max_effort=10.0)))
+    assert c.wait_for_result() and c.get_state() == SUCCEEDED
+    r = c.get_result()
+    assert r.reached_goal and r.position == pytest.approx(0.02, abs=0.003)
+    q = joint_positions(ros["js"].fresh())
+    assert q["l_gripper_finger_joint"] == pytest.approx(0.01, abs=0.002)
+    assert q["r_gripper_finger_joint"] == pytest.approx(0.01, abs=0.002)
+    c.send_goal(cm.GripperCommandGoal(command=cm.GripperCommand(position=0.5, max_effort=0.0)))  # clamped
+    assert c.wait_for_result() and c.get_state() == SUCCEEDED
+    assert c.get_result().position == pytest.approx(0.1, abs=0.003)
+    c.send_goal(cm.GripperCommandGoal(command=cm.GripperCommand(position=math.nan)))
+    assert c.wait_for_result() and c.get_state() == 5  # REJECTED
+    assert joint_positions(ros["js"].fresh())["l_gripper_finger_joint"] == pytest.approx(0.05, abs=0.002)
+
+
+def test_arm_with_torso_preempts_arm_controller(ros) -> None:
+    arm = action_client("/arm_controller/follow_joint_trajectory")
+    awt = action_client("/arm_with_torso_controller/follow_joint_trajectory")
+    q0 = joint_positions(ros["js"].fresh())
+    far = [q0[j] for j in ARM]
+    far[0] -= 0.8
+    arm.send_goal(fjt_goal(ARM, [(far, 3.0)]))
+    time.sleep(0.5)
+    target = [0.3] + [q0[j] for j in ARM]
+    awt.send_goal(fjt_goal(["torso_lift_joint"] + ARM, [(target, 1.5)]))
+    assert arm.wait_for_result() and arm.get_state() == PREEMPTED
+    assert awt.wait_for_result() and awt.get_state() == SUCCEEDED
+    q = joint_positions(ros["js"].fresh())
+    assert q["torso_lift_joint"] == pytest.approx(0.3, abs=0.02)
+    assert q["bellows_joint"] == pytest.approx(0.15, abs=0.01)  # mimic x0.5
+    assert q["shoulder_pan_joint"] == pytest.approx(q0["shoulder_pan_joint"], abs=0.02)
+
+
+def test_cmd_vel_mux_select_and_diff_drive(ros) -> None:
+    import rospy
+    from geometry_msgs.msg import Twist
+    from std_msgs.msg import String
+
+    from telemoma.msgs import mux_select_srv
+
+    user = rospy.Publisher("/cmd_vel", Twist, queue_size=1)
+    teleop = rospy.Publisher("/teleop/cmd_vel", Twist, queue_size=1)
+    wait_connected(user)
+    wait_connected(teleop)
+    a, b = Twist(), Twist()
+    a.linear.x, a.linear.y = 0.2, 0.3  # diff drive: linear.y ignored
+    b.angular.z = 0.4
+    publish_for(user, a, 0.4)
+    od = ros["odom"].fresh()
+    assert od.twist.twist.linear.x == pytest.approx(0.2) and od.twist.twist.linear.y == 0.0
+    assert od.child_frame_id == "base_link"
+    publish_for(teleop, b, 0.3)  # not selected: ignored
+    assert ros["odom"].fresh().twist.twist.angular.z == 0.0
+    select = rospy.ServiceProxy("/cmd_vel_mux/select", mux_select_srv())
+    assert select("/teleop/cmd_vel").prev_topic == "/cmd_vel"
+    sel = Latest("/cmd_vel_mux/selected", String)
+    assert sel.wait().data == "/teleop/cmd_vel"
+    sel.close()
+    publish_for(teleop, b, 0.3)
+    assert ros["odom"].fresh().twist.twist.angular.z == pytest.approx(0.4)
+    with pytest.raises(rospy.ServiceException):
+        select("/not_an_input")
+    assert select("/cmd_vel").prev_topic == "/teleop/cmd_vel"
+    wait_for(lambda: ros["odom"].msg.twist.twist.angular.z == 0.0, 1.0, what="base to stop (0.25 s timeout)")
+    user.unregister()
+    teleop.unregister()
+
+
+def test_cartesian_twist_moves_the_wrist_and_stops(ros) -> None:
+    import rospy
+    from geometry_msgs.msg import TwistStamped
+
+    from telemoma.kinematics import Chain
+
+    chain = Chain(rospy.get_param("/robot_description"), "torso_lift_link", "wrist_roll_link")
+    pub = rospy.Publisher("/arm_controller/cartesian_twist/command", TwistStamped, queue_size=1)
+    wait_connected(pub)
+    q0 = joint_positions(ros["js"].fresh())
+    p0, _ = chain.fk([q0[j] for j in chain.joint_names])
+    cmd = TwistStamped()
+    cmd.header.frame_id = "torso_lift_link"
+    cmd.twist.linear.z = 0.05
+    publish_for(pub, cmd, 1.0)
+    q1 = joint_positions(ros["js"].fresh())
+    p1, _ = chain.fk([q1[j] for j in chain.joint_names])
+    assert p1[2] - p0[2] == pytest.approx(0.05, abs=0.015)
+    assert abs(p1[0] - p0[0]) < 0.01 and abs(p1[1] - p0[1]) < 0.01
+    time.sleep(0.8)  # > 0.5 s without commands: stopped
+    a = joint_positions(ros["js"].fresh())
+    time.sleep(0.2)
+    b = joint_positions(ros["js"].fresh())
+    assert all(abs(a[j] - b[j]) < 1e-9 for j in ARM)
+    cmd.header.frame_id = ""  # an empty frame stops at once
+    pub.publish(cmd)
+    pub.unregister()
