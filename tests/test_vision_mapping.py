@@ -122,8 +122,10 @@ def test_hand_relative_to_hips_ignores_walking_and_turning():
     for side in ("left", "right"):
         assert np.linalg.norm(arm_sum(frames, side)[:3]) < bound
         assert np.linalg.norm(arm_sum(frames, side)[:3]) < 0.2 * 0.18
-    still = run(m, [OperatorPose(forward=0.18, yaw=0.27)] * 5)
-    assert np.allclose(arm_sum(still, "left"), 0.0, atol=1e-9)
+    # standing still afterwards, the offset the backlash left settles to within a third of the band
+    still = run(m, [OperatorPose(forward=0.18, yaw=0.27)] * 90, t0=10 / FPS)
+    for side in ("left", "right"):
+        assert np.linalg.norm((arm_sum(frames, side) + arm_sum(still, side))[:3]) < bound / 3 + 1e-6
 
 
 def test_palm_rotation_gives_rotation_delta():

@@ -95,6 +95,7 @@ class BodyMapper:
         self._hands = {s: _HandTrack(fp) for s in SIDES}
         self._ref: Optional[Reference] = None
         self._arm_frame: Optional[np.ndarray] = None  # (x, y, z, yaw) of the hip frame the hands use
+        self._arm_frame_t = 0.0
         self._torso_ref: Optional[float] = None  # robot torso position when the reference was taken
         self._torso_target = 0.0
         self.torso_position: Optional[float] = None  # set by the device from the robot's observation
@@ -157,7 +158,7 @@ class BodyMapper:
             log.error("%s: base command rejected (%s): stopping the base", self.name, exc)
             out.append(BaseCommand(twist=np.zeros(3), source=self.name, stamp=stamp))
         st.base = tuple(float(v) for v in out[-1].twist)  # type: ignore[assignment]
-        self._update_arm_frame(f)
+        self._update_arm_frame(f, t)
         for side in SIDES:
             out.extend(self._arm(side, f, stamp))
         torso = self._torso(f, stamp)
@@ -179,19 +180,26 @@ class BodyMapper:
             wz = dead_zone(dyaw, p.yaw_dead_zone_rad, p.yaw_gain, p.yaw_max_vel)
         return np.array([vx, vy, wz])
 
-    def _update_arm_frame(self, f: BodyState) -> None:
+    def _update_arm_frame(self, f: BodyState, t: float) -> None:
         if f.hip_center is None or f.hip_yaw is None:
             self._arm_frame = None
             return
         now = np.array([*f.hip_center, f.hip_yaw])
+        dt = t - self._arm_frame_t
+        self._arm_frame_t = t
         if self._arm_frame is None:
             self._arm_frame = now
             return
         prev = self._arm_frame
-        yaw = prev[3] + math.remainder(now[3] - prev[3], 2 * math.pi)  # unwrapped next to the follower
+        now[3] = prev[3] + math.remainder(now[3] - prev[3], 2 * math.pi)  # unwrapped next to the follower
         p = self.p
-        self._arm_frame = np.concatenate([backlash(prev[:3], now[:3], p.arm_frame_band_m),
-                                          backlash(prev[3:], np.array([yaw]), p.arm_frame_band_rad)])
+        frame = np.concatenate([backlash(prev[:3], now[:3], p.arm_frame_band_m),
+                                backlash(prev[3:], now[3:], p.arm_frame_band_rad)])
+        if dt > 0:  # settle the offset the backlash leaves after a body motion, down to a third of the band
+            off = now - frame
+            inner = np.array([p.arm_frame_band_m] * 3 + [p.arm_frame_band_rad]) / 3.0
+            frame += (1.0 - math.exp(-min(dt, 1.0) / p.arm_frame_settle_s)) * (off - np.clip(off, -inner, inner))
+        self._arm_frame = frame
 
     def _arm(self, side: str, f: BodyState, stamp: float) -> List[Sample]:
         track = self._hands[side]

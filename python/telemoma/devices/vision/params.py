@@ -42,9 +42,12 @@ class MappingParams:
     arm_rotation: bool = True  # follow the palm's orientation too
     rotation_gain: float = 1.0
     # The hip frame the hands are measured in follows the hips through a small backlash: tracking
-    # noise inside the band does not shake the arms; walking and turning are followed (lag <= band).
+    # noise inside the band does not shake the arms; walking and turning are followed (lag <= band),
+    # and the offset a motion leaves settles (time constant arm_frame_settle_s) down to a third of
+    # the band, so neither noise (inside that) nor a large bias (outside it) reaches the arms.
     arm_frame_band_m: float = 0.015
     arm_frame_band_rad: float = 0.06
+    arm_frame_settle_s: float = 0.7
     max_hand_step_m: float = 0.15  # a larger jump between frames is a tracking glitch: re-anchor
     max_hand_step_rad: float = 1.0
     torso_gain: float = 1.0  # robot torso metres per metre of hip-ankle change
@@ -55,7 +58,7 @@ class MappingParams:
 
     def __post_init__(self) -> None:
         for k in ("base_gain", "base_max_vel", "yaw_gain", "yaw_max_vel", "arm_gain", "rotation_gain",
-                  "max_hand_step_m", "max_hand_step_rad", "torso_gain"):
+                  "max_hand_step_m", "max_hand_step_rad", "torso_gain", "arm_frame_settle_s"):
             if not getattr(self, k) > 0:
                 raise ParamsError(f"vision mapping.{k} must be > 0, got {getattr(self, k)}")
         for k in ("base_dead_zone_m", "yaw_dead_zone_rad", "torso_dead_zone_m", "arm_frame_band_m",
