@@ -313,6 +313,12 @@ def test_vector_errors_raise_value_error():
     with pytest.raises(ValueError, match=r"q \(joint vector of torso_lift_link -> gripper_link\) must have length 7, "
                                          r"got 3"):
         chain.fk([0.0, 0.0, 0.0])
+    with pytest.raises(ValueError, match=r"q must be a 1-D vector, got an array of shape \(1, 7\)"):
+        chain.fk(np.zeros((1, 7)))
+    with pytest.raises(ValueError, match="q must be a vector of numbers"):
+        chain.fk("abcdefg")
+    with pytest.raises(ValueError, match="q is required"):
+        chain.fk(None)
     with pytest.raises(ValueError, match="non-finite"):
         chain.jacobian([0, 0, math.nan, 0, 0, 0, 0])
     with pytest.raises(ValueError, match="non-finite"):
@@ -334,6 +340,8 @@ def test_vector_errors_raise_value_error():
         tracker.step(chain.nominal, [math.nan, 0, 0.5], [0, 0, 0, 1], 0.01)
     with pytest.raises(ValueError, match="must have length 7, got 8"):
         tracker.step(np.zeros(8), [0.5, 0, 0.5], [0, 0, 0, 1], 0.01)
+    with pytest.raises(ValueError, match="target_quat_xyzw must be a 1-D vector"):
+        tracker.step(chain.nominal, [0.5, 0, 0.5], [[0, 0, 0, 1]], 0.01)
     with pytest.raises(ValueError, match="weights must have length 7"):
         kin.TrackingIK(chain, weights=[1.0, 2.0])
     with pytest.raises(ValueError, match="weights must all be > 0"):

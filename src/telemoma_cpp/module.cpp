@@ -6,6 +6,7 @@
 
 #include <cmath>
 #include <memory>
+#include <mutex>
 #include <optional>
 
 #include "base_mapping.hpp"
@@ -21,6 +22,24 @@ namespace py = pybind11;
 using namespace telemoma;
 
 namespace {
+
+// Any Python sequence / numpy array -> 1-D double vector; wrong shapes and non-numbers -> ValueError.
+Eigen::VectorXd vec_arg(const py::handle& obj, const std::string& what) {
+  if (obj.is_none()) throw std::invalid_argument(what + " is required (got None)");
+  auto arr = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(obj);
+  if (!arr) {
+    PyErr_Clear();
+    throw std::invalid_argument(what + " must be a vector of numbers, got " +
+                                std::string(py::str(py::type::handle_of(obj).attr("__name__"))));
+  }
+  if (arr.ndim() != 1) {
+    std::string shape = "(";
+    for (py::ssize_t i = 0; i < arr.ndim(); ++i) shape += (i ? ", " : "") + std::to_string(arr.shape(i));
+    shape += arr.ndim() == 1 ? ",)" : ")";
+    throw std::invalid_argument(what + " must be a 1-D vector, got an array of shape " + shape);
+  }
+  return Eigen::Map<const Eigen::VectorXd>(arr.data(), arr.shape(0));
+}
 
 Vec3 vec3_arg(const Eigen::VectorXd& v, const std::string& what) {
   require_size(v, 3, what);
@@ -54,11 +73,11 @@ Eigen::Matrix4d to_matrix(const Mat3& R, const Vec3& p) {
 class PyChain {
  public:
   PyChain(const std::string& urdf, const std::string& base, const std::string& tip, bool virtual_planar_base,
-          double base_range, const Eigen::VectorXd& base_velocity) {
+          double base_range, const py::object& base_velocity) {
     ChainOptions opt;
     opt.virtual_planar_base = virtual_planar_base;
     opt.base_range = base_range;
-    opt.base_velocity = vec3_arg(base_velocity, "base_velocity");
+    opt.base_velocity = vec3_arg(vec_arg(base_velocity, "base_velocity"), "base_velocity");
     model_ = std::make_shared<Model>(build_model(urdf, base, tip, opt));
     data_.reset(new Data(*model_));
     ik_.reset(new GlobalIK(*model_, 1));
@@ -67,30 +86,31 @@ class PyChain {
   const Model& model() const { return *model_; }
   std::shared_ptr<Model> shared_model() const { return model_; }
 
-  Eigen::VectorXd q_arg(const Eigen::VectorXd& q, const char* what = "q") const {
+  Eigen::VectorXd q_arg(const py::object& obj, const char* what = "q") const {
+    const Eigen::VectorXd q = vec_arg(obj, what);
     require_size(q, model_->dof, std::string(what) + " (joint vector of " + model_->base + " -> " + model_->tip + ")");
     require_finite(q, what);
     return q;
   }
 
-  py::tuple fk(const Eigen::VectorXd& q) {
+  py::tuple fk(const py::object& q) {
     const Eigen::VectorXd qq = q_arg(q);
     forward(*model_, qq.data(), *data_);
     return py::make_tuple(Eigen::Vector3d(data_->p), quat_xyzw(data_->R));
   }
-  Eigen::Matrix4d fk_matrix(const Eigen::VectorXd& q) {
+  Eigen::Matrix4d fk_matrix(const py::object& q) {
     const Eigen::VectorXd qq = q_arg(q);
     forward(*model_, qq.data(), *data_);
     return to_matrix(data_->R, data_->p);
   }
-  Eigen::MatrixXd jac(const Eigen::VectorXd& q) {
+  Eigen::MatrixXd jac(const py::object& q) {
     const Eigen::VectorXd qq = q_arg(q);
     forward(*model_, qq.data(), *data_);
     Mat6X J(6, model_->dof);
     jacobian(*model_, *data_, J);
     return Eigen::MatrixXd(J);
   }
-  Eigen::Matrix4d kdl_fk(const Eigen::VectorXd& q) {
+  Eigen::Matrix4d kdl_fk(const py::object& q) {
     const Eigen::VectorXd qq = q_arg(q);
     if (!kdl_chain_) kdl_chain_.reset(new KDL::Chain(to_kdl_chain(*model_)));
     Mat3 R;
@@ -98,11 +118,11 @@ class PyChain {
     kdl_forward(*model_, *kdl_chain_, qq.data(), R, p);
     return to_matrix(R, p);
   }
-  py::tuple ik(const Eigen::VectorXd& pos, const Eigen::VectorXd& quat, std::optional<Eigen::VectorXd> seed,
-               double tol, double timeout_ms) {
-    const Vec3 p = vec3_arg(pos, "pos");
-    const Mat3 R = quat_arg(quat, "quat_xyzw");
-    const Eigen::VectorXd s = seed ? q_arg(*seed, "seed") : model_->nominal();
+  py::tuple ik(const py::object& pos, const py::object& quat, const py::object& seed, double tol,
+               double timeout_ms) {
+    const Vec3 p = vec3_arg(vec_arg(pos, "pos"), "pos");
+    const Mat3 R = quat_arg(vec_arg(quat, "quat_xyzw"), "quat_xyzw");
+    const Eigen::VectorXd s = seed.is_none() ? model_->nominal() : q_arg(seed, "seed");
     require(std::isfinite(tol) && tol > 0, "tol must be a finite positive number");
     require(std::isfinite(timeout_ms) && timeout_ms > 0, "timeout_ms must be a finite positive number");
     Eigen::VectorXd q(model_->dof);
@@ -110,6 +130,7 @@ class PyChain {
     bool ok;
     {
       py::gil_scoped_release release;
+      std::lock_guard<std::mutex> lock(ik_mutex_);  // one solver workspace per Chain
       ok = ik_->solve(R, p, s.data(), tol, timeout_ms, q.data(), &st);
     }
     last_stats_ = st;
@@ -135,19 +156,20 @@ class PyChain {
   std::shared_ptr<Model> model_;
   std::unique_ptr<Data> data_;
   std::unique_ptr<GlobalIK> ik_;
+  std::mutex ik_mutex_;
   std::unique_ptr<KDL::Chain> kdl_chain_;
   GlobalIkStats last_stats_;
 };
 
 class PyTrackingIK {
  public:
-  PyTrackingIK(const PyChain& chain, std::optional<Eigen::VectorXd> weights, std::optional<Eigen::VectorXd> posture,
+  PyTrackingIK(const PyChain& chain, const py::object& weights, const py::object& posture,
                std::optional<double> damping, double error_damping, double posture_gain, double gain,
                double max_linear_speed, double max_angular_speed)
       : model_(chain.shared_model()) {
     TrackingOptions o;
-    if (weights) o.weights = *weights;
-    if (posture) o.posture = *posture;
+    if (!weights.is_none()) o.weights = vec_arg(weights, "weights");
+    if (!posture.is_none()) o.posture = vec_arg(posture, "posture");
     if (damping) o.damping = *damping;
     o.error_damping = error_damping;
     o.posture_gain = posture_gain;
@@ -156,7 +178,10 @@ class PyTrackingIK {
     o.max_angular_speed = max_angular_speed;
     ik_.reset(new TrackingIK(*model_, o));
   }
-  TrackingResult step(const Eigen::VectorXd& q, const Eigen::VectorXd& pos, const Eigen::VectorXd& quat, double dt) {
+  TrackingResult step(const py::object& q_obj, const py::object& pos_obj, const py::object& quat_obj, double dt) {
+    const Eigen::VectorXd q = vec_arg(q_obj, "q");
+    const Eigen::VectorXd pos = vec_arg(pos_obj, "target_pos");
+    const Eigen::VectorXd quat = vec_arg(quat_obj, "target_quat_xyzw");
     require_size(q, model_->dof, "q (joint vector of " + model_->base + " -> " + model_->tip + ")");
     require_finite(q, "q");
     const Vec3 p = vec3_arg(pos, "target_pos");
@@ -166,8 +191,11 @@ class PyTrackingIK {
     ik_->step(q.data(), R, p, dt, r);
     return r;
   }
-  TrackingResult step_delta(const Eigen::VectorXd& q, const Eigen::VectorXd& dpos, const Eigen::VectorXd& drot,
+  TrackingResult step_delta(const py::object& q_obj, const py::object& dpos_obj, const py::object& drot_obj,
                             double dt) {
+    const Eigen::VectorXd q = vec_arg(q_obj, "q");
+    const Eigen::VectorXd dpos = vec_arg(dpos_obj, "delta_pos");
+    const Eigen::VectorXd drot = vec_arg(drot_obj, "delta_rotvec");
     require_size(q, model_->dof, "q (joint vector of " + model_->base + " -> " + model_->tip + ")");
     require_finite(q, "q");
     const Vec3 d = vec3_arg(dpos, "delta_pos");
@@ -203,9 +231,9 @@ PYBIND11_MODULE(_kinematics, m) {
   m.doc() = "TeleMoMa C++ kinematics core: URDF chains, FK, Jacobians, global and tracking IK, base/torso mapping";
 
   py::class_<PyChain>(m, "Chain", "Serial kinematic chain from a URDF string, base link -> tip link.")
-      .def(py::init<const std::string&, const std::string&, const std::string&, bool, double, const Eigen::VectorXd&>(),
+      .def(py::init<const std::string&, const std::string&, const std::string&, bool, double, const py::object&>(),
            py::arg("urdf_xml"), py::arg("base"), py::arg("tip"), py::kw_only(), py::arg("virtual_planar_base") = false,
-           py::arg("base_range") = 2.0, py::arg("base_velocity") = Eigen::Vector3d(0.3, 0.3, 1.0))
+           py::arg("base_range") = 2.0, py::arg("base_velocity") = py::make_tuple(0.3, 0.3, 1.0))
       .def_property_readonly("dof", [](const PyChain& c) { return c.model().dof; })
       .def_property_readonly("joint_names", [](const PyChain& c) { return c.model().names; })
       .def_property_readonly("lower", [](const PyChain& c) { return c.model().lower; })
@@ -244,8 +272,8 @@ PYBIND11_MODULE(_kinematics, m) {
       });
 
   py::class_<PyTrackingIK>(m, "TrackingIK", "Per-tick tracking IK (weighted DLS, limits, posture in the null space).")
-      .def(py::init<const PyChain&, std::optional<Eigen::VectorXd>, std::optional<Eigen::VectorXd>,
-                    std::optional<double>, double, double, double, double, double>(),
+      .def(py::init<const PyChain&, const py::object&, const py::object&, std::optional<double>, double, double,
+                    double, double, double>(),
            py::arg("chain"), py::arg("weights") = py::none(), py::arg("posture") = py::none(),
            py::arg("damping") = py::none(), py::kw_only(), py::arg("error_damping") = 0.5,
            py::arg("posture_gain") = 0.5, py::arg("gain") = 1.0, py::arg("max_linear_speed") = 1.0,
@@ -258,15 +286,15 @@ PYBIND11_MODULE(_kinematics, m) {
       .def_property_readonly("damping", [](PyTrackingIK& t) { return t.impl().options().damping; });
 
   py::class_<BaseMapper>(m, "BaseMapper", "Holonomic twist -> omni or diff-drive command with limits.")
-      .def(py::init([](const std::string& kind, const Eigen::VectorXd& max_vel, const Eigen::VectorXd& max_acc,
+      .def(py::init([](const std::string& kind, const py::object& max_vel, const py::object& max_acc,
                        const std::string& lateral, double lateral_gain) {
-             return BaseMapper(kind, vec3_arg(max_vel, "max_vel"), vec3_arg(max_acc, "max_acc"), lateral,
-                               lateral_gain);
+             return BaseMapper(kind, vec3_arg(vec_arg(max_vel, "max_vel"), "max_vel"),
+                               vec3_arg(vec_arg(max_acc, "max_acc"), "max_acc"), lateral, lateral_gain);
            }),
            py::arg("kind"), py::arg("max_vel"), py::arg("max_acc"), py::arg("lateral") = "refuse",
            py::arg("lateral_gain") = 1.0)
-      .def("step", [](BaseMapper& b, const Eigen::VectorXd& twist, double dt) {
-             return Eigen::Vector3d(b.step(vec3_arg(twist, "twist_xyw"), dt));
+      .def("step", [](BaseMapper& b, const py::object& twist, double dt) {
+             return Eigen::Vector3d(b.step(vec3_arg(vec_arg(twist, "twist_xyw"), "twist_xyw"), dt));
            }, py::arg("twist_xyw"), py::arg("dt"))
       .def("reset", &BaseMapper::reset)
       .def_property_readonly("last_command", [](const BaseMapper& b) { return Eigen::Vector3d(b.last_command()); })
