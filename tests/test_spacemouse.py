@@ -166,3 +166,49 @@ def test_probe_explains_what_is_missing() -> None:
     p = SpaceMouseDevice.probe()
     if not p.present:
         assert "no SpaceMouse found" in p.message or "permission" in p.message
+
+
+def test_mode_switch_reanchors_through_a_real_channel() -> None:
+    """Switching to the right arm engages it with a re-anchor; the left arm holds from then on."""
+    from telemoma.channel.consolidate import Channel
+    from telemoma.robots import load_profile
+
+    clock = [0.0]
+    ch = Channel(load_profile("tiago"), None, rate_hz=50.0, clock=lambda: clock[0])
+    dev, samples = replay({})
+    by_t = {}
+    for i, s in enumerate(samples):
+        clock[0] = s.stamp
+        ch.submit(s)
+        if i + 1 == len(samples) or samples[i + 1].stamp != s.stamp:  # one tick per reading
+            by_t[round(s.stamp - 100.0, 2)] = ch.consolidate(s.stamp)
+    reanchors = sorted((t, side) for t, a in by_t.items() for side, arm in a.arms.items() if arm.reanchor)
+    assert (0.0, "left") in reanchors or (0.02, "left") in reanchors
+    assert any(side == "right" and 2.5 <= t <= 2.62 for t, side in reanchors)
+    assert by_t[2.8].arms["left"].mode == "hold" and by_t[2.8].arms["right"].mode == "delta"
+    assert by_t[3.3].base[0] > 0 and by_t[4.2].base[0] == 0.0  # base mode, then unplugged
+
+
+def test_device_selection_errors_name_the_device() -> None:
+    dev = SpaceMouseDevice("mouse_right", ["right_arm"], {"index": 1}, lambda s: None)
+    with pytest.raises(OSError, match=r"SpaceMouse #1 not found \(\d+ connected\)"):
+        dev._select()
+
+
+def test_first_gripper_toggle_starts_from_the_observed_opening() -> None:
+    from telemoma.channel.schema import ArmState, Observation
+
+    obs = Observation(stamp=0.0, arms={"left": ArmState([0.4, 0.2, 0.1], [0, 0, 0, 1], gripper=0.1)})
+    samples: List[object] = []
+    dev = SpaceMouseDevice("mouse", ["left_arm", "left_gripper"], {}, samples.append, lambda: obs)
+
+    class Joy:
+        axes = [0.0] * 6
+
+        def __init__(self, buttons):
+            self.buttons = buttons
+
+    dev.handle_raw("state", Joy([0, 0]), 1.0)
+    dev.handle_raw("state", Joy([0, 1]), 1.02)
+    grips = [s for s in samples if isinstance(s, GripperCommand)]
+    assert grips[0].opening == 1.0  # the gripper was closed: the first press opens it
