@@ -4,3 +4,8 @@ devices:
   vr:
     type: vr
     parts: [left_arm, right_arm, left_gripper, right_gripper, base, torso]
+    params:
+      gain: 1.0                  # robot metres per hand metre (rot_gain: radians per radian)
+      gripper_mode: proportional # or toggle: each trigger click opens/closes
+      base_max_vel: [0.3, 0.3, 0.6]  # full stick: vx, vy (m/s), wz (rad/s)
+      torso_speed: 0.05          # m/s at full right stick

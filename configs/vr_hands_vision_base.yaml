@@ -4,6 +4,7 @@ devices:
   vr:
     type: vr
     parts: [left_arm, right_arm, left_gripper, right_gripper]
+    params: {gain: 1.0, gripper_mode: proportional}
   cam:
     type: vision
     parts: [base, torso]

@@ -3,6 +3,7 @@ devices:
   vr:
     type: vr
     parts: [left_arm, right_arm, left_gripper, right_gripper, base, torso]
+    params: {gain: 1.0, gripper_mode: proportional}
   safety:
     type: can
     parts: []

@@ -9,6 +9,10 @@ tests can check what the parser must produce:
   clicks while moving. Expected right-arm motion: +0.10 m x, +0.05 m z, +0.2 rad about z.
 - vr_lost_tracking.bag: the left grip is held throughout; the controller loses tracking (NaN position)
   for 0.3 s and comes back 0.2 m away. Expected left-arm motion: +0.06 m y, no jump.
+- vr_phone_session.bag: a phone's raw stream (/telemoma/raw/phone/pose + joy, buttons = [engage, gripper,
+  align]): moved without engage (ignored), engaged and moved forward 0.05 m, a gripper press, released and
+  moved, engaged again elsewhere and moved up 0.02 m, 0.1 s of lost tracking, then 0.01 m more up.
+  Expected arm motion: +0.05 m x, +0.03 m z; gripper closed once.
 - vr_sticks_menu.bag: left stick forward/right, right stick yaw/up, a stick inside the dead zone, then
   the menu button while the headset faces VR +x, then the right hand moves along VR +x (now forward).
   Expected right-arm motion after the alignment: +0.10 m x.
@@ -148,7 +152,42 @@ def sticks_menu(t: float) -> Frame:
     }
 
 
+def write_phone_bag(name: str, duration: float) -> str:
+    import numpy as np
+
+    path = os.path.join(HERE, name)
+    if os.path.exists(path):
+        os.remove(path)
+    pose_t, joy_t = T["geometry_msgs/msg/PoseStamped"], T["sensor_msgs/msg/Joy"]
+    nan = float("nan")
+    with Writer(path) as w:
+        cp = w.add_connection("/telemoma/raw/phone/pose", pose_t.__msgtype__, typestore=ts)
+        cj = w.add_connection("/telemoma/raw/phone/joy", joy_t.__msgtype__, typestore=ts)
+        for k in range(int(round(duration * RATE))):
+            t = k / RATE
+            ns = int(round((T0 + t) * 1e9))
+            x, y, z = 0.0, 1.2, -0.2
+            x += lerp(0, 0.04, t / 0.3)  # not engaged yet
+            z -= lerp(0, 0.05, (t - 0.34) / 0.9)  # engaged 0.3-1.3: forward
+            z += lerp(0, 0.2, (t - 1.3) / 0.2)  # released: moved back
+            y += lerp(0, 0.02, (t - 1.54) / 0.4)  # engaged again from 1.5: up
+            y += lerp(0, 0.01, (t - 2.14) / 0.2)  # after the lost frames: up again
+            engage = 0.3 <= t < 1.3 or t >= 1.5
+            gripper = 0.5 <= t < 0.56
+            lost = 2.0 <= t < 2.1
+            pos = (nan, nan, nan) if lost else (x, y + (0.3 if t >= 2.1 else 0.0), z)
+            joy = joy_t(header=header(T0 + t, ""), axes=np.zeros(0, dtype=np.float32),
+                        buttons=np.array([int(engage), int(gripper), 0], dtype=np.int32))
+            w.write(cj, ns, ts.serialize_ros1(joy, joy_t.__msgtype__))
+            pose = pose_t(header=header(T0 + t, "phone_world"), pose=T["geometry_msgs/msg/Pose"](
+                position=T["geometry_msgs/msg/Point"](x=pos[0], y=pos[1], z=pos[2]),
+                orientation=T["geometry_msgs/msg/Quaternion"](x=0.0, y=0.0, z=0.0, w=1.0)))
+            w.write(cp, ns + 1000, ts.serialize_ros1(pose, pose_t.__msgtype__))
+    return path
+
+
 def main() -> None:
+    print(write_phone_bag("vr_phone_session.bag", 2.5))
     for name, dur, fn in (("vr_reanchor.bag", 3.0, reanchor), ("vr_lost_tracking.bag", 1.6, lost_tracking),
                           ("vr_sticks_menu.bag", 2.3, sticks_menu)):
         print(write_bag(name, dur, fn))
