@@ -30,7 +30,7 @@ from typing import Any, Optional
 import numpy as np
 
 from ..channel.schema import SIDES, GripperCommand
-from .base import Device, DeviceError
+from .base import Device, DeviceError, Probe
 from .vr_mapping import (
     REPLAY_PARAMS,
     ArmMappingParams,
@@ -45,7 +45,7 @@ from .vr_mapping import (
     pose_of_msg,
 )
 from .web.protocol import Message, PhonePose
-from .web.server import Endpoint, ServerSettings, WebServer, configure_endpoint
+from .web.server import Endpoint, ServerSettings, WebServer, configure_endpoint, probe_web
 
 FRAME_6DOF, FRAME_ORIENTATION = "phone_world", "phone_orientation"
 BTN_ENGAGE, BTN_GRIPPER, BTN_ALIGN = range(3)
@@ -77,6 +77,10 @@ class PhoneDevice(Device, Endpoint):
         self.last_pose: Optional[Any] = None
         self._lock = threading.Lock()
         self.server: Optional[WebServer] = None
+
+    @classmethod
+    def probe(cls) -> Probe:
+        return probe_web(cls.kind, "phone")
 
     # ------------------------------------------------------------------ lifecycle
     def start(self) -> None:

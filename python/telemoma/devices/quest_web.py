@@ -24,7 +24,7 @@ from typing import Any, List, Optional, Tuple
 import numpy as np
 
 from ..channel.schema import ARM_PARTS, GRIPPER_PARTS, SIDES, BaseCommand
-from .base import Device
+from .base import Device, Probe
 from .vr_mapping import (
     REPLAY_PARAMS,
     VR_RAW_TOPICS,
@@ -37,7 +37,7 @@ from .vr_mapping import (
     pose_msg,
 )
 from .web.protocol import Message, XRFrame, XRInput, hand_pinch
-from .web.server import Endpoint, ServerSettings, WebServer, configure_endpoint
+from .web.server import Endpoint, ServerSettings, WebServer, configure_endpoint, probe_web
 
 _NAN_POS = np.full(3, math.nan)
 _NO_ROT = np.array([0.0, 0.0, 0.0, 1.0])
@@ -85,6 +85,10 @@ class QuestWebDevice(Device, Endpoint):
         self._lock = threading.Lock()
         self.server: Optional[WebServer] = None
         self.frames = 0
+
+    @classmethod
+    def probe(cls) -> Probe:
+        return probe_web(cls.kind, "quest")
 
     def start(self) -> None:
         load_raw_message_types()

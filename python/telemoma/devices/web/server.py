@@ -27,7 +27,7 @@ from http import HTTPStatus
 from typing import Any, ClassVar, Dict, List, Optional, Tuple
 
 from ...channel.schema import now
-from ..base import DeviceError
+from ..base import DeviceError, Probe
 from .certs import default_cert_dir, ensure_certificate, fingerprint, local_addresses
 from .protocol import MAX_MESSAGE_BYTES, Hello, Message, PhonePose, ProtocolError, XRFrame, parse_message, reply
 from .ratelimit import TokenBucket
@@ -49,6 +49,23 @@ WS_PATH = "/ws"
 HELLO_TIMEOUT_S = 5.0
 MAX_CONSECUTIVE_ERRORS = 50  # then the connection is closed: a client that only sends garbage
 _LOG_EVERY = 100  # repeated per-connection problems are logged on the 1st and every 100th time
+
+
+def probe_web(kind: str, page: str) -> Probe:
+    """Can this machine serve the page? (no hardware to find: the phone/Quest connects to us)"""
+    missing = []
+    try:
+        from websockets.asyncio.server import serve  # noqa: F401
+    except ImportError:
+        missing.append("websockets>=13")
+    try:
+        import cryptography  # noqa: F401
+    except ImportError:
+        missing.append("cryptography")
+    if missing:
+        return Probe(kind, False, f"cannot serve the {page} page: install {' and '.join(missing)} "
+                                  f"(.venv/bin/pip install ...)")
+    return Probe(kind, True, f"ready: teleop serves https://<this machine>:<port>/{page} (default port 8443)")
 
 
 class Endpoint(abc.ABC):
