@@ -128,8 +128,8 @@ def test_terminal_restored_when_the_process_dies(pty_pair, how: str) -> None:
 
 
 def test_teleop_with_the_keyboard_on_a_terminal(pty_pair) -> None:
-    """`telemoma teleop` (dry-run robot) with its stdin on a pty: keys drive the base, the key map is
-    printed, and the terminal is left as it was found."""
+    """`telemoma teleop` (dry-run robot) with its stdin on a pty: the key map is shown on that terminal,
+    keys drive the base, and the terminal is left as it was found."""
     master, slave, path = pty_pair
     before = termios.tcgetattr(slave)
     exe = os.path.join(os.path.dirname(sys.executable), "telemoma")
@@ -141,6 +141,7 @@ def test_teleop_with_the_keyboard_on_a_terminal(pty_pair) -> None:
         while not cbreak(slave):
             assert time.monotonic() < deadline and p.poll() is None, "teleop never set cbreak mode"
             time.sleep(0.02)
+        shown = drain(master).decode()  # the key map, printed on the terminal the operator types into
         end = time.monotonic() + 1.6
         while time.monotonic() < end:  # hold w: a press, then repeats
             os.write(master, b"w")
@@ -151,6 +152,53 @@ def test_teleop_with_the_keyboard_on_a_terminal(pty_pair) -> None:
             p.kill()
             p.wait()
     assert p.returncode == 0, out
-    assert "w  base.vx+" in out and "space  estop" in out
+    assert "w  base.vx+" in shown and "space  estop" in shown
     assert re.search(r"base=\[0\.25 +0\. +0\. *\]", out), out  # the dry-run robot's log while w was held
     assert termios.tcgetattr(slave) == before
+
+
+def test_background_job_is_refused_and_foreground_works() -> None:
+    """On its controlling terminal, a teleop started in the background (`&`) would be stopped by
+    SIGTTIN; the keyboard says so instead. In the foreground it starts."""
+    import pty
+
+    for background in (True, False):
+        pid, master = pty.fork()
+        if pid == 0:  # child: a session leader with the pty as its controlling terminal
+            code = 3
+            try:
+                if background:
+                    grandchild = os.fork()
+                    if grandchild:
+                        _, st = os.waitpid(grandchild, 0)
+                        os._exit(os.WEXITSTATUS(st))
+                    os.setpgid(0, 0)  # a new process group that is not the terminal's foreground
+                dev = KeyboardDevice("keys", ["base"], {}, lambda s: None)
+                try:
+                    dev.start()
+                    os.write(1, b"\r\nSTARTED\r\n")
+                    dev.stop()
+                    code = 0
+                except DeviceError as exc:
+                    os.write(1, f"\r\nREFUSED {exc}\r\n".encode())
+                    code = 0
+            except Exception as exc:
+                os.write(1, f"\r\nFAILED {exc!r}\r\n".encode())
+            finally:
+                os._exit(code)
+        out = b""
+        while True:
+            try:
+                chunk = os.read(master, 4096)
+            except OSError:
+                break
+            if not chunk:
+                break
+            out += chunk
+        _, status = os.waitpid(pid, 0)
+        os.close(master)
+        assert os.WIFEXITED(status) and os.WEXITSTATUS(status) == 0, out
+        if background:
+            assert b"REFUSED" in out and b"runs in the background" in out, out
+        else:
+            assert b"STARTED" in out and b"base.vx+" in out, out

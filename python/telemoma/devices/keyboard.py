@@ -334,6 +334,14 @@ class TerminalMode:
 # ------------------------------------------------------------------------------------ device
 
 
+def _std_fd(stream: Any, default: int) -> int:
+    """The fd behind sys.stdin/stderr, or the process's own when they were replaced (e.g. by pytest)."""
+    try:
+        return int(stream.fileno())
+    except (AttributeError, ValueError, OSError):
+        return default
+
+
 def _dict_param(params: Dict[str, Any], key: str) -> Dict[str, Any]:
     v = params.get(key, {}) or {}
     if not isinstance(v, dict):
@@ -531,16 +539,27 @@ class KeyboardDevice(Device):
                 raise DeviceError(f"keyboard {self.name}: cannot open terminal {self.tty_path}: {exc}") from exc
             self._own_fd = True
         else:
-            self._fd = sys.stdin.fileno()
+            self._fd = _std_fd(sys.stdin, 0)
         if not os.isatty(self._fd):
             self._close_fd()
             raise DeviceError(f"keyboard {self.name}: {'stdin' if not self.tty_path else self.tty_path} is not "
                               "a terminal; run teleop in a terminal (ssh -t works) or set params.tty to one")
-        out_fd = self._fd if self.tty_path else sys.stderr.fileno()
         try:
-            os.write(out_fd, self.keymap_text().encode("utf-8", errors="replace"))
+            background = os.tcgetpgrp(self._fd) != os.getpgrp()
+        except OSError:  # not our controlling terminal (a pty given in params.tty): no job control
+            background = False
+        if background:
+            self._close_fd()
+            raise DeviceError(f"keyboard {self.name}: teleop runs in the background of its terminal; the "
+                              "keyboard needs it in the foreground (no trailing &, or `fg`)")
+        text = self.keymap_text().encode("utf-8", errors="replace")
+        try:  # on the terminal the operator types into (a terminal fd is normally open read-write)
+            os.write(self._fd, text)
         except OSError:
-            pass
+            try:
+                os.write(_std_fd(sys.stderr, 2), text)
+            except OSError:
+                pass
         self._term = TerminalMode(self._fd)
         try:
             self._term.enter()
