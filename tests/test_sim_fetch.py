@@ -6,6 +6,7 @@ import math
 import time
 
 import pytest
+
 from conftest import wait_for
 from test_sim_support import (
     PREEMPTED,

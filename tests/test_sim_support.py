@@ -8,6 +8,7 @@ import xmlrpc.client
 from typing import Any, Dict, Iterator, List, Sequence, Tuple
 
 import pytest
+
 from conftest import Processes, wait_for
 
 ACTIVE, PREEMPTED, SUCCEEDED, ABORTED, REJECTED = 1, 2, 3, 4, 5  # actionlib_msgs/GoalStatus

@@ -5,6 +5,7 @@ import math
 import time
 
 import pytest
+
 from conftest import wait_for
 from test_sim_support import (
     ABORTED,
@@ -34,10 +35,11 @@ READY_L = [0.681, -0.064, 1.44, 2.044, 1.725, 1.165, -0.095]
 @pytest.fixture(scope="module")
 def ros(sim, ros_node):
     """Test-side handles: the joint states, the odometry, the torso state."""
-    import telemoma.msgs  # noqa: F401
     from control_msgs.msg import JointTrajectoryControllerState
     from nav_msgs.msg import Odometry
     from sensor_msgs.msg import JointState
+
+    import telemoma.msgs  # noqa: F401
 
     h = {
         "js": Latest("/joint_states", JointState),

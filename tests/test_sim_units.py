@@ -10,8 +10,8 @@ import time
 
 import numpy as np
 import pytest
-from conftest import ROOT, VENV_BIN
 
+from conftest import ROOT, VENV_BIN
 from telemoma.config import ConfigError
 from telemoma.sim import config as simconfig
 from telemoma.sim import trajectory as tj
