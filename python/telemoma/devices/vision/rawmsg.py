@@ -76,7 +76,9 @@ def _points(m: Any, n: int, allow_nan: bool) -> np.ndarray:
 
 def decode(msg: Any) -> Tuple[Keypoints, float, str]:
     """MarkerArray -> (keypoints, capture time s, frame id). Raises RawMessageError for bad layouts."""
-    markers = list(getattr(msg, "markers", None) or [])
+    if not hasattr(msg, "markers"):
+        raise RawMessageError(f"expected a visualization_msgs/MarkerArray, got {type(msg).__name__}")
+    markers = list(msg.markers or [])
     if len(markers) > MAX_MARKERS:
         raise RawMessageError(f"{len(markers)} markers in one keypoint message (at most {MAX_MARKERS})")
     by_ns: Dict[str, Any] = {}

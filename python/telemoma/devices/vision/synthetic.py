@@ -130,7 +130,7 @@ class Scene:
         return np.column_stack([u, v])
 
     def depth_image(self, kp: Keypoints, background_m: float = 4.0) -> np.ndarray:
-        """A depth image with the body's depth in a disc around each keypoint, background elsewhere."""
+        """A depth image with the body's depth in a disc around each keypoint (nearest wins), background elsewhere."""
         import cv2
 
         k = self.intrinsics
@@ -141,7 +141,9 @@ class Scene:
                 continue
             for (u, v), p in zip(uv, xyz):
                 if np.all(np.isfinite(p)) and 0 <= u < 1 and 0 <= v < 1:
-                    cv2.circle(d, (int(u * k.width), int(v * k.height)), 6, float(p[2]), -1)
+                    disc = np.full_like(d, np.inf)
+                    cv2.circle(disc, (int(u * k.width), int(v * k.height)), 6, float(p[2]), -1)
+                    np.minimum(d, disc, out=d)
         return d
 
 
