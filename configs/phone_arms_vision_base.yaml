@@ -12,3 +12,5 @@ devices:
   cam:
     type: vision
     parts: [base, torso]
+    params:
+      camera: realsense          # or ros:/camera; only the hips and ankles are used here

@@ -3,6 +3,8 @@ devices:
   cam:
     type: vision
     parts: [left_arm, right_arm, left_gripper, right_gripper]
+    params:
+      camera: realsense          # or ros:/camera; hands drive the arms, the pinch the grippers
   keys:
     type: keyboard
     parts: [base, torso, head]

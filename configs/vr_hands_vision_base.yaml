@@ -8,3 +8,5 @@ devices:
   cam:
     type: vision
     parts: [base, torso]
+    params:
+      camera: realsense          # or ros:/camera; only the hips and ankles are used here

@@ -1,6 +1,7 @@
 """Depth lifting, the raw keypoint message, image decoding, parameters and camera errors."""
 
 import math
+import os
 
 import numpy as np
 import pytest
@@ -176,3 +177,30 @@ def test_intrinsics_validation():
         Intrinsics(0.0, 1.0, 0.0, 0.0, 10, 10)
     k = Intrinsics.from_fov(640, 480, 69.0)
     assert k.fx == pytest.approx(320 / math.tan(math.radians(34.5)))
+
+
+def test_shipped_configs_have_valid_vision_params():
+    import glob
+
+    from telemoma.channel.assignment import load_assignment
+    from telemoma.paths import configs_dir
+
+    seen = 0
+    for path in sorted(glob.glob(os.path.join(configs_dir(), "*.yaml"))):
+        for spec in load_assignment(path).devices.values():
+            if spec.kind == "vision":
+                vision_params(spec.params, spec.name)
+                seen += 1
+    assert seen >= 4
+
+
+def test_teleop_dry_run_replays_the_vision_bag(tmp_path, procs):
+    bag = os.path.join(os.path.dirname(__file__), "data", "vision_session.bag")
+    cfg = tmp_path / "vision_bag.yaml"
+    cfg.write_text("description: the recorded vision session\ndevices:\n  cam:\n    type: vision\n"
+                   "    parts: [left_arm, right_arm, left_gripper, right_gripper, base, torso]\n"
+                   f"    params: {{source: bag, bag: {bag}, rate: 2.0, reference: {{countdown_s: 0.5}}}}\n")
+    p = procs.telemoma("teleop", "--robot", "tiago", "--config", str(cfg), "--dry-run", "--duration", "3")
+    out, _ = p.communicate(timeout=60)
+    assert p.returncode == 0, out[-3000:]
+    assert "reference pose taken" in out and "right hand tracked: right arm engaged" in out
