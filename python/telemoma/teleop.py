@@ -81,6 +81,27 @@ class TeleopSession:
         self.robot.stop()
 
 
+def resolve_bag_paths(assignment: Assignment, bag: Optional[str] = None) -> Assignment:
+    """Replayed devices' bag paths made absolute: a relative path that does not exist from the
+    working directory is taken relative to the project (roslaunch runs nodes in ROS_HOME).
+    `bag` replaces every replayed device's recording."""
+    import dataclasses
+    import os
+
+    from .paths import project_root
+
+    devices = {}
+    for name, spec in assignment.devices.items():
+        params = dict(spec.params)
+        if params.get("source") == "bag":
+            path = bag or str(params.get("bag", ""))
+            if path and not os.path.isabs(path) and not os.path.exists(path):
+                path = os.path.join(project_root(), path)
+            params["bag"] = path
+        devices[name] = dataclasses.replace(spec, params=params)
+    return dataclasses.replace(assignment, devices=devices)
+
+
 def check(robot: str, config: str) -> int:
     try:
         profile = load_profile(robot)
@@ -125,7 +146,7 @@ def run(args: argparse.Namespace) -> int:
         return check(args.robot, args.config)
     try:
         profile = load_profile(args.robot)
-        a = load_assignment(args.config)
+        a = resolve_bag_paths(load_assignment(args.config))
         errors, warnings = check_against_robot(a, profile)
         if errors:
             for e in errors:
@@ -143,6 +164,8 @@ def run(args: argparse.Namespace) -> int:
     stop = threading.Event()
     signal.signal(signal.SIGINT, lambda *_: stop.set())
     signal.signal(signal.SIGTERM, lambda *_: stop.set())
+    # an SSH session that drops sends SIGHUP: stop the robot like on SIGTERM rather than die
+    signal.signal(signal.SIGHUP, lambda *_: stop.set())
     try:
         session.start()
     except (RobotError, DeviceError) as exc:
