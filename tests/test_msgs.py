@@ -211,3 +211,25 @@ def test_generate_help() -> None:
     r = subprocess.run([sys.executable, "-m", "telemoma.msgs.generate", "--help"],
                        capture_output=True, text=True, timeout=60)
     assert r.returncode == 0 and "--out" in r.stdout and "--quiet" in r.stdout
+
+
+def test_an_installed_control_msgs_is_not_shadowed(tmp_path) -> None:
+    """On a robot PC with a real control_msgs on the path, `import telemoma.msgs` keeps it, and
+    generate skips the package instead of writing a shadow copy."""
+    fake = tmp_path / "site" / "control_msgs" / "msg"
+    fake.mkdir(parents=True)
+    (fake.parent / "__init__.py").write_text("")
+    (fake / "__init__.py").write_text("REAL = True\n")
+    code = ("import telemoma.msgs as m, control_msgs.msg as c; "
+            "print(m.SOURCES['control_msgs']); print(getattr(c, 'REAL', False))")
+    env = dict(os.environ, PYTHONPATH=str(tmp_path / "site"))
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60, env=env)
+    assert r.returncode == 0, r.stderr
+    where, real = r.stdout.split()
+    assert where == str(tmp_path / "site" / "control_msgs") and real == "True"
+    out = tmp_path / "gen"
+    r = subprocess.run([sys.executable, "-m", "telemoma.msgs.generate", "--out", str(out)],
+                       capture_output=True, text=True, timeout=60, env=env)
+    assert r.returncode == 0, r.stderr
+    assert "control_msgs: using the installed package" in r.stdout
+    assert not (out / "control_msgs").exists() and (out / "topic_tools" / "topic_tools" / "srv").is_dir()

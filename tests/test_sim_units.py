@@ -77,6 +77,14 @@ def test_joint_name_errors_and_old_stamp() -> None:
     assert e.value.code == tj.OLD_HEADER_TIMESTAMP
 
 
+def test_slightly_late_single_point_runs_from_now() -> None:
+    """A per-tick command stamped a few ms ago with time_from_start 0 is executed, not refused."""
+    traj = _build([([0.4, 0.0], [], 0.0)], stamp=10.0 - 0.01, now=10.0)
+    assert traj.goal[0] == pytest.approx(0.4) and traj.start == 10.0
+    late = _build([([0.4, 0.0], [], 0.1), ([0.5, 0.0], [], 0.2)], stamp=9.85, now=10.0)
+    assert late.sample(10.05)[0][0] == pytest.approx(0.5)
+
+
 def test_within_margin_is_clamped_not_rejected() -> None:
     traj = _build([([1.0 + 0.5 * tj.LIMIT_MARGIN, 0.0], [], 1.0)])
     assert traj.goal[0] == 1.0

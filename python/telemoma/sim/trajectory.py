@@ -21,6 +21,9 @@ PATH_TOLERANCE_VIOLATED = -4
 GOAL_TOLERANCE_VIOLATED = -5
 
 LIMIT_MARGIN = 1e-3  # commands this close outside a limit are clamped, not rejected (IK round-off)
+# A trajectory whose last point lies further in the past than this is stale and refused; closer than
+# this (transport latency of a stamped single-point command) it is executed from now.
+STALE_AFTER = 0.05
 
 
 class TrajectoryRejected(ValueError):
@@ -163,12 +166,12 @@ def build(joints: Sequence[str], limits: JointLimits, msg_joints: Sequence[str],
     order = reorder(joints, msg_joints)
     times, pos, vel = check_points(points, order, limits, joints)
     start = stamp if stamp > 0 else now
-    if start + times[-1] < now - 1e-3:
+    if start + times[-1] < now - STALE_AFTER:
         raise TrajectoryRejected(OLD_HEADER_TIMESTAMP,
                                  f"trajectory ended {now - start - times[-1]:.3f} s ago (header stamp too old)")
     if start < now:  # keep what is still ahead, re-anchored now
-        keep = [k for k, t in enumerate(times) if start + t > now]
-        times = [start + times[k] - now for k in keep]
+        keep = [k for k, t in enumerate(times) if start + t > now] or [len(times) - 1]
+        times = [max(start + times[k] - now, 0.0) for k in keep]
         pos, vel = pos[keep], (vel[keep] if vel is not None else None)
         start = now
     if current is not None:
