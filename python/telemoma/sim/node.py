@@ -154,7 +154,10 @@ class SimNode:
             now = rospy.get_time()
             dt = min(max(now - last, 0.0), 5 * period)  # a stalled process does not teleport the robot
             last = now
-            self.tick(now, dt)
+            try:
+                self.tick(now, dt)
+            except Exception as exc:  # a bug in one part must not take the simulated robot away
+                rospy.logerr_throttle(1.0, f"sim: tick failed: {exc!r}")
             delay = next_wall - time.monotonic()
             if delay > 0:
                 time.sleep(delay)
