@@ -66,6 +66,14 @@ devices:
         ws.send(json.dumps({"v": 1, "type": "hello", "role": "phone", "arm": arm, "token": token}))
         return ws
 
+    def stream(self, ws: Any, *args: Any, **kw: Any) -> int:
+        """stream(), then wait until the server has handled those messages (a loaded CI machine is slow)."""
+        before = self.server.stats["messages"]
+        seq = stream(ws, *args, **kw)
+        n = args[3]
+        wait_for(lambda: self.server.stats["messages"] >= before + n, 5, what=f"the server to handle {n} messages")
+        return seq
+
     def stop(self) -> None:
         self.sockets.close()
         for d in self.devices:
@@ -134,7 +142,7 @@ def test_two_phones_drive_two_arms_on_one_port(session):
 def test_disconnect_disengages_at_once_and_reconnect_reanchors(session, caplog):
     ws = session.phone("right")
     welcome(ws)
-    seq = stream(ws, 0, [0, 0, 0], [0, 0, -0.002], 10)
+    seq = session.stream(ws, 0, [0, 0, 0], [0, 0, -0.002], 10)
     assert session.channel.consolidate().arms["right"].engaged
     with caplog.at_level(logging.INFO, logger="telemoma.web"):
         ws.close()
@@ -145,7 +153,7 @@ def test_disconnect_disengages_at_once_and_reconnect_reanchors(session, caplog):
     ws = session.phone("right")
     welcome(ws)
     drain(session.channel)
-    stream(ws, seq, [0, 0, -1.0], [0, 0, -0.002], 10)
+    session.stream(ws, seq, [0, 0, -1.0], [0, 0, -0.002], 10)
     moved = drain(session.channel, 0.1)["right"]
     assert moved[0] == pytest.approx(0.018, abs=1e-3)  # 9 steps of 2 mm: the first frame only anchors
     ws.close()
@@ -154,13 +162,13 @@ def test_disconnect_disengages_at_once_and_reconnect_reanchors(session, caplog):
 def test_silence_disengages_and_resume_does_not_jump(session, caplog):
     ws = session.phone("left")
     welcome(ws)
-    seq = stream(ws, 0, [0, 0, 0], [0, 0, -0.002], 5)
+    seq = session.stream(ws, 0, [0, 0, 0], [0, 0, -0.002], 5)
     with caplog.at_level(logging.WARNING, logger="telemoma.web"):
         time.sleep(0.35)  # silence_ms: 200, connection still open
     assert "no message for 200 ms" in caplog.text
     assert not session.channel.consolidate().arms["left"].engaged
     drain(session.channel)
-    stream(ws, seq, [0, 0, -0.5], [0, 0, -0.002], 6)
+    session.stream(ws, seq, [0, 0, -0.5], [0, 0, -0.002], 6)
     assert drain(session.channel, 0.1)["left"][0] == pytest.approx(0.010, abs=1e-3)
     ws.close()
 
@@ -191,7 +199,7 @@ def _expect_error(ws: Any, text: str) -> None:
 def test_invalid_message_disengages_is_answered_and_logged(session, caplog, bad, why):
     ws = session.phone("right")
     welcome(ws)
-    seq = stream(ws, 0, [0, 0, 0], [0, 0, -0.002], 5)
+    seq = session.stream(ws, 0, [0, 0, 0], [0, 0, -0.002], 5)
     assert session.channel.consolidate().arms["right"].engaged
     with caplog.at_level(logging.WARNING, logger="telemoma.web"):
         ws.send(bad)
@@ -199,7 +207,7 @@ def test_invalid_message_disengages_is_answered_and_logged(session, caplog, bad,
     assert "invalid message" in caplog.text
     assert not session.channel.consolidate().arms["right"].engaged
     # the connection and the server keep working: the next good message re-engages (re-anchored)
-    stream(ws, seq + 10, [0, 0, -0.3], [0, 0, -0.002], 4)
+    session.stream(ws, seq + 10, [0, 0, -0.3], [0, 0, -0.002], 4)
     assert drain(session.channel, 0.1)["right"][0] == pytest.approx(0.006, abs=1e-3)
     ws.close()
 
@@ -207,7 +215,7 @@ def test_invalid_message_disengages_is_answered_and_logged(session, caplog, bad,
 def test_oversized_message_closes_that_connection_only(session, caplog):
     ws = session.phone("right")
     welcome(ws)
-    stream(ws, 0, [0, 0, 0], [0, 0, -0.002], 3)
+    session.stream(ws, 0, [0, 0, 0], [0, 0, -0.002], 3)
     with caplog.at_level(logging.WARNING, logger="telemoma.web"):
         ws.send(json.dumps({"v": 1, "type": "pose", "pad": "x" * 20000}))
         with pytest.raises(ConnectionClosed):

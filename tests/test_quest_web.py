@@ -88,8 +88,8 @@ def test_controllers_drive_arms_base_and_gripper_toggle(quest):
         total += act.arms["right"].delta
         grippers.append(act.grippers["right"])
     assert act.base[0] == pytest.approx(0.3)  # left stick pushed forward (gamepad y -1)
+    wait_for(lambda: dev.frames == 30, 5, what="the server to handle 30 frames")
     total += drain(ch, 0.1)["right"]
-    assert dev.frames == 30
     assert grippers[0] == 1.0 and grippers[-1] == 0.0
     assert total[:3] == pytest.approx([0.0, 0.0, 0.058], abs=1e-3)  # 29 steps of 2 mm up -> robot +z
 
@@ -104,6 +104,7 @@ def test_hand_tracking_pinches_engage_and_lost_hand_disengages(quest, caplog):
         ws.send(xr(k, {"left": hand([-0.2, 1.0, -0.3 - 0.002 * k], False, True)}))
         time.sleep(0.02)
         total += drain(ch)["left"]
+    wait_for(lambda: dev.frames == 20, 5, what="the server to handle 20 frames")
     total += drain(ch, 0.1)["left"]
     assert total[:3] == pytest.approx([0.038, 0.0, 0.0], abs=1e-3)
     with caplog.at_level(logging.WARNING, logger="telemoma.device.quest"):
