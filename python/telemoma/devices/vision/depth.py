@@ -33,25 +33,51 @@ class DepthParams:
             raise ValueError("depth outlier_m must be > 0 and min_valid in (0, 1]")
 
 
-def sample_depth(depth: np.ndarray, u: float, v: float, p: DepthParams) -> float:
-    """Robust depth (m) at pixel (u, v), or NaN when the window holds too few consistent readings."""
+def sample_depths(depth: np.ndarray, u: np.ndarray, v: np.ndarray, p: DepthParams) -> np.ndarray:
+    """Robust depth (m) at each pixel (u[i], v[i]); NaN where the window holds too few consistent readings.
+
+    Vectorised over the points: one gather of every window, then medians along the window axis."""
     h, w = depth.shape
-    if not (np.isfinite(u) and np.isfinite(v)):
-        return float("nan")
-    ui, vi = int(round(u)), int(round(v))
-    if not (0 <= ui < w and 0 <= vi < h):
-        return float("nan")
+    u = np.asarray(u, dtype=np.float64)
+    v = np.asarray(v, dtype=np.float64)
+    out = np.full(u.shape, np.nan)
+    finite = np.isfinite(u) & np.isfinite(v)
+    ui = np.where(finite, np.round(np.nan_to_num(u)), -1).astype(np.int64)
+    vi = np.where(finite, np.round(np.nan_to_num(v)), -1).astype(np.int64)
+    inside = finite & (ui >= 0) & (ui < w) & (vi >= 0) & (vi < h)
+    if not np.any(inside):
+        return out
     r = p.window_px // 2
-    win = depth[max(0, vi - r): vi + r + 1, max(0, ui - r): ui + r + 1].ravel()
-    n = p.window_px * p.window_px
-    good = win[np.isfinite(win) & (win >= p.min_m) & (win <= p.max_m)]
-    if good.size < p.min_valid * n:
-        return float("nan")
-    med = float(np.median(good))
-    close = good[np.abs(good - med) <= p.outlier_m]
-    if close.size < p.min_valid * n:
-        return float("nan")
-    return float(np.median(close))
+    off = np.arange(-r, r + 1)
+    rows = vi[inside, None, None] + off[None, :, None]
+    cols = ui[inside, None, None] + off[None, None, :]
+    valid_px = (rows >= 0) & (rows < h) & (cols >= 0) & (cols < w)
+    win = depth[np.clip(rows, 0, h - 1), np.clip(cols, 0, w - 1)].astype(np.float64)
+    win = np.where(valid_px & np.isfinite(win) & (win >= p.min_m) & (win <= p.max_m), win, np.nan)
+    win = win.reshape(win.shape[0], -1)
+    need = p.min_valid * win.shape[1]
+    med, n_valid = _row_median(win)
+    with np.errstate(invalid="ignore"):
+        close = np.where(np.abs(win - med[:, None]) <= p.outlier_m, win, np.nan)
+    res, n_close = _row_median(close)
+    out[inside] = np.where((n_valid >= need) & (n_close >= need), res, np.nan)
+    return out
+
+
+def _row_median(a: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
+    """Median of the finite values of each row (NaN for none) and their count; faster than nanmedian."""
+    s = np.sort(a, axis=1)  # NaNs sort last
+    n = np.sum(np.isfinite(a), axis=1)
+    lo = np.clip((n - 1) // 2, 0, a.shape[1] - 1)
+    hi = np.clip(n // 2, 0, a.shape[1] - 1)
+    rows = np.arange(a.shape[0])
+    med = np.where(n > 0, (s[rows, lo] + s[rows, hi]) / 2.0, np.nan)
+    return med, n
+
+
+def sample_depth(depth: np.ndarray, u: float, v: float, p: DepthParams) -> float:
+    """Robust depth (m) at one pixel (u, v), or NaN (see sample_depths)."""
+    return float(sample_depths(depth, np.array([u]), np.array([v]), p)[0])
 
 
 def deproject(intr: Intrinsics, u: np.ndarray, v: np.ndarray, z: np.ndarray) -> np.ndarray:
@@ -67,7 +93,7 @@ def _pixels(uv: np.ndarray, intr: Intrinsics) -> Tuple[np.ndarray, np.ndarray]:
 
 def lift_hand(hand: HandPoints, depth: np.ndarray, intr: Intrinsics, p: DepthParams) -> Optional[np.ndarray]:
     u, v = _pixels(hand.uvz[:, :2], intr)
-    zs = np.array([sample_depth(depth, u[i], v[i], p) for i in PALM])
+    zs = sample_depths(depth, u[list(PALM)], v[list(PALM)], p)
     zs = zs[np.isfinite(zs)]
     if zs.size < 2:
         return None
@@ -90,7 +116,7 @@ def lift(kp: Keypoints, depth: Optional[np.ndarray], intr: Intrinsics, p: Option
     if depth.shape != (intr.height, intr.width):
         raise ValueError(f"depth image {depth.shape[::-1]} does not match the colour image {intr.width}x{intr.height}")
     u, v = _pixels(kp.pose_uv, intr)
-    z = np.array([sample_depth(depth, u[i], v[i], p) for i in range(len(u))])
+    z = sample_depths(depth, u, v, p)
     kp.pose_xyz = deproject(intr, u, v, z)
     for hand in kp.hands.values():
         hand.xyz = lift_hand(hand, depth, intr, p)
