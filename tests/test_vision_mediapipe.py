@@ -224,3 +224,46 @@ def test_ros_camera_source_without_a_node_says_so():
     code = "from telemoma.devices.vision.camera import open_source; open_source('ros:/camera').start()"
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
     assert r.returncode != 0 and "no ROS node in this process to subscribe to /camera/color/image_raw" in r.stderr
+
+
+CAMERA_BAG = os.path.join(os.path.dirname(__file__), "data", "vision_camera.bag")
+
+
+def test_bag_camera_source_decodes_compressed_colour_depth_and_info():
+    from telemoma.devices.vision.camera import open_source
+
+    src = open_source(f"bag:{CAMERA_BAG}", {"compressed": True, "rate": 5.0})
+    src.start()
+    frames = []
+    with pytest.raises(EOFError):
+        while True:
+            f = src.read(1.0)
+            if f is not None:
+                frames.append(f)
+    src.stop()
+    assert len(frames) == 6
+    f = frames[-1]
+    assert f.rgb.shape == (480, 640, 3) and f.depth_m is not None
+    assert float(np.median(f.depth_m)) == pytest.approx(1.5)
+    assert f.intrinsics.fx == pytest.approx(Intrinsics.from_fov(640, 480).fx)
+    with pytest.raises(Exception, match="no messages on /other/color/image_raw"):
+        open_source(f"bag:{CAMERA_BAG}", {"namespace": "/other"}).start()
+
+
+def test_device_tracks_the_operator_from_a_recorded_camera_bag():
+    from telemoma.devices.vision.device import VisionDevice
+
+    samples = []
+    params = {"camera": f"bag:{CAMERA_BAG}", "camera_params": {"compressed": True}, "show": False}
+    dev = VisionDevice("cam", ["base", "left_arm", "right_arm"], params, samples.append)
+    dev.start()
+    wait_for(lambda: dev._thread is not None and not dev._thread.is_alive(), 60, what="the end of the camera bag")
+    dev.stop()
+    assert dev.frames == 6
+    kp = dev.last_keypoints
+    assert kp is not None and kp.person
+    b = body_state(kp)
+    assert b.hips_valid and b.hip_center_cam[2] == pytest.approx(1.5, abs=0.01)
+    assert dev.overlay is not None and dev.overlay.shape == (480, 640, 3)
+    # end of stream: an explicit stop, then silence (the channel's staleness holds the robot)
+    assert np.allclose(samples[-3].twist, 0) and not samples[-1].engaged
