@@ -55,7 +55,8 @@ def main() -> int:
                         P=np.array([k.fx, 0, k.cx, 0, 0, k.fy, k.cy, 0, 0, 0, 1.0, 0]), binning_x=0, binning_y=0,
                         roi=Roi(x_offset=0, y_offset=0, height=0, width=0, do_rectify=False))
             w.write(c_info, ns, ts.serialize_ros1(info, Info.__msgtype__))
-            depth = Compressed(header=hdr, format="16UC1; compressedDepth png", data=np.frombuffer(depth_data, np.uint8))
+            depth = Compressed(header=hdr, format="16UC1; compressedDepth png",
+                               data=np.frombuffer(depth_data, np.uint8))
             w.write(c_depth, ns, ts.serialize_ros1(depth, Compressed.__msgtype__))
             color = Compressed(header=hdr, format="jpeg", data=np.frombuffer(jpg.tobytes(), np.uint8))
             w.write(c_color, ns + 1000, ts.serialize_ros1(color, Compressed.__msgtype__))
