@@ -23,6 +23,7 @@ BENCHES: List[Tuple[str, str, str]] = [
     ("ik", "telemoma.kinematics.bench", "global and tracking IK against KDL's solvers"),
     ("loop", "telemoma.robots.bench", "device-to-command latency against the simulator"),
     ("vision", "telemoma.devices.vision.bench", "vision pipeline frame rate, jitter and lag"),
+    ("vr", "telemoma.devices.web.bench", "phone/Quest WebSocket latency and VR parser cost"),
 ]
 
 
