@@ -245,3 +245,12 @@ def test_yaw_across_pi_does_not_spin():
     ready(m, OperatorPose(yaw=math.pi - 0.05))
     b = of(run(m, [OperatorPose(yaw=-math.pi + 0.05)])[0], BaseCommand)[0]
     assert abs(b.twist[2]) < 1e-9  # 0.1 rad apart, inside the dead zone, not 2 pi - 0.1
+
+
+def test_a_delta_beyond_the_schema_bounds_releases_the_arm():
+    m = mapper(arm_gain=5.0)  # 5 x a 12 cm jump = 0.6 m > the channel's 0.5 m sanity bound
+    ready(m)
+    frames = run(m, [OperatorPose(), hand_poses({"position": (0.3, 0.2, 0.3)}, {"position": (0.3, -0.2, 0.42)})])
+    c = of(frames[1], ArmCommand, "right")[0]
+    assert not c.engaged and np.allclose(c.delta, 0.0)
+    assert of(frames[1], ArmCommand, "left")[0].engaged

@@ -160,7 +160,13 @@ class BodyMapper:
         st.base = tuple(float(v) for v in out[-1].twist)  # type: ignore[assignment]
         self._update_arm_frame(f, t)
         for side in SIDES:
-            out.extend(self._arm(side, f, stamp))
+            try:
+                out.extend(self._arm(side, f, stamp))
+            except InvalidCommand as exc:  # e.g. a large gain times a fast hand: beyond the schema's bounds
+                log.error("%s: %s arm command rejected (%s): arm released", self.name, side, exc)
+                self._hands[side].lose()
+                st.engaged[side] = False
+                out.append(ArmCommand(side=side, source=self.name, delta=np.zeros(6), engaged=False, stamp=stamp))
         torso = self._torso(f, stamp)
         if torso is not None:
             out.append(torso)
