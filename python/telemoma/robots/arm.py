@@ -105,7 +105,7 @@ class ArmTracker:
             q_in = q_in.copy()
             q_in[:3] = 0.0
         res = self.ik.step(q_in, self.target_pos, self.target_quat, dt)
-        q_new = np.asarray(res.q, dtype=float)
+        q_new = np.array(res.q, dtype=float)  # a writable copy (the result's array is read-only)
         if res.pos_error > self.s.max_lead_m or res.rot_error > self.s.max_lead_rad:
             self._pull_back(q_new)
         if self.virtual:

@@ -1,0 +1,150 @@
+"""Loop benchmark: device sample -> controller command latency, CPU per tick and achieved rate,
+with both arms, base and torso active against the simulator (private roscore + `telemoma sim`).
+
+Two phases. "tick-aligned": a driver submits each tick's samples (arm deltas on every arm, a base
+twist, a torso delta) right before the loop consolidates them, so the latency is the system's own
+processing time: consolidation, tracking IK, message fill and publish. "free-running": a driver
+thread submits at the nominal rate independently of the loop, as a real device does, so the
+latency also includes waiting for the next tick (up to one period). Latency = publish time of the
+arm command minus the sample's stamp (both monotonic, same process). CPU per tick is the loop
+thread's CPU time (the process's, which includes rospy's I/O threads, is reported too).
+"""
+
+import argparse
+import json
+import logging
+import math
+import threading
+import time
+from typing import Any, Dict
+
+import numpy as np
+
+log = logging.getLogger("telemoma.bench.loop")
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--robot", default="tiago", choices=("tiago", "hsr", "fetch"), help="robot (tiago)")
+    p.add_argument("--rate", type=float, default=100.0, help="control rate in Hz (100)")
+    p.add_argument("--duration", type=float, default=8.0, help="seconds per phase (8)")
+    p.add_argument("--master", default=None, help="use this running ROS master instead of a private roscore")
+    p.add_argument("--no-sim", action="store_true", help="do not start the simulator (one is already running)")
+    p.add_argument("--json", action="store_true", help="print only the JSON figures")
+
+
+class Driver:
+    """Whole-body motion samples: arms trace small circles, base and torso oscillate."""
+
+    def __init__(self, channel: Any, profile: Any, rate_hz: float) -> None:
+        self.channel = channel
+        self.sides = profile.arms
+        self.torso = profile.torso
+        self.dt = 1.0 / rate_hz
+        self.k = 0
+
+    def submit(self) -> None:
+        from ..channel.schema import ArmCommand, BaseCommand, TorsoCommand, now
+
+        stamp = now()
+        t = self.k * self.dt
+        w = 2 * math.pi * 0.25
+        # Velocity of a 3 cm circle at 0.25 Hz: about 5 mm/s... 47 mm/s, well inside the step limit.
+        v = 0.03 * w * np.array([-math.sin(w * t), 0.0, math.cos(w * t)])
+        delta = np.concatenate([v * self.dt if self.k else np.zeros(3), np.zeros(3)])
+        for side in self.sides:
+            self.channel.submit(ArmCommand(side=side, source="bench", delta=delta, engaged=True, stamp=stamp))
+        self.channel.submit(BaseCommand(twist=np.array([0.1 * math.cos(w * t), 0.0, 0.1]), source="bench",
+                                        stamp=stamp))
+        if self.torso:
+            self.channel.submit(TorsoCommand(source="bench", delta=0.02 * math.cos(w * t) * self.dt, stamp=stamp))
+        self.k += 1
+
+
+def _phase(robot: Any, profile: Any, rate: float, duration: float, aligned: bool) -> Dict[str, Any]:
+    from ..channel.consolidate import Channel
+    from ..channel.loop import ControlLoop
+
+    channel = Channel(profile, None, rate)
+    driver = Driver(channel, profile, rate)
+
+    class AlignedLoop(ControlLoop):
+        def tick(self):  # type: ignore[no-untyped-def]
+            driver.submit()
+            return super().tick()
+
+    loop = (AlignedLoop if aligned else ControlLoop)(channel, robot, rate)
+    stop = threading.Event()
+    feeder = None
+    if not aligned:
+        def feed() -> None:
+            t0 = time.monotonic()
+            k = 0
+            while not stop.is_set():
+                driver.submit()
+                k += 1
+                stop.wait(max(0.0, t0 + k / rate - time.monotonic()))
+
+        feeder = threading.Thread(target=feed, name="bench-driver", daemon=True)
+        feeder.start()
+    robot.latency_ms = []
+    cpu0, pcpu0 = time.thread_time(), time.process_time()
+    stats = loop.run(duration=duration)
+    cpu, pcpu = time.thread_time() - cpu0, time.process_time() - pcpu0
+    stop.set()
+    if feeder is not None:
+        feeder.join(1.0)
+    lat = np.asarray(robot.latency_ms)
+    ticks = max(1, stats.ticks)
+    return {
+        "latency_ms": {"p50": float(np.percentile(lat, 50)), "p99": float(np.percentile(lat, 99)),
+                       "max": float(lat.max()), "n": int(lat.size)} if lat.size else {},
+        "cpu_ms_per_tick": cpu / ticks * 1e3,
+        "process_cpu_ms_per_tick": pcpu / ticks * 1e3,
+        "rate_hz": stats.rate_hz,
+        "ticks": stats.ticks,
+        "overruns": stats.overruns,
+    }
+
+
+def run(args: argparse.Namespace) -> int:
+    from . import RobotError, create_robot, load_profile
+    from .ros_io import ensure_node
+    from .stack import SimStack
+
+    if not 1.0 <= args.rate <= 1000.0 or not args.duration > 0:
+        log.error("--rate must be in [1, 1000] and --duration > 0")
+        return 2
+    profile = load_profile(args.robot)
+    try:
+        with SimStack(args.robot, master=args.master, start_sim=not args.no_sim) as uri:
+            ensure_node("telemoma_bench")
+            robot = create_robot(profile, connect_timeout_s=15.0)
+            robot.start()
+            try:
+                aligned = _phase(robot, profile, args.rate, args.duration, aligned=True)
+                free = _phase(robot, profile, args.rate, min(args.duration, 4.0), aligned=False)
+            finally:
+                robot.stop()
+            import rospy
+
+            rospy.signal_shutdown("bench finished")
+    except RobotError as exc:
+        log.error("%s", exc)
+        return 1
+    result = {
+        "robot": args.robot,
+        "nominal_hz": args.rate,
+        "latency_ms": aligned["latency_ms"],
+        "cpu_ms_per_tick": aligned["cpu_ms_per_tick"],
+        "process_cpu_ms_per_tick": aligned["process_cpu_ms_per_tick"],
+        "rate_hz": aligned["rate_hz"],
+        "overruns": aligned["overruns"],
+        "ticks": aligned["ticks"],
+        "free_running": {"latency_ms": free["latency_ms"], "rate_hz": free["rate_hz"]},
+        "master": uri,
+    }
+    if args.json:
+        print(json.dumps(result))
+    else:
+        print(json.dumps(result, indent=2))
+    return 0
