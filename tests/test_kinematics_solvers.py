@@ -53,6 +53,11 @@ def test_global_ik_seed_tol_and_stats():
     assert ok and np.allclose(q, q_true, atol=1e-6)
     stats = chain.last_ik_stats()
     assert stats["restarts"] == 0 and stats["max_error"] <= 1e-9
+    assert chain.ik_max_iterations == 20
+    chain.ik_max_iterations = 5
+    assert chain.ik(pos, quat)[1]
+    with pytest.raises(ValueError, match="ik_max_iterations must be >= 1"):
+        chain.ik_max_iterations = 0
     q2, ok2 = chain.ik(list(pos), list(quat), seed=chain.nominal, tol=1e-3, timeout_ms=1.0)
     assert ok2 and pose_error(chain, q2, pos, quat)[0] <= 1e-3
 

@@ -28,7 +28,8 @@ void check_inputs(const Model& m, const Eigen::MatrixXd& targets, const Eigen::M
 }  // namespace
 
 BenchRun bench_global(const Model& m, const std::string& solver, const Eigen::MatrixXd& targets,
-                      const Eigen::MatrixXd& seeds, double tol, double timeout_ms, uint64_t rng_seed) {
+                      const Eigen::MatrixXd& seeds, double tol, double timeout_ms, uint64_t rng_seed,
+                      int max_iterations) {
   check_inputs(m, targets, seeds);
   const long N = targets.rows();
   BenchRun out;
@@ -36,7 +37,10 @@ BenchRun bench_global(const Model& m, const std::string& solver, const Eigen::Ma
   out.ok.resize(N);
   std::unique_ptr<GlobalIK> ours;
   std::unique_ptr<KdlIK> kdl;
-  if (solver == "telemoma") ours.reset(new GlobalIK(m, rng_seed));
+  if (solver == "telemoma") {
+    ours.reset(new GlobalIK(m, rng_seed));
+    ours->max_iterations_per_attempt = max_iterations;
+  }
   else if (solver == "kdl_nr_jl") kdl.reset(new KdlIK(m, KdlIK::Kind::NR_JL, tol, rng_seed));
   else if (solver == "kdl_lma") kdl.reset(new KdlIK(m, KdlIK::Kind::LMA, tol, rng_seed));
   else throw std::invalid_argument("unknown solver '" + solver + "' (telemoma, kdl_nr_jl, kdl_lma)");

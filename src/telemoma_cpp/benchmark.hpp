@@ -17,7 +17,8 @@ struct BenchRun {
 
 // targets: N x 7 (x, y, z, qx, qy, qz, qw); seeds: N x dof. solver: "telemoma", "kdl_nr_jl", "kdl_lma".
 BenchRun bench_global(const Model& m, const std::string& solver, const Eigen::MatrixXd& targets,
-                      const Eigen::MatrixXd& seeds, double tol, double timeout_ms, uint64_t rng_seed);
+                      const Eigen::MatrixXd& seeds, double tol, double timeout_ms, uint64_t rng_seed,
+                      int max_iterations = 20);
 
 struct TrackingBench {
   std::vector<double> first_tick_us;  // wall time of the first tick of each query

@@ -21,7 +21,7 @@ class GlobalIK {
   bool solve(const Mat3& Rt, const Vec3& pt, const double* seed, double tol, double timeout_ms, double* q_out,
              GlobalIkStats* stats = nullptr);
 
-  int max_iterations_per_attempt = 60;
+  int max_iterations_per_attempt = 20;
 
  private:
   bool descend(const Mat3& Rt, const Vec3& pt, VecX& q, double tol, double deadline_s, int& iterations,

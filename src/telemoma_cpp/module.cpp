@@ -144,6 +144,12 @@ class PyChain {
       for (int i = 0; i < model_->dof; ++i) Q(r, i) = rng.uniform(model_->sample_lower(i), model_->sample_upper(i));
     return Q;
   }
+  int ik_max_iterations() const { return ik_->max_iterations_per_attempt; }
+  void set_ik_max_iterations(int n) {
+    require(n >= 1, "ik_max_iterations must be >= 1");
+    ik_->max_iterations_per_attempt = n;
+  }
+  GlobalIK& global_ik() { return *ik_; }
   py::dict last_ik_stats() const {
     py::dict d;
     d["iterations"] = last_stats_.iterations;
@@ -257,7 +263,9 @@ PYBIND11_MODULE(_kinematics, m) {
            py::arg("tol") = 1e-5, py::arg("timeout_ms") = 5.0,
            "global IK -> (q, ok); seed defaults to mid-limits")
       .def("random_configurations", &PyChain::random_configurations, py::arg("n"), py::arg("seed") = 0)
-      .def("last_ik_stats", &PyChain::last_ik_stats);
+      .def("last_ik_stats", &PyChain::last_ik_stats)
+      .def_property("ik_max_iterations", &PyChain::ik_max_iterations, &PyChain::set_ik_max_iterations,
+                    "local iterations of the global IK before a random restart");
 
   py::class_<TrackingResult>(m, "TrackingResult")
       .def_readonly("q", &TrackingResult::q)
@@ -312,12 +320,12 @@ PYBIND11_MODULE(_kinematics, m) {
       .def_property_readonly("upper", &TorsoMapper::upper)
       .def_property_readonly("max_vel", &TorsoMapper::max_vel);
 
-  m.def("bench_global", [](const PyChain& c, const std::string& solver, const Eigen::MatrixXd& targets,
+  m.def("bench_global", [](PyChain& c, const std::string& solver, const Eigen::MatrixXd& targets,
                            const Eigen::MatrixXd& seeds, double tol, double timeout_ms, uint64_t rng_seed) {
           BenchRun r;
           {
             py::gil_scoped_release release;
-            r = bench_global(c.model(), solver, targets, seeds, tol, timeout_ms, rng_seed);
+            r = bench_global(c.model(), solver, targets, seeds, tol, timeout_ms, rng_seed, c.ik_max_iterations());
           }
           return bench_to_dict(r);
         }, py::arg("chain"), py::arg("solver"), py::arg("targets"), py::arg("seeds"), py::arg("tol") = 1e-5,
