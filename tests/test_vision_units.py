@@ -204,3 +204,22 @@ def test_teleop_dry_run_replays_the_vision_bag(tmp_path, procs):
     out, _ = p.communicate(timeout=60)
     assert p.returncode == 0, out[-3000:]
     assert "reference pose taken" in out and "right hand tracked: right arm engaged" in out
+
+
+def test_overlay_draws_skeleton_hands_and_state():
+    from telemoma.devices.vision.mapping import MapperStatus
+    from telemoma.devices.vision.overlay import draw_overlay, image_msg
+
+    scene = Scene()
+    kp = scene.keypoints(OperatorPose())
+    blank = np.zeros((480, 640, 3), np.uint8)
+    st = MapperStatus(reference="ready", engaged={"left": True, "right": False})
+    img = draw_overlay(blank, kp, st)
+    assert img.shape == blank.shape and not np.shares_memory(img, blank) and blank.max() == 0
+    u, v = (kp.hands["left"].uvz[9, :2] * (640, 480)).astype(int)
+    patch = img[v - 3:v + 4, u - 3:u + 4].reshape(-1, 3)
+    assert any(p[1] > 150 and p[0] < 120 for p in patch)  # the engaged hand is drawn green
+    none = draw_overlay(blank, None, None)
+    assert none[:40, :200].max() > 0  # "no person" text
+    msg = image_msg(img, 12.5, "cam")
+    assert (msg.width, msg.height, msg.encoding, len(msg.data)) == (640, 480, "rgb8", 640 * 480 * 3)

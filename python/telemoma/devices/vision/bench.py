@@ -8,8 +8,9 @@
   between the two so a busy machine slows both alike.
 - keypoint_noise_mm: per-axis std of the lifted 3-D shoulder/hip points over the still frames.
 - jitter_mm: 3-D std of the commanded end-effector position (integrated arm deltas) of a still
-  synthetic operator whose keypoints carry that measured noise, without ("raw") and with the
-  One Euro filter ("filtered"); the photograph shows no hands, hence the synthetic hand.
+  synthetic operator whose keypoints carry that measured noise: "raw" without any smoothing,
+  "filtered" with the defaults (One Euro filter + the hip frame's backlash), "one_euro_only" with
+  the filter but no backlash. The photograph shows no hands, hence the synthetic hand.
 - lag_ms: delay of the filtered commanded EE position behind the unfiltered one while the hand
   moves (0.5 Hz, +-10 cm), from the cross-correlation peak at 1 ms resolution.
 """
@@ -17,7 +18,7 @@
 import argparse
 import json
 import time
-from typing import Any, Dict, List, Tuple
+from typing import Any, Dict, List, Optional, Tuple
 
 import numpy as np
 
@@ -93,8 +94,8 @@ def _fps(frames: List[Tuple[np.ndarray, np.ndarray]]) -> Dict[str, Any]:
             "keypoint_noise_mm": float(np.nanmedian(std) * 1000.0), "person_frames": int(dev.frames or n)}
 
 
-def _commanded(noise_m: float, filtered: bool, moving: bool, rng: np.random.Generator,
-               fps: float = 30.0, seconds: float = 10.0) -> Tuple[np.ndarray, np.ndarray]:
+def _commanded(noise_m: float, filtered: bool, moving: bool, rng: np.random.Generator, fps: float = 30.0,
+               seconds: float = 10.0, backlash: Optional[bool] = None) -> Tuple[np.ndarray, np.ndarray]:
     """Times and commanded right-EE z (still: 3-D positions) of a synthetic operator."""
     from ...channel.schema import ArmCommand
     from .body import body_state
@@ -104,7 +105,9 @@ def _commanded(noise_m: float, filtered: bool, moving: bool, rng: np.random.Gene
 
     scene = Scene()
     fp = FilterParams() if filtered else FilterParams(enabled=False)
-    m = BodyMapper("bench", MappingParams(), fp, ReferenceParams(countdown_s=0.2))
+    mp = MappingParams() if (filtered if backlash is None else backlash) else MappingParams(
+        arm_frame_band_m=0.0, arm_frame_band_rad=0.0)
+    m = BodyMapper("bench", mp, fp, ReferenceParams(countdown_s=0.2))
     ts, pos = [], []
     p = np.zeros(3)
     n = int(seconds * fps)
@@ -140,15 +143,15 @@ def measure(n_frames: int = 60, seed: int = 0) -> Dict[str, Any]:
     fps = _fps(make_frames(n_frames, rng))
     noise_m = max(fps["keypoint_noise_mm"], 1.0) / 1000.0
     jit = {}
-    for filtered in (False, True):
-        _, pos = _commanded(noise_m, filtered, False, rng)
-        jit["filtered" if filtered else "raw"] = float(np.linalg.norm(pos.std(axis=0)) * 1000.0)
+    for key, filtered, backlash in (("raw", False, False), ("filtered", True, True), ("one_euro_only", True, False)):
+        _, pos = _commanded(noise_m, filtered, False, rng, seconds=30.0, backlash=backlash)
+        jit[key] = float(np.linalg.norm(pos.std(axis=0)) * 1000.0)
     t, raw = _commanded(noise_m, False, True, np.random.default_rng(seed + 1))
     _, filt = _commanded(noise_m, True, True, np.random.default_rng(seed + 1))
     return {
         "fps": {"pipeline": round(fps["pipeline"], 2), "mediapipe": round(fps["mediapipe"], 2),
                 "overhead_pct": round(100.0 * (fps["mediapipe"] / fps["pipeline"] - 1.0), 1)},
-        "jitter_mm": {"raw": round(jit["raw"], 2), "filtered": round(jit["filtered"], 2)},
+        "jitter_mm": {k: round(v, 2) for k, v in jit.items()},
         "lag_ms": _lag_ms(t, raw[:, 2], filt[:, 2]),
         "keypoint_noise_mm": round(fps["keypoint_noise_mm"], 2),
         "frames": n_frames, "resolution": [640, 480],
