@@ -279,6 +279,13 @@ def test_diff_base_mapper_refuses_or_rotates_lateral():
     cmd = rotate.step([0.0, -2.0, 0.0], 1.0)
     assert np.allclose(cmd, [0.0, 0.0, -1.5])  # rotation limited
     assert rotate.kind == "diff" and rotate.lateral == "rotate"
+    # Tiago's diff base: +1.0 / -0.2 m/s
+    tiago = kin.BaseMapper("diff", (1.0, 0.0, 2.09), (10.0, 10.0, 10.0), max_reverse=0.2)
+    assert np.allclose(tiago.step([-1.0, 0.0, 0.0], 1.0), [-0.2, 0.0, 0.0])
+    assert np.allclose(tiago.step([1.0, 0.0, 0.0], 1.0), [1.0, 0.0, 0.0])
+    assert tiago.max_reverse == 0.2 and rotate.max_reverse == 1.0
+    with pytest.raises(ValueError, match="max_reverse must be > 0"):
+        kin.BaseMapper("diff", (1.0, 0.0, 2.0), (1, 1, 1), max_reverse=-1.0)
 
 
 def test_torso_mapper():

@@ -8,8 +8,8 @@
 namespace telemoma {
 
 BaseMapper::BaseMapper(const std::string& kind, const Vec3& max_vel, const Vec3& max_acc, const std::string& lateral,
-                       double lateral_gain)
-    : max_vel_(max_vel), max_acc_(max_acc), lateral_gain_(lateral_gain) {
+                       double lateral_gain, double max_reverse)
+    : max_vel_(max_vel), max_acc_(max_acc), lateral_gain_(lateral_gain), max_reverse_(max_reverse) {
   if (kind == "omni") kind_ = Kind::Omni;
   else if (kind == "diff") kind_ = Kind::Diff;
   else throw std::invalid_argument("BaseMapper kind must be 'omni' or 'diff', got '" + kind + "'");
@@ -23,6 +23,8 @@ BaseMapper::BaseMapper(const std::string& kind, const Vec3& max_vel, const Vec3&
   require(max_vel[1] >= 0, "max_vel vy must be >= 0");
   require((max_acc.array() > 0).all(), "max_acc must be three positive numbers (ax, ay, aw)");
   require(std::isfinite(lateral_gain) && lateral_gain >= 0, "lateral_gain must be a finite number >= 0");
+  require(std::isfinite(max_reverse), "max_reverse must be finite");
+  if (max_reverse_ <= 0.0) max_reverse_ = max_vel_[0];
   if (kind_ == Kind::Diff) max_vel_[1] = 0.0;
 }
 
@@ -47,7 +49,8 @@ Vec3 BaseMapper::step(const Vec3& twist, double dt) {
   // Velocity limit: scale the whole twist so that its direction is kept.
   double s = 1.0;
   for (int i = 0; i < 3; ++i) {
-    if (max_vel_[i] > 0) s = std::max(s, std::abs(want[i]) / max_vel_[i]);
+    const double lim = (i == 0 && want[0] < 0) ? max_reverse_ : max_vel_[i];
+    if (lim > 0) s = std::max(s, std::abs(want[i]) / lim);
   }
   saturated_ = s > 1.0;
   want /= s;

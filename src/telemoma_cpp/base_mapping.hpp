@@ -15,8 +15,10 @@ class BaseMapper {
 
   // max_vel (vx, vy, wz) > 0 (vy ignored for diff), max_acc (ax, ay, aw) > 0.
   // lateral_gain: for Diff + Rotate, rad/s of yaw added per m/s of requested lateral velocity.
+  // max_reverse: limit of backward vx (m/s, > 0); <= 0 means the same as max_vel vx (e.g. Tiago's
+  // diff base: +1.0 / -0.2 m/s).
   BaseMapper(const std::string& kind, const Vec3& max_vel, const Vec3& max_acc, const std::string& lateral,
-             double lateral_gain);
+             double lateral_gain, double max_reverse = 0.0);
 
   // twist (vx, vy, wz) in base_footprint -> the command to send this tick.
   Vec3 step(const Vec3& twist, double dt);
@@ -29,12 +31,14 @@ class BaseMapper {
   std::string lateral_name() const { return lateral_ == Lateral::Refuse ? "refuse" : "rotate"; }
   Vec3 max_vel() const { return max_vel_; }
   Vec3 max_acc() const { return max_acc_; }
+  double max_reverse() const { return max_reverse_; }
 
  private:
   Kind kind_;
   Lateral lateral_;
   Vec3 max_vel_, max_acc_;
   double lateral_gain_;
+  double max_reverse_;
   Vec3 last_ = Vec3::Zero();
   bool lateral_refused_ = false;
   bool saturated_ = false;

@@ -295,12 +295,14 @@ PYBIND11_MODULE(_kinematics, m) {
 
   py::class_<BaseMapper>(m, "BaseMapper", "Holonomic twist -> omni or diff-drive command with limits.")
       .def(py::init([](const std::string& kind, const py::object& max_vel, const py::object& max_acc,
-                       const std::string& lateral, double lateral_gain) {
+                       const std::string& lateral, double lateral_gain, const py::object& max_reverse) {
+             const double rev = max_reverse.is_none() ? 0.0 : max_reverse.cast<double>();
+             require(max_reverse.is_none() || rev > 0, "max_reverse must be > 0 (or None for max_vel vx)");
              return BaseMapper(kind, vec3_arg(vec_arg(max_vel, "max_vel"), "max_vel"),
-                               vec3_arg(vec_arg(max_acc, "max_acc"), "max_acc"), lateral, lateral_gain);
+                               vec3_arg(vec_arg(max_acc, "max_acc"), "max_acc"), lateral, lateral_gain, rev);
            }),
            py::arg("kind"), py::arg("max_vel"), py::arg("max_acc"), py::arg("lateral") = "refuse",
-           py::arg("lateral_gain") = 1.0)
+           py::arg("lateral_gain") = 1.0, py::arg("max_reverse") = py::none())
       .def("step", [](BaseMapper& b, const py::object& twist, double dt) {
              return Eigen::Vector3d(b.step(vec3_arg(vec_arg(twist, "twist_xyw"), "twist_xyw"), dt));
            }, py::arg("twist_xyw"), py::arg("dt"))
@@ -311,7 +313,8 @@ PYBIND11_MODULE(_kinematics, m) {
       .def_property_readonly("kind", &BaseMapper::kind_name)
       .def_property_readonly("lateral", &BaseMapper::lateral_name)
       .def_property_readonly("max_vel", [](const BaseMapper& b) { return Eigen::Vector3d(b.max_vel()); })
-      .def_property_readonly("max_acc", [](const BaseMapper& b) { return Eigen::Vector3d(b.max_acc()); });
+      .def_property_readonly("max_acc", [](const BaseMapper& b) { return Eigen::Vector3d(b.max_acc()); })
+      .def_property_readonly("max_reverse", &BaseMapper::max_reverse);
 
   py::class_<TorsoMapper>(m, "TorsoMapper", "Torso height delta -> limited target.")
       .def(py::init<double, double, double>(), py::arg("lower"), py::arg("upper"), py::arg("max_vel"))

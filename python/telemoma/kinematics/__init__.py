@@ -13,7 +13,13 @@ Main names (see the C++ docstrings for all options):
   max_linear_speed, max_angular_speed)`` with ``step(q, target_pos, target_quat_xyzw, dt)`` and
   ``step_delta(q, delta_pos, delta_rotvec, dt)`` -> ``TrackingResult`` (``q``, ``dq``, ``clamped``,
   ``pos_error``, ``rot_error``, ``base_twist``).
-- ``BaseMapper(kind, max_vel, max_acc, lateral="refuse", lateral_gain=1.0)`` with ``step(twist_xyw, dt)``.
+  Joints with weight > 1 (base, torso: see ``default_weights``) move only when the primary joints
+  cannot do the task and take no part in the posture task. On virtual-base chains the base velocity
+  limits apply per axis in the chain frame; re-anchor the base joints to 0 each tick to get them in the
+  base frame. A correction too fast for the velocity limits is scaled down as a whole (``clamped``).
+- ``BaseMapper(kind, max_vel, max_acc, lateral="refuse", lateral_gain=1.0, max_reverse=None)`` with
+  ``step(twist_xyw, dt)``, ``reset()``, ``lateral_refused``, ``saturated``. Velocity limits scale the
+  whole twist (direction kept); acceleration limits act per axis.
 - ``TorsoMapper(lower, upper, max_vel)`` with ``step(current, delta, dt)``.
 - ``CHAINS``, ``chain_for(robot, name, urdf=None)``, ``bundled_urdf(robot)``, ``robot_urdf(robot, param)``.
 
