@@ -225,3 +225,14 @@ def test_real_time_loop_with_threaded_device_and_stream_stop(tiago):
     assert late and all(np.all(a.base == 0) for a in late)
     stats = loop.stats.summary(100.0)
     assert abs(stats["rate_hz"] - 100.0) < 5.0
+
+
+def test_torso_deltas_faster_than_its_speed_limit_are_carried_over_not_lost(tiago):
+    ch, clk = make(tiago)
+    step = tiago.limits.torso_max_vel / 100.0  # 0.7 mm per tick
+    ch.submit(TorsoCommand(source="dev", delta=0.002, stamp=clk.t))  # one 30 Hz sample: 2 mm
+    got = [ch.consolidate().torso_delta for _ in range(4)]
+    assert np.allclose(got, [step, step, 0.002 - 2 * step, 0.0])
+    ch.submit(TorsoCommand(source="dev", delta=-0.1, stamp=clk.t))  # far ahead: bounded backlog
+    total = sum(ch.consolidate().torso_delta for _ in range(50))
+    assert np.isclose(total, -6 * step)  # one step now plus at most five ticks' worth carried

@@ -50,6 +50,16 @@ MAX_FUTURE_S = 0.05
 MAX_BACKLOG_TICKS = 5.0
 
 
+def _take_scalar_step(acc: float, step: float) -> float:
+    return min(step, max(-step, acc))
+
+
+def _backlog(rest: float, step: float) -> float:
+    """What a clipped 1-D delta carries to the next tick, bounded like the arms' backlog."""
+    cap = MAX_BACKLOG_TICKS * step
+    return min(cap, max(-cap, float(rest)))
+
+
 def _compose_rot(acc: np.ndarray, new: np.ndarray) -> np.ndarray:
     return rotvec_from_quat(quat_multiply(quat_from_rotvec(new), quat_from_rotvec(acc)))
 
@@ -251,12 +261,13 @@ class Channel:
                 self._torso_last, tl = None, None
                 self._torso_acc = 0.0
             if self.profile.torso and tl is not None and motion_ok:
-                step = lim.torso_max_vel * self.dt
-                torso_delta = float(np.clip(self._torso_acc, -step, step))
+                torso_delta = _take_scalar_step(self._torso_acc, lim.torso_max_vel * self.dt)
+                self._torso_acc = _backlog(self._torso_acc - torso_delta, lim.torso_max_vel * self.dt)
                 if tl.height is not None:
                     torso_height = float(np.clip(tl.height, *lim.torso_range))
                 sources["torso"] = tl.source
-            self._torso_acc = 0.0
+            else:
+                self._torso_acc = 0.0
             head = None
             hl = self._head_last
             if hl is not None and t - hl.stamp > to.head:
@@ -264,12 +275,17 @@ class Channel:
             if self.profile.head and hl is not None and motion_ok:
                 if hl.relative:
                     step = lim.head_max_vel * self.dt
-                    pan, tilt = np.clip(self._head_acc, -step, step)
-                    head = (float(pan), float(tilt), True)
+                    pan = _take_scalar_step(float(self._head_acc[0]), step)
+                    tilt = _take_scalar_step(float(self._head_acc[1]), step)
+                    self._head_acc[:] = (_backlog(self._head_acc[0] - pan, step),
+                                         _backlog(self._head_acc[1] - tilt, step))
+                    head = (pan, tilt, True)
                 else:
                     head = (hl.pan, hl.tilt, False)
+                    self._head_acc[:] = 0.0
                 sources["head"] = hl.source
-            self._head_acc[:] = 0.0
+            else:
+                self._head_acc[:] = 0.0
         if stale:
             self.counts["dropped_stale"] += len(stale)
         return Action(stamp=t, arms=arms, grippers=grippers, base=base, torso_delta=torso_delta,
