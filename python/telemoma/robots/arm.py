@@ -87,6 +87,10 @@ class ArmTracker:
                 self.anchor(q_meas)
             self.active = True
         assert self.q_ref is not None and self.target_pos is not None and self.target_quat is not None
+        if mode == "delta" and not np.all(np.isfinite(action.delta)):
+            # The channel validates samples; this guards the robot against any other caller.
+            self._warn_once("nan", "%s arm: non-finite delta %s ignored", self.side, action.delta)
+            return None
         if mode == "delta":
             self.target_pos, self.target_quat = apply_delta(self.target_pos, self.target_quat, action.delta[:3],
                                                             action.delta[3:])

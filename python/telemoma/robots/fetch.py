@@ -7,11 +7,25 @@ torso + arm chain and sends both on `/arm_with_torso_controller` (torso commands
 torso joint of that chain). Lateral base velocity is refused, or turned into rotation with
 `base_lateral: rotate`. Goals are sent at most at `goal_rate_hz` (each replaces the previous one;
 the IK still steps every tick) with a trajectory horizon covering two goal periods.
+
+The base mux forwards `/cmd_vel` until told otherwise: like Fetch's joystick teleop, the interface
+selects `/teleop/cmd_vel` on `/cmd_vel_mux/select` when the base starts moving and gives the
+previous input back after `mux_release_s` without base commands (`mux_select: false` disables it).
 """
 
+import logging
+import time
+from typing import Any, Optional
+
+import numpy as np
+
+from ..channel.schema import Action
+from .base import RobotError
 from .options import Spec
-from .ros_io import GripperActionWriter, TrajectoryActionWriter
+from .ros_io import GripperActionWriter, Requirement, TrajectoryActionWriter
 from .ros_robot import GripperPart, RosRobot
+
+log = logging.getLogger("telemoma.robot.fetch")
 
 ARM_JOINTS = ["shoulder_pan_joint", "shoulder_lift_joint", "upperarm_roll_joint", "elbow_flex_joint",
               "forearm_roll_joint", "wrist_flex_joint", "wrist_roll_joint"]
@@ -32,7 +46,17 @@ class FetchRobot(RosRobot):
         "gripper_open": (0.1, None),
         "base_topic": ("/teleop/cmd_vel", None),
         "goal_rate_hz": (50.0, None),
+        "mux_select": (True, None),
+        "mux_service": ("/cmd_vel_mux/select", None),
+        "mux_release_s": (1.0, None),
     }
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        self._select: Any = None
+        self._mux_previous: Optional[str] = None
+        self._mux_selected = False
+        self._last_live = 0.0
 
     def _build(self, urdf: str) -> None:
         o = self.opt
@@ -61,3 +85,57 @@ class FetchRobot(RosRobot):
             self._head_part(TrajectoryActionWriter(o["head_action"], names, h), names, "head_pan_joint",
                             "head_tilt_joint")
         self._base_part(o["base_topic"])
+        if o["mux_select"]:
+            import rospy
+
+            from ..msgs import mux_select_srv
+
+            try:
+                srv = mux_select_srv()
+            except ImportError as exc:
+                raise RobotError(str(exc)) from exc
+            self._select = rospy.ServiceProxy(o["mux_service"], srv)
+
+    def requirements(self) -> list:
+        reqs = super().requirements()
+        if self._select is not None:
+            reqs.append(Requirement("service", self.opt["mux_service"]))
+        return reqs
+
+    def _mux(self, take: bool) -> None:
+        """Select our base input on the mux (take) or give the previous one back."""
+        topic = self.opt["base_topic"] if take else (self._mux_previous or "/cmd_vel")
+        try:
+            resp = self._select(topic)
+        except Exception as exc:  # a service failure must not stop the control loop
+            self._warn_once("mux", "could not select %s on %s: %s", topic, self.opt["mux_service"], exc)
+            return
+        if take:
+            prev = getattr(resp, "prev_topic", "")
+            self._mux_previous = prev if prev and prev != topic else self._mux_previous
+        self._mux_selected = take
+        log.info("base mux %s: %s", self.opt["mux_service"], topic)
+
+    def _apply_base(self, action: Action, extra: np.ndarray, dt: float) -> None:
+        if self._select is not None:
+            t = time.monotonic()
+            live = ("base" in action.sources and not action.estopped and bool(np.any(action.base))) or bool(
+                np.any(extra))
+            if live:
+                self._last_live = t
+                if not self._mux_selected:
+                    self._mux(True)
+            elif self._mux_selected and t - self._last_live > self.opt["mux_release_s"]:
+                self._mux(False)
+        super()._apply_base(action, extra, dt)
+
+    def stop(self) -> None:
+        if self._mux_selected and not self._stopped:
+            super().stop()  # zero twists first, on our input, then hand the mux back
+            try:
+                self._select(self._mux_previous or "/cmd_vel")
+            except Exception:
+                log.debug("mux release at stop failed", exc_info=True)
+            self._mux_selected = False
+            return
+        super().stop()

@@ -57,24 +57,26 @@ class Requirement:
     """Something on the ROS graph a robot interface needs before it can command the robot.
 
     kind: "command" (a topic someone subscribes to), "state" (a topic someone publishes),
-    "action" (an action server: `<name>/goal` subscribed and `<name>/status` published).
+    "action" (an action server: `<name>/goal` subscribed and `<name>/status` published),
+    "service" (a ROS service).
     """
 
     kind: str
     name: str
 
     def describe(self) -> str:
-        what = {"command": "command topic", "state": "state topic", "action": "action server"}[self.kind]
+        what = {"command": "command topic", "state": "state topic", "action": "action server",
+                "service": "service"}[self.kind]
         return f"{what} {self.name}"
 
 
-def _graph() -> Tuple[Dict[str, Set[str]], Dict[str, Set[str]]]:
+def _graph() -> Tuple[Dict[str, Set[str]], Dict[str, Set[str]], Set[str]]:
     import rosgraph
 
     me = _node_name()
-    pubs, subs, _ = rosgraph.Master(me).getSystemState()
+    pubs, subs, srvs = rosgraph.Master(me).getSystemState()
     mine = {me}
-    return ({t: set(n) - mine for t, n in pubs}, {t: set(n) - mine for t, n in subs})
+    return ({t: set(n) - mine for t, n in pubs}, {t: set(n) - mine for t, n in subs}, {t for t, _ in srvs})
 
 
 def _node_name() -> str:
@@ -84,13 +86,15 @@ def _node_name() -> str:
 
 
 def missing(requirements: Iterable[Requirement]) -> List[Requirement]:
-    pubs, subs = _graph()
+    pubs, subs, srvs = _graph()
     out = []
     for r in requirements:
         if r.kind == "command":
             ok = bool(subs.get(r.name))
         elif r.kind == "state":
             ok = bool(pubs.get(r.name))
+        elif r.kind == "service":
+            ok = r.name in srvs
         else:
             ok = bool(subs.get(r.name + "/goal")) and bool(pubs.get(r.name + "/status"))
         if not ok:
@@ -166,6 +170,9 @@ class TrajectoryWriter:
 
     def requirement(self) -> Requirement:
         return Requirement("command", self.topic)
+
+    def connected(self) -> bool:
+        return self._pub.get_num_connections() > 0
 
     def send(self, positions: np.ndarray) -> None:
         set_point(self._msg, positions, self.horizon_s)
@@ -247,6 +254,9 @@ class TrajectoryActionWriter:
     def requirement(self) -> Requirement:
         return Requirement("action", self.ns)
 
+    def connected(self) -> bool:
+        return self._pub.get_num_connections() > 0
+
     def send(self, positions: np.ndarray) -> None:
         _goal_id(self._msg, self._prefix)
         set_point(self._msg.goal.trajectory, positions, self.horizon_s)
@@ -276,6 +286,9 @@ class GripperActionWriter:
     def requirement(self) -> Requirement:
         return Requirement("action", self.ns)
 
+    def connected(self) -> bool:
+        return self._pub.get_num_connections() > 0
+
     def send(self, positions: np.ndarray) -> None:
         _goal_id(self._msg, self._prefix)
         self._msg.goal.command.position = float(positions[0])
@@ -304,6 +317,9 @@ class TwistWriter:
 
     def requirement(self) -> Requirement:
         return Requirement("command", self.topic)
+
+    def connected(self) -> bool:
+        return self._pub.get_num_connections() > 0
 
     def send(self, v: np.ndarray) -> None:
         if self.stamped:

@@ -68,6 +68,7 @@ class ArmPart:
     virtual: bool = False
     rate_div: int = 1  # send every n-th tick (action goals), IK steps every tick
     _tick: int = 0
+    last_stamp: float = 0.0  # stamp of the newest device sample already commanded
 
 
 @dataclass
@@ -226,6 +227,7 @@ class RosRobot(RobotInterface):
         timeout = self.opt["connect_timeout_s"]
         try:
             wait_for_graph(self.requirements(), timeout, self.profile.name)
+            self._wait_connections(timeout)
             self._wait_first_state(timeout)
         except RobotError:
             self._close()
@@ -246,6 +248,20 @@ class RosRobot(RobotInterface):
         if self.head is not None:
             names += [self.head.pan, self.head.tilt]
         return names
+
+    def _wait_connections(self, timeout: float) -> None:
+        """The controllers' subscriptions registered; wait until they are connected too, or the first
+        command (e.g. a single gripper command) would be lost."""
+        deadline = time.monotonic() + timeout
+        while True:
+            waiting = [w for w in self._closers if hasattr(w, "connected") and not w.connected()]
+            if not waiting:
+                return
+            if time.monotonic() > deadline:
+                names = ", ".join(getattr(w, "topic", getattr(w, "ns", "?")) for w in waiting)
+                raise RobotError(f"{self.profile.name}: no connection to the subscribers of {names} after "
+                                 f"{timeout:.1f} s (a firewall, or ROS_IP/ROS_HOSTNAME not reachable?)")
+            time.sleep(0.01)
 
     def _wait_first_state(self, timeout: float) -> None:
         assert self.joints is not None
@@ -388,10 +404,15 @@ class RosRobot(RobotInterface):
                 base_extra += a.tracker.base_twist
             if q is not None:
                 a._tick += 1
-                if act.mode != "hold" or a._tick % a.rate_div == 0 or not a.tracker.active:  # type: ignore
+                # Throttled writers (action goals) still get the final, settled command.
+                if a._tick % a.rate_div == 0 or not a.tracker.active:  # type: ignore[union-attr]
                     for writer, idx in a.outputs:
                         writer.send(q[idx])
-                    self._count(f"{side}_arm", act.stamp if act.mode != "hold" else 0.0)
+                    # Latency counts the first command carrying a sample, not later ticks that only
+                    # finish a step or settle.
+                    fresh = act.mode != "hold" and act.stamp != a.last_stamp
+                    a.last_stamp = act.stamp if fresh else a.last_stamp
+                    self._count(f"{side}_arm", act.stamp if fresh else 0.0)
         for side in action.arms:
             if side not in self.arms:
                 self._warn_once(f"arm:{side}", "%s has no %s arm slot; ignoring its commands", self.profile.name, side)
@@ -451,9 +472,11 @@ class RosRobot(RobotInterface):
         q_meas = self._arm_q(a)
         if q_meas is None:
             return
-        if not tr.active or tr.q_ref is None:
+        # Continue from the last command while the arm is where we sent it (the measured joints lag
+        # the command by the controller's horizon); re-anchor only when it is not.
+        if tr.q_ref is None or (not tr.active and np.max(np.abs(tr.q_ref - q_meas)) > 0.02):
             tr.anchor(q_meas)
-            tr.active = True
+        tr.active = True
         tr._hold_time = 0.0
         cur = float(tr.q_ref[i])
         if action.torso_height is not None:
@@ -491,21 +514,25 @@ class RosRobot(RobotInterface):
         if b is None:
             return
         live = "base" in action.sources and not action.estopped
-        if action.estopped:
-            extra = np.zeros(3)
-        if not live and not extra.any():
-            # No live base command: stop now (never ramp on a lost stream), then go quiet.
+        if action.estopped or np.max(np.abs(extra)) < 1e-4:
+            extra = np.zeros(3)  # IK rounding noise must not keep the base "moving"
+        if live:
+            cmd = np.asarray(b.mapper.step(action.base + extra, dt))
+            if b.mapper.lateral_refused:
+                self._warn_once("lateral", "%s: diff-drive base cannot move sideways; lateral velocity refused",
+                                self.profile.name)
+        else:
+            # No live base command: the operator's motion stops now (never ramped down on a lost
+            # stream); only a whole-body arm's own base motion continues.
             b.mapper.reset()
-            if b.zeros_left > 0:
-                b.writer.send(np.zeros(3))
-                b.zeros_left -= 1
-                self._count("base")
-            return
-        twist = (action.base if live else np.zeros(3)) + extra
-        cmd = np.asarray(b.mapper.step(twist, dt))
-        if b.mapper.lateral_refused:
-            self._warn_once("lateral", "%s: diff-drive base cannot move sideways; lateral velocity refused",
-                            self.profile.name)
+            if not extra.any():
+                if b.zeros_left > 0:
+                    b.writer.send(np.zeros(3))
+                    b.zeros_left -= 1
+                    self._count("base")
+                return
+            vmax = np.asarray(self.profile.limits.base_max_vel)
+            cmd = np.clip(extra, -vmax, vmax)
         b.writer.send(cmd)
         self._count("base")
         b.zeros_left = self.opt["stop_repeats"] if np.any(cmd != 0.0) else max(0, b.zeros_left - 1)
