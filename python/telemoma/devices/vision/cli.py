@@ -150,13 +150,14 @@ def _maybe_init_ros() -> None:
     """Start a node to publish the overlay if a ROS master answers; run without ROS otherwise."""
     try:
         import rosgraph
-        import rospy
     except ImportError:
         return
     if not rosgraph.is_master_online():
         log.info("no ROS master: the overlay is not published (shown only when a display exists)")
         return
-    rospy.init_node("telemoma_vision", anonymous=True, disable_signals=True)
+    from ...rosnode import init_node
+
+    init_node("telemoma_vision")
 
 
 def run(args: argparse.Namespace) -> int:

@@ -1,0 +1,38 @@
+"""Initialising this process's rospy node without losing the terminal log.
+
+rospy.init_node loads ROS's logging configuration, which replaces the root logger's handlers with
+the ROS log file: every `telemoma.*` log line would then vanish from the terminal. Here the
+handlers the command line set up are put back (skipping rospy's own `rosout` records, which ROS
+already prints), so users see what happened and the ROS log file still gets everything.
+"""
+
+import logging
+
+
+class _NotRosout(logging.Filter):
+    """rosout records are printed by ROS's own handler; rospy's internal chatter only from WARNING."""
+
+    def filter(self, record: logging.LogRecord) -> bool:
+        if record.name.startswith("rosout"):
+            return False
+        return not (record.name.startswith("rospy") and record.levelno < logging.WARNING)
+
+
+def init_node(name: str, anonymous: bool = True, disable_signals: bool = True) -> str:
+    """Initialise the node once (rospy allows one per process) and return its name."""
+    import rospy
+
+    if rospy.core.is_initialized():
+        return rospy.get_name()
+    root = logging.getLogger()
+    kept = list(root.handlers)
+    level = root.level
+    rospy.init_node(name, anonymous=anonymous, disable_signals=disable_signals)
+    for handler in kept:
+        if handler not in root.handlers:
+            if not any(isinstance(f, _NotRosout) for f in handler.filters):
+                handler.addFilter(_NotRosout())
+            root.addHandler(handler)
+    if kept:
+        root.setLevel(level)
+    return rospy.get_name()
