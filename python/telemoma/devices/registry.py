@@ -26,9 +26,9 @@ class DeviceType:
 DEVICE_TYPES: Dict[str, DeviceType] = {
     t.kind: t
     for t in (
-        DeviceType("vr", "vr", "OpenVRDevice", _WHOLE_BODY | {"head"},
+        DeviceType("vr", "vr", "OpenVRDevice", _WHOLE_BODY,
                    "HTC Vive / Meta Quest controllers through SteamVR (OpenVR)"),
-        DeviceType("quest_web", "quest_web", "QuestWebDevice", _WHOLE_BODY | {"head"},
+        DeviceType("quest_web", "quest_web", "QuestWebDevice", _WHOLE_BODY,
                    "Meta Quest controllers through WebXR in the Quest's browser"),
         DeviceType("vision", "vision.device", "VisionDevice", _WHOLE_BODY,
                    "one RGB-D camera watching the operator (MediaPipe holistic)"),
