@@ -191,6 +191,11 @@ def test_deadman_gates_motion_through_a_real_channel(request) -> None:
         tx.healthy(3, held=True)
         drive()
         a = ch.consolidate()
+        # pedal down: the base moves; the left arm has an engage button of its own, not pressed yet
+        assert a.base[0] == pytest.approx(0.2) and not a.arms["left"].engaged and a.arms["right"].mode == "hold"
+        tx.healthy(3, held=True, engage=True)
+        drive()
+        a = ch.consolidate()
         assert a.base[0] == pytest.approx(0.2) and a.arms["left"].engaged
         tx.box(pressed=True)
         tx.pedal()

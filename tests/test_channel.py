@@ -236,3 +236,18 @@ def test_torso_deltas_faster_than_its_speed_limit_are_carried_over_not_lost(tiag
     ch.submit(TorsoCommand(source="dev", delta=-0.1, stamp=clk.t))  # far ahead: bounded backlog
     total = sum(ch.consolidate().torso_delta for _ in range(50))
     assert np.isclose(total, -6 * step)  # one step now plus at most five ticks' worth carried
+
+
+def test_per_arm_engage_buttons_on_safety_hardware_gate_each_arm(tiago):
+    ch, clk = make(tiago)
+    for side in ("left", "right"):
+        ch.submit(arm(side, [0] * 6, clk.t))
+    ch.submit(SafetySignal(source="can", arms_enabled=("left",), gated_arms=("left", "right"), stamp=clk.t))
+    a = ch.consolidate()
+    assert a.arms["left"].engaged and not a.arms["right"].engaged
+    ch.submit(SafetySignal(source="can", arms_enabled=("left", "right"), gated_arms=("left", "right"),
+                           stamp=clk.t))
+    a = ch.consolidate()
+    assert a.arms["right"].engaged and a.arms["right"].reanchor
+    with pytest.raises(ValueError, match=r"safety.arms_enabled: unknown arm side\(s\) \['middle'\]"):
+        SafetySignal(source="can", arms_enabled=("middle",))

@@ -100,6 +100,7 @@ class Channel:
         self._estop_source = ""
         self._reset_at = -np.inf
         self._deadman: Dict[str, bool] = {}
+        self._arm_gate: Dict[str, Dict[str, bool]] = {}  # safety source -> side -> engage held
         self._warned: Set[Tuple[str, str]] = set()
         self.observation: Optional[Observation] = None
         self.counts = {"accepted": 0, "rejected": 0, "dropped_stale": 0, "dropped_foreign": 0}
@@ -179,6 +180,9 @@ class Channel:
                 self._torso_acc = 0.0
             if s.deadman is not None:
                 self._deadman[s.source] = bool(s.deadman)
+            if s.gated_arms:
+                enabled = s.arms_enabled or ()
+                self._arm_gate[s.source] = {side: side in enabled for side in s.gated_arms}
         return True
 
     def emergency_stop(self, source: str = "operator") -> None:
@@ -193,6 +197,10 @@ class Channel:
         if not self.require_deadman:
             return True
         return bool(self._deadman) and all(self._deadman.values())
+
+    def _arm_enabled(self, side: str) -> bool:
+        """Per-arm engage buttons of safety hardware, where one is wired for this arm."""
+        return all(g.get(side, True) for g in self._arm_gate.values())
 
     def consolidate(self, t: Optional[float] = None) -> Action:
         t = self.clock() if t is None else t
@@ -212,7 +220,7 @@ class Channel:
                     stale.append(f"{side}_arm")
                     slot.last, last = None, None
                     slot.acc[:] = 0.0
-                engaged = last is not None and last.engaged and motion_ok
+                engaged = last is not None and last.engaged and motion_ok and self._arm_enabled(side)
                 if slot.need_release:
                     if last is not None and not last.engaged:
                         slot.need_release = False

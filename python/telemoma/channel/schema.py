@@ -215,12 +215,24 @@ class SafetySignal:
     estop: bool = False
     reset: bool = False  # an explicit operator reset releases the e-stop latch
     deadman: Optional[bool] = None  # None: this sample says nothing about the deadman
+    # per-arm engage buttons on safety hardware: ("left",) = only the left arm may move; None = no say
+    arms_enabled: Optional[Tuple[str, ...]] = None
+    gated_arms: Tuple[str, ...] = ()  # the arms this device has an engage button for
     stamp: Optional[float] = None
     part = "safety"
 
     def __post_init__(self) -> None:
         t, _ = _meta("safety", self.stamp, self.source)
         object.__setattr__(self, "stamp", t)
+        for name in ("arms_enabled", "gated_arms"):
+            v = getattr(self, name)
+            if v is None:
+                continue
+            v = tuple(v)
+            bad = [a for a in v if a not in SIDES]
+            if bad:
+                raise InvalidCommand(f"safety.{name}: unknown arm side(s) {bad}; expected {SIDES}")
+            object.__setattr__(self, name, v)
 
 
 PartCommand = Union[ArmCommand, GripperCommand, BaseCommand, TorsoCommand, HeadCommand]

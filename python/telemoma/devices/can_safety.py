@@ -26,8 +26,9 @@
           signals: {deadman: {byte: 0, bit: 0}, left_engage: {byte: 0, bit: 1}, mode: {byte: 0, bit: 4, length: 2}}
 
 Signals: estop, reset (rising edge releases the channel's latch), deadman, left_engage,
-right_engage, mode (an integer). The channel gates all motion on the deadman; per-arm engage and
-mode are decoded and exposed in `state` (the channel has no per-arm safety gate yet).
+right_engage, mode (an integer). The channel gates all motion on the deadman, and each arm on its
+engage button where the layout has one (held = that arm may move; a silent frame = released);
+mode is decoded and exposed in `state`.
 
 Raw stream: `frames` (std_msgs/String), one frame per message in candump form `101#0103`.
 """
@@ -356,7 +357,12 @@ class CanSafetyDevice(Device):
             else:
                 self.log.warning("can %s: all safety frames are back; reset the e-stop to move", self.name)
             self._silent = silent
-        sig = SafetySignal(source=self.name, estop=estop, reset=reset and not estop, deadman=deadman, stamp=t)
+        gated = tuple(side for side in ("left", "right")
+                      if any(f"{side}_engage" in f.signals for f in self.frames))
+        enabled = tuple(side for side in gated
+                        if any(v.get(f"{side}_engage") for v in values) and not silent)
+        sig = SafetySignal(source=self.name, estop=estop, reset=reset and not estop, deadman=deadman,
+                           arms_enabled=enabled if gated else None, gated_arms=gated, stamp=t)
         self.last_signal = sig
         self.emit(sig)
         return sig
