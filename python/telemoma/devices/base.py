@@ -63,6 +63,17 @@ class Device(abc.ABC):
     def observation(self) -> Optional[Observation]:
         return self._observation()
 
+    def toggled_opening(self, side: str, current: Optional[float]) -> float:
+        """The gripper opening a toggle button asks for: close an open gripper, open a closed one.
+
+        `current` is the opening this device last commanded; before its first command the robot's
+        observed opening decides, and with no observation the gripper is taken to be open."""
+        if current is None:
+            obs = self.observation()
+            st = obs.arms.get(side) if obs is not None else None
+            current = st.gripper if st is not None else 1.0
+        return 0.0 if current >= 0.5 else 1.0
+
     @abc.abstractmethod
     def start(self) -> None:
         """Open the hardware (or recording) and begin emitting. Raise DeviceError if it cannot."""

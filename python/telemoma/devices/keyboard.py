@@ -459,12 +459,7 @@ class KeyboardDevice(Device):
             side = self.active_arm if b.action == "gripper.toggle" else b.action.split("_")[0]
             if f"{side}_gripper" not in self.parts:
                 return
-            cur = self.gripper_open[side]
-            if cur is None:
-                obs = self.observation()
-                st = obs.arms.get(side) if obs is not None else None
-                cur = st.gripper if st is not None else 1.0  # unknown: assume open, so toggle closes
-            self.gripper_open[side] = 0.0 if cur >= 0.5 else 1.0
+            self.gripper_open[side] = self.toggled_opening(side, self.gripper_open[side])
             self.emit(GripperCommand(side=side, opening=self.gripper_open[side], source=self.name, stamp=t))
 
     # -------------------------------------------------------------- per-tick commands

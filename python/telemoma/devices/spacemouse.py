@@ -263,12 +263,7 @@ class SpaceMouseDevice(Device):
         side = mode.split("_")[0]
         if f"{side}_gripper" not in self.parts:
             return
-        cur = self.gripper_open[side]
-        if cur is None:
-            obs = self.observation()
-            st = obs.arms.get(side) if obs is not None else None
-            cur = st.gripper if st is not None else 1.0
-        self.gripper_open[side] = 0.0 if cur >= 0.5 else 1.0
+        self.gripper_open[side] = self.toggled_opening(side, self.gripper_open[side])
         self.log.info("spacemouse %s: %s gripper %s", self.name, side,
                       "open" if self.gripper_open[side] else "closed")
 
