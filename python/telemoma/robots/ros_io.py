@@ -32,7 +32,20 @@ def ensure_node(name: str = "telemoma_teleop") -> str:
     if not rospy.core.is_initialized():
         _check_master()
         # disable_signals: the teleop session owns SIGINT/SIGTERM so it can stop the base first.
+        root = logging.getLogger()
+        handlers, level = list(root.handlers), root.level
         rospy.init_node(name, anonymous=True, disable_signals=True)
+        # rospy configures logging with fileConfig(), which replaces the root handlers and disables
+        # every logger that already exists: ours would go silent (errors included). Restore them.
+        for h in handlers:
+            if h not in root.handlers:
+                root.addHandler(h)
+        root.setLevel(level)
+        if level > logging.DEBUG:  # rospy's connection bookkeeping at INFO drowns the operator's console
+            logging.getLogger("rospy").setLevel(logging.WARNING)
+        for lname, lg in logging.Logger.manager.loggerDict.items():
+            if lname.startswith("telemoma") and isinstance(lg, logging.Logger):
+                lg.disabled = False
     return rospy.get_name()
 
 
@@ -119,6 +132,31 @@ def wait_for_graph(requirements: Sequence[Requirement], timeout: float, robot: s
         time.sleep(0.05)
 
 
+# ------------------------------------------------------------------------------------ publishers
+# "sync": publish() writes to the sockets in the control thread (about 20 us per message here).
+# "queued": rospy's per-connection writer threads; publish() then yields to them, which costs about
+# 0.2 ms per message on the hot path, but a stalled network link can never block the loop.
+_PUBLISH_MODE = {"mode": "sync"}
+
+
+def set_publish_mode(mode: str) -> None:
+    if mode not in ("sync", "queued"):
+        raise ValueError(f"publish mode must be 'sync' or 'queued', got {mode!r}")
+    _PUBLISH_MODE["mode"] = mode
+
+
+def publisher(topic: str, msg_type: type):
+    import warnings
+
+    import rospy
+
+    if _PUBLISH_MODE["mode"] == "queued":
+        return rospy.Publisher(topic, msg_type, queue_size=1, tcp_nodelay=True)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", SyntaxWarning)  # rospy's hint to pass a queue_size
+        return rospy.Publisher(topic, msg_type, queue_size=None, tcp_nodelay=True)
+
+
 # ----------------------------------------------------------------------------------- conversion
 def trajectory_msg(joint_names: Sequence[str]):
     """A one-point JointTrajectory for `joint_names` (header stamp 0 = "start now" for ros_controllers)."""
@@ -158,14 +196,13 @@ class TrajectoryWriter:
     """Joint targets as one-point trajectories on a JointTrajectory command topic."""
 
     def __init__(self, topic: str, joint_names: Sequence[str], horizon_s: float) -> None:
-        import rospy
         from trajectory_msgs.msg import JointTrajectory
 
         self.topic = topic
         self.joint_names = list(joint_names)
         self.horizon_s = horizon_s
         self._msg = trajectory_msg(joint_names)
-        self._pub = rospy.Publisher(topic, JointTrajectory, queue_size=1, tcp_nodelay=True)
+        self._pub = publisher(topic, JointTrajectory)
         self.sent = 0
 
     def requirement(self) -> Requirement:
@@ -247,7 +284,7 @@ class TrajectoryActionWriter:
         self._msg = FollowJointTrajectoryActionGoal()
         self._msg.goal.trajectory = trajectory_msg(joint_names)
         self._prefix = rospy.get_name()
-        self._pub = rospy.Publisher(ns + "/goal", FollowJointTrajectoryActionGoal, queue_size=1, tcp_nodelay=True)
+        self._pub = publisher(ns + "/goal", FollowJointTrajectoryActionGoal)
         self._watch = _ResultWatch(ns, "FollowJointTrajectoryActionResult")
         self.sent = 0
 
@@ -279,7 +316,7 @@ class GripperActionWriter:
         self._msg = GripperCommandActionGoal()
         self._msg.goal.command.max_effort = float(max_effort)
         self._prefix = rospy.get_name()
-        self._pub = rospy.Publisher(ns + "/goal", GripperCommandActionGoal, queue_size=1, tcp_nodelay=True)
+        self._pub = publisher(ns + "/goal", GripperCommandActionGoal)
         self._watch = _ResultWatch(ns, "GripperCommandActionResult")
         self.sent = 0
 
@@ -304,7 +341,6 @@ class TwistWriter:
     """Base twists on a geometry_msgs/Twist topic (or TwistStamped with a frame, for Cartesian twist)."""
 
     def __init__(self, topic: str, stamped: bool = False, frame_id: str = "") -> None:
-        import rospy
         from geometry_msgs.msg import Twist, TwistStamped
 
         self.topic = topic
@@ -312,7 +348,7 @@ class TwistWriter:
         self._msg = TwistStamped() if stamped else Twist()
         if stamped:
             self._msg.header.frame_id = frame_id
-        self._pub = rospy.Publisher(topic, TwistStamped if stamped else Twist, queue_size=1, tcp_nodelay=True)
+        self._pub = publisher(topic, TwistStamped if stamped else Twist)
         self.sent = 0
 
     def requirement(self) -> Requirement:

@@ -34,6 +34,7 @@ from .ros_io import (
     TwistWriter,
     ensure_node,
     relative_pose,
+    set_publish_mode,
     wait_for_graph,
 )
 from .urdf_limits import joint_limits
@@ -52,6 +53,7 @@ COMMON: Spec = {
     "max_lead_rad": (0.3, None),
     "stop_repeats": (5, None),  # zero twists sent after the base stops, then silence (twist_mux)
     "base_lateral": ("refuse", ("refuse", "rotate")),
+    "publish": ("sync", ("sync", "queued")),  # see ros_io.publisher
 }
 
 
@@ -221,6 +223,7 @@ class RosRobot(RobotInterface):
         if self._started:
             return
         ensure_node(self.NODE_NAME)
+        set_publish_mode(self.opt["publish"])
         self.urdf = self._load_urdf()
         self.joints = self._writer(JointStateReader(self.opt["joint_states"]))
         self._build(self.urdf)

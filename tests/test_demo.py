@@ -1,0 +1,74 @@
+"""`telemoma demo` and `telemoma bench loop` as a user runs them: own private roscore + simulator,
+clean exit codes, clear errors, no leftover processes."""
+
+import json
+import os
+import shutil
+import subprocess
+import sys
+
+import pytest
+from conftest import ROOT, VENV_BIN
+
+TELEMOMA = os.path.join(VENV_BIN, "telemoma")
+SHORT_BAG = os.path.join(ROOT, "tests", "data", "vr_reanchor.bag")  # 3 s of right-hand motion
+
+
+def run(*args, env=None, timeout=120):
+    e = dict(os.environ)
+    for k in ("ROS_MASTER_URI", "ROS_HOME"):  # the demo must not need (or touch) a running master
+        e.pop(k, None)
+    e.update(env or {})
+    return subprocess.run([TELEMOMA, *args], capture_output=True, text=True, timeout=timeout, env=e,
+                          cwd="/")
+
+
+def test_demo_runs_a_recording_on_its_own_stack_and_reports():
+    p = run("-q", "demo", "--robot", "fetch", "--bag", SHORT_BAG, "--json")
+    assert p.returncode == 0, p.stdout[-2000:] + p.stderr[-2000:]
+    summary = json.loads(p.stdout[p.stdout.index("{"):])
+    assert summary["robot"] == "fetch"
+    assert summary["ticks"] > 250 and abs(summary["rate_hz"] - 100.0) < 5.0
+    assert summary["commands_sent"].get("right_arm", 0) > 0
+    assert "left_arm" not in summary["commands_sent"]  # Fetch has one arm: the left hand is ignored
+    assert summary["latency_ms"]["n"] > 0 and summary["latency_ms"]["p99"] < 50.0
+    assert "right" in summary["ee_tracking_error"]
+    # progress lines are printed once per second
+    assert p.stdout.count("ticks=") >= 2
+
+
+def test_demo_cleans_up_its_roscore_and_simulator():
+    before = set(subprocess.run(["pgrep", "-f", "telemoma.cli sim"], capture_output=True, text=True).stdout.split())
+    p = run("-q", "demo", "--robot", "hsr", "--bag", SHORT_BAG)
+    assert p.returncode == 0, p.stdout[-2000:] + p.stderr[-2000:]
+    assert "demo summary (hsr)" in p.stdout and "command latency" in p.stdout
+    after = set(subprocess.run(["pgrep", "-f", "telemoma.cli sim"], capture_output=True, text=True).stdout.split())
+    assert after <= before, "the demo left a simulator running"
+
+
+def test_demo_without_roscore_says_so():
+    assert shutil.which("roscore", path=VENV_BIN) is None
+    p = run("demo", env={"PATH": VENV_BIN})  # no Debian ROS on PATH
+    assert p.returncode == 1
+    assert "roscore not found" in p.stderr and "make setup" in p.stderr
+
+
+def test_demo_needs_a_recorded_device():
+    p = run("demo", "--config", "scripted")
+    assert p.returncode == 1 and "source: bag" in p.stderr
+
+
+def test_demo_and_bench_help():
+    for args in (["demo", "--help"], ["bench", "loop", "--help"]):
+        p = run(*args)
+        assert p.returncode == 0 and "--robot" in p.stdout
+
+
+def test_bench_loop_prints_the_figures():
+    p = subprocess.run([sys.executable, "-m", "telemoma.cli", "-q", "bench", "loop", "--robot", "tiago",
+                        "--duration", "1.5", "--json"], capture_output=True, text=True, timeout=120,
+                       env={k: v for k, v in os.environ.items() if k != "ROS_MASTER_URI"})
+    assert p.returncode == 0, p.stderr[-2000:]
+    r = json.loads(p.stdout.strip().splitlines()[-1])
+    assert set(r["latency_ms"]) >= {"p50", "p99"} and r["latency_ms"]["p50"] > 0
+    assert r["cpu_ms_per_tick"] > 0 and 90.0 < r["rate_hz"] < 110.0
