@@ -7,7 +7,6 @@ import shutil
 import subprocess
 import sys
 
-import pytest
 from conftest import ROOT, VENV_BIN
 
 TELEMOMA = os.path.join(VENV_BIN, "telemoma")

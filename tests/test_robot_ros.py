@@ -11,8 +11,8 @@ import time
 
 import numpy as np
 import pytest
-from conftest import VENV_BIN, wait_for
 
+from conftest import VENV_BIN, wait_for
 from telemoma.channel.consolidate import Channel
 from telemoma.channel.loop import ControlLoop
 from telemoma.channel.schema import Action, ArmAction, ArmCommand, BaseCommand, GripperCommand, TorsoCommand, now

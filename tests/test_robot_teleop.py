@@ -7,6 +7,7 @@ import threading
 import time
 
 import pytest
+
 from conftest import ROOT, VENV_BIN, wait_for
 
 pytestmark = pytest.mark.ros
