@@ -281,3 +281,48 @@ def test_bad_interface_settings_are_rejected_with_the_key():
         create_robot(load_profile("tiago"), arm_topicz="/x")
     with pytest.raises(RobotError, match="horizon_s"):
         create_robot(load_profile("hsr"), horizon_s=-1.0)
+
+
+@pytest.mark.parametrize("robot_name,options,goal_topic", [
+    ("fetch", {"arm_controller": "arm_with_torso"}, "/arm_with_torso_controller/follow_joint_trajectory/goal"),
+    ("tiago", {"whole_body": "right", "arm_command": "command", "torso_command": "command"},
+     "/arm_right_controller/command"),
+])
+def test_whole_body_options_move_torso_and_arm_together(ros_node, robot_name, options, goal_topic):
+    import rospy
+
+    if rospy.has_param("/robot_description"):
+        rospy.delete_param("/robot_description")
+    sim = Sim(robot_name)
+    state = State(robot_name)
+    profile = load_profile(robot_name)
+    robot = create_robot(profile, connect_timeout_s=20.0, **options)
+    try:
+        robot.start()
+        loop = Loop(robot, profile)
+        try:
+            wait_for(lambda: state.joints, 5, what="joint states")
+            torso0 = state.joints["torso_lift_joint"]
+            side = "right"
+            part = robot.arms[side]
+            assert "torso_lift_joint" in part.chain.joint_names
+            ee0 = np.asarray(part.chain.fk(state.q(part.state_names))[0])
+            # The torso rises 4 cm while the arm holds its pose in the chain's (base) frame...
+            submit_for(loop, 1.0, lambda k: [TorsoCommand(source="t", delta=0.0008),
+                                             ArmCommand(side=side, source="t", delta=np.zeros(6))])
+            time.sleep(0.7)
+            rise = state.joints["torso_lift_joint"] - torso0
+            ee1 = np.asarray(part.chain.fk(state.q(part.state_names))[0])
+            assert 0.025 < rise < 0.045, rise
+            # ... and the end effector rises with it (the target moved with the torso joint).
+            assert abs((ee1 - ee0)[2] - rise) < 0.01 and np.linalg.norm((ee1 - ee0)[:2]) < 0.01, ee1 - ee0
+            import rosgraph
+
+            pubs = dict(rosgraph.Master(rospy.get_name()).getSystemState()[0])
+            assert rospy.get_name() in pubs.get(goal_topic, [])
+        finally:
+            loop.stop()
+    finally:
+        robot.stop()
+        state.close()
+        sim.stop()

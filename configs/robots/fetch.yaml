@@ -19,3 +19,21 @@ timeouts:
   gripper: 1.0
   torso: 0.2
   head: 0.5
+interface:                   # robots/fetch.py; every key is optional (the defaults are shown)
+  arm_controller: arm        # or arm_with_torso: one chain and one action for torso + arm
+  base_topic: /teleop/cmd_vel
+  base_lateral: refuse       # or rotate: a lateral request turns the base instead
+  mux_select: true           # select base_topic on /cmd_vel_mux/select while driving, as fetch_teleop does
+  goal_rate_hz: 50.0         # FollowJointTrajectory goals per second (each replaces the previous)
+  gripper_max_effort: 10.0   # N; the controller clamps to (0, 10]
+  # joint_states: /joint_states
+  # odom: /odom
+  # arm_action: /arm_controller/follow_joint_trajectory
+  # arm_torso_action: /arm_with_torso_controller/follow_joint_trajectory
+  # torso_action: /torso_controller/follow_joint_trajectory
+  # head_action: /head_controller/follow_joint_trajectory
+  # gripper_action: /gripper_controller/gripper_action
+  # gripper_closed: 0.0
+  # gripper_open: 0.1
+  # mux_service: /cmd_vel_mux/select
+  # mux_release_s: 1.0

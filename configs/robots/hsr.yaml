@@ -19,3 +19,14 @@ timeouts:
   gripper: 1.0
   torso: 0.2
   head: 0.5
+interface:                   # robots/hsr.py; every key is optional (the defaults are shown)
+  whole_body: true           # arm IK with a virtual planar base -> /hsrb/command_velocity
+  gripper_closed: -0.5       # hand_motor_joint range of hsrb_interface ([0, 1] -> [-0.5, 1.2] rad)
+  gripper_open: 1.2
+  horizon_s: 0.05
+  # joint_states: /hsrb/joint_states
+  # odom: /hsrb/odom
+  # arm_topic: /hsrb/arm_trajectory_controller/command
+  # gripper_topic: /hsrb/gripper_controller/command
+  # head_topic: /hsrb/head_trajectory_controller/command
+  # base_topic: /hsrb/command_velocity

@@ -19,3 +19,21 @@ timeouts:
   gripper: 1.0
   torso: 0.2
   head: 0.5
+interface:                   # robots/tiago.py; every key is optional (the defaults are shown)
+  arm_command: safe_command  # the real robot's checked path; `command`: the raw controller topic
+  torso_command: safe_command
+  gripper: robotiq-2f-85     # robotiq-2f-140, or pal-gripper (/parallel_gripper_{side}_controller, 0..0.09 m)
+  base_output: twist_mux     # twist_mux_topic (priority 90: above navigation, below the joystick/tablet);
+                             # `direct`: cmd_vel_topic, bypassing the mux as TeleMoMa did
+  twist_mux_topic: /key_vel
+  whole_body: ""             # "left" or "right": that arm's IK also moves the torso
+  horizon_s: 0.05            # time_from_start of each tick's one-point trajectory
+  # joint_states: /joint_states
+  # odom: /mobile_base_controller/odom
+  # arm_topic: /arm_{side}_controller/{command}
+  # torso_topic: /torso_controller/{command}
+  # head_topic: /head_controller/command
+  # gripper_topic: ""        # default: the gripper type's controller
+  # cmd_vel_topic: /mobile_base_controller/cmd_vel
+  # publish: sync            # `queued`: rospy writer threads (slower, never blocks on a stalled link)
+  # connect_timeout_s: 5.0

@@ -394,7 +394,9 @@ class RosRobot(RobotInterface):
         t = action.stamp
         dt = 0.01 if self._last_t is None else min(0.05, max(0.002, t - self._last_t))
         self._last_t = t
-        self._apply_torso(action, dt)
+        coupled = self.torso is not None and self.torso.coupled is not None
+        if coupled:
+            self._apply_torso(action, dt)  # moves the arm chain's torso joint before the arm step
         base_extra = np.zeros(3)
         for side, a in self.arms.items():
             act = action.arms.get(side, _HOLD)
@@ -416,6 +418,8 @@ class RosRobot(RobotInterface):
                     fresh = act.mode != "hold" and act.stamp != a.last_stamp
                     a.last_stamp = act.stamp if fresh else a.last_stamp
                     self._count(f"{side}_arm", act.stamp if fresh else 0.0)
+        if not coupled:
+            self._apply_torso(action, dt)  # after the arms: they are the latency-critical commands
         for side in action.arms:
             if side not in self.arms:
                 self._warn_once(f"arm:{side}", "%s has no %s arm slot; ignoring its commands", self.profile.name, side)
