@@ -164,6 +164,7 @@ def submit_for(loop, seconds, make, rate=50.0):
             loop.channel.submit(s)
         k += 1
         time.sleep(1.0 / rate)
+    return k
 
 
 def test_commands_appear_on_the_real_topics_with_the_real_types(rig):
@@ -239,10 +240,10 @@ def test_gripper_and_torso_move(rig):
     submit_for(loop, 1.5, lambda k: [GripperCommand(side=side, opening=1.0, source="t")])
     wait_for(lambda: g.opening(state.q(g.state_joints)) > 0.9, 3, what="gripper to open")
     t0 = state.joints["torso_lift_joint"]
-    submit_for(loop, 1.0, lambda k: [TorsoCommand(source="t", delta=0.001)])  # 50 mm/s for 1 s
+    n = submit_for(loop, 1.0, lambda k: [TorsoCommand(source="t", delta=0.001)])  # ~50 mm/s for 1 s
     time.sleep(0.5)
     rise = state.joints["torso_lift_joint"] - t0
-    assert 0.035 < rise < 0.055, rise
+    assert abs(rise - 0.001 * n) < 0.008, (rise, n)
 
 
 def test_single_arm_robots_ignore_the_absent_arm(rig, caplog):
@@ -308,12 +309,12 @@ def test_whole_body_options_move_torso_and_arm_together(ros_node, robot_name, op
             assert "torso_lift_joint" in part.chain.joint_names
             ee0 = np.asarray(part.chain.fk(state.q(part.state_names))[0])
             # The torso rises 4 cm while the arm holds its pose in the chain's (base) frame...
-            submit_for(loop, 1.0, lambda k: [TorsoCommand(source="t", delta=0.0008),
-                                             ArmCommand(side=side, source="t", delta=np.zeros(6))])
+            n = submit_for(loop, 1.0, lambda k: [TorsoCommand(source="t", delta=0.0008),
+                                                 ArmCommand(side=side, source="t", delta=np.zeros(6))])
             time.sleep(0.7)
             rise = state.joints["torso_lift_joint"] - torso0
             ee1 = np.asarray(part.chain.fk(state.q(part.state_names))[0])
-            assert 0.025 < rise < 0.045, rise
+            assert rise > 0.015 and abs(rise - 0.0008 * n) < 0.008, (rise, n)
             # ... and the end effector rises with it (the target moved with the torso joint).
             assert abs((ee1 - ee0)[2] - rise) < 0.01 and np.linalg.norm((ee1 - ee0)[:2]) < 0.01, ee1 - ee0
             import rosgraph
@@ -325,4 +326,30 @@ def test_whole_body_options_move_torso_and_arm_together(ros_node, robot_name, op
     finally:
         robot.stop()
         state.close()
+        sim.stop()
+
+
+def test_arms_do_not_move_on_a_state_the_robot_stopped_reporting(ros_node, caplog):
+    import rospy
+
+    if rospy.has_param("/robot_description"):
+        rospy.delete_param("/robot_description")
+    sim = Sim("hsr")
+    profile = load_profile("hsr")
+    robot = create_robot(profile, connect_timeout_s=20.0)
+    try:
+        robot.start()
+        sim.stop()  # the robot goes away mid-session
+        time.sleep(0.7)
+        before = robot.sent.get("right_arm", 0)
+        act = ArmAction(mode="delta", delta=np.array([0.005, 0, 0, 0, 0, 0]), engaged=True, reanchor=True,
+                        stamp=now())
+        with caplog.at_level(logging.WARNING, logger="telemoma.robot"):
+            for _ in range(10):
+                robot.apply(Action(stamp=now(), arms={"right": act}, grippers={"right": None}, base=np.zeros(3)))
+                act = ArmAction(mode="delta", delta=np.array([0.005, 0, 0, 0, 0, 0]), engaged=True, stamp=now())
+        assert robot.sent.get("right_arm", 0) == before
+        assert any("no joint state on /hsrb/joint_states" in r.getMessage() for r in caplog.records)
+    finally:
+        robot.stop()
         sim.stop()

@@ -45,7 +45,7 @@ class FetchRobot(RosRobot):
         "gripper_closed": (0.0, None),
         "gripper_open": (0.1, None),
         "base_topic": ("/teleop/cmd_vel", None),
-        "goal_rate_hz": (50.0, None),
+        "goal_rate_hz": (100.0, None),
         "mux_select": (True, None),
         "mux_service": ("/cmd_vel_mux/select", None),
         "mux_release_s": (1.0, None),

@@ -54,6 +54,7 @@ COMMON: Spec = {
     "stop_repeats": (5, None),  # zero twists sent after the base stops, then silence (twist_mux)
     "base_lateral": ("refuse", ("refuse", "rotate")),
     "publish": ("sync", ("sync", "queued")),  # see ros_io.publisher
+    "state_timeout_s": (0.5, None),  # joint states older than this: the arms do not move
 }
 
 
@@ -320,6 +321,11 @@ class RosRobot(RobotInterface):
     # --------------------------------------------------------------------------------- observe
     def _arm_q(self, a: ArmPart) -> Optional[np.ndarray]:
         assert self.joints is not None
+        if self._started and time.monotonic() - self.joints.received > self.opt["state_timeout_s"]:
+            # Never integrate commands against a state the robot stopped reporting.
+            self._warn_once("stale_state", "%s: no joint state on %s for %.1f s; arms hold", self.profile.name,
+                            self.joints.topic, time.monotonic() - self.joints.received)
+            return None
         q = self.joints.positions(a.state_names)
         if q is None or not a.virtual:
             return q
