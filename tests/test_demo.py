@@ -71,3 +71,36 @@ def test_bench_loop_prints_the_figures():
     r = json.loads(p.stdout.strip().splitlines()[-1])
     assert set(r["latency_ms"]) >= {"p50", "p99"} and r["latency_ms"]["p50"] > 0
     assert r["cpu_ms_per_tick"] > 0 and 90.0 < r["rate_hz"] < 110.0
+
+
+def test_ctrl_c_stops_the_demo_and_its_children():
+    import signal
+    import time
+
+    e = {k: v for k, v in os.environ.items() if k not in ("ROS_MASTER_URI", "ROS_HOME")}
+    p = subprocess.Popen([TELEMOMA, "demo", "--robot", "tiago"], stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                         text=True, env=e, start_new_session=True)
+    try:
+        deadline = time.monotonic() + 60
+        lines = []
+        while time.monotonic() < deadline:  # wait until the session runs
+            line = p.stdout.readline()
+            lines.append(line)
+            if "ticks=" in line:
+                break
+        assert any("ticks=" in x for x in lines), "".join(lines)
+        os.kill(p.pid, signal.SIGINT)  # the demo process only, as a terminal's Ctrl-C reaches it
+        out, _ = p.communicate(timeout=30)
+    finally:
+        if p.poll() is None:
+            os.killpg(p.pid, signal.SIGKILL)
+    assert p.returncode == 130, out[-2000:]
+    assert "interrupted" in out
+    # The private roscore and the simulator (their own process groups) must be gone.
+    import re
+
+    pids = [int(m) for m in re.findall(r"\(pid (\d+)", "".join(lines) + out)]
+    assert len(pids) == 2, out[-2000:]
+    time.sleep(0.5)
+    for pid in pids:
+        assert not os.path.exists(f"/proc/{pid}") or "zombie" in open(f"/proc/{pid}/status").read().lower()

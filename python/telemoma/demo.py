@@ -104,9 +104,9 @@ def run(args: argparse.Namespace) -> int:
     from .channel.assignment import load_assignment
     from .config import ConfigError
     from .devices.base import DeviceError
-    from .robots import RobotError, create_robot, load_profile
+    from .robots import RobotError, load_profile
     from .robots.stack import SimStack
-    from .teleop import TeleopSession, resolve_bag_paths
+    from .teleop import resolve_bag_paths
 
     try:
         profile = load_profile(args.robot)
@@ -118,49 +118,24 @@ def run(args: argparse.Namespace) -> int:
         log.error("%s has no device with `source: bag`: the demo replays a recording", assignment.path)
         return 1
     # SIGTERM (e.g. from a parent) cleans up like Ctrl-C does.
-    signal.signal(signal.SIGTERM, lambda *_: (_ for _ in ()).throw(KeyboardInterrupt()))
+    signal.signal(signal.SIGTERM, _interrupt)
     out = sys.stdout
     stack = SimStack(args.robot, master=args.master, start_sim=not args.no_sim, timeout=args.timeout)
-    session = None
     try:
         with stack:
             from .robots.ros_io import ensure_node
 
             ensure_node("telemoma_demo")
-            robot = create_robot(profile, connect_timeout_s=args.timeout)
-            robot.latency_ms = []
-            session = TeleopSession(assignment, profile, robot, args.rate)
-            print(f"demo: {profile.name} simulator at {stack.uri}, replaying "
-                  f"{', '.join(str(s.params['bag']) for s in assignment.devices.values() if 'bag' in s.params)}",
-                  file=out, flush=True)
             try:
-                session.start()
-            except (RobotError, DeviceError) as exc:
-                stack.check_sim()
-                raise exc
-            duration = max(r.duration for r in session.replayers) + 1.0
-            stop = threading.Event()
-            progress = Progress(session, robot, out)
-            progress.start()
-            try:
-                stats = session.run(duration=duration, stop=stop)
+                summary = _session(args, profile, assignment, stack, out)
             finally:
-                progress.stop()
-                delivered = sum(r.delivered for r in session.replayers)
-                session.stop()
-                session = None
-            summary = summarize(robot, stats, float(args.rate or assignment.rate_hz), delivered)
-            stack.check_sim()
-            _shutdown_rospy()
+                _shutdown_rospy()  # before the stack takes the master away
     except (RobotError, DeviceError, ConfigError) as exc:
         log.error("%s", exc)
         return 1
     except KeyboardInterrupt:
         print("demo: interrupted; stopped the robot and the simulator", file=out)
         return 130
-    finally:
-        if session is not None:
-            session.stop()
     if args.json:
         print(json.dumps(summary, indent=2), file=out)
     else:
@@ -170,6 +145,37 @@ def run(args: argparse.Namespace) -> int:
     if not ok:
         log.error("the session did not command the robot (no arm commands sent)")
     return 0 if ok else 1
+
+
+def _session(args: argparse.Namespace, profile: Any, assignment: Any, stack: Any, out: Any) -> Dict[str, Any]:
+    from .devices.base import DeviceError
+    from .robots import RobotError, create_robot
+    from .teleop import TeleopSession
+
+    robot = create_robot(profile, connect_timeout_s=args.timeout)
+    robot.latency_ms = []
+    session = TeleopSession(assignment, profile, robot, args.rate)
+    bags = ", ".join(str(s.params["bag"]) for s in assignment.devices.values() if "bag" in s.params)
+    print(f"demo: {profile.name} simulator at {stack.uri}, replaying {bags}", file=out, flush=True)
+    try:
+        session.start()
+    except (RobotError, DeviceError):
+        stack.check_sim()  # a simulator that died says more than "topic did not appear"
+        raise
+    progress = Progress(session, robot, out)
+    progress.start()
+    try:
+        stats = session.run(duration=max(r.duration for r in session.replayers) + 1.0)
+    finally:
+        progress.stop()
+        delivered = sum(r.delivered for r in session.replayers)
+        session.stop()  # devices first, then the robot: zero twist to the base
+    stack.check_sim()
+    return summarize(robot, stats, float(args.rate or assignment.rate_hz), delivered)
+
+
+def _interrupt(*_: object) -> None:
+    raise KeyboardInterrupt()
 
 
 def _shutdown_rospy() -> None:

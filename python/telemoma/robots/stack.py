@@ -113,7 +113,7 @@ class SimStack:
             if time.monotonic() > deadline:
                 raise StackError(f"roscore on port {port} did not answer within {self.timeout:.0f} s")
             time.sleep(0.1)
-        log.info("private roscore at %s", self.uri)
+        log.info("private roscore at %s (pid %d)", self.uri, self.roscore.pid)
 
     def _start_sim(self) -> None:
         cmd = [sys.executable, "-m", "telemoma.cli", "sim", "--robot", self.robot] + self.sim_args
@@ -123,7 +123,7 @@ class SimStack:
         time.sleep(0.2)
         if self.sim.poll() is not None:
             raise StackError(f"the simulator exited at once (code {self.sim.returncode}):\n{self.sim_tail()}")
-        log.info("simulator `%s` started (log %s)", " ".join(cmd[2:]), self.sim_log)
+        log.info("simulator `%s` started (pid %d, log %s)", " ".join(cmd[2:]), self.sim.pid, self.sim_log)
 
     def sim_tail(self, lines: int = 15) -> str:
         try:
