@@ -353,3 +353,36 @@ def test_arms_do_not_move_on_a_state_the_robot_stopped_reporting(ros_node, caplo
     finally:
         robot.stop()
         sim.stop()
+
+
+def test_fetch_cartesian_twist_path_moves_the_gripper_and_stops(ros_node):
+    import rospy
+
+    if rospy.has_param("/robot_description"):
+        rospy.delete_param("/robot_description")
+    sim = Sim("fetch")
+    state = State("fetch")
+    profile = load_profile("fetch")
+    robot = create_robot(profile, connect_timeout_s=20.0, arm_controller="cartesian_twist")
+    try:
+        robot.start()
+        loop = Loop(robot, profile)
+        try:
+            wait_for(lambda: state.joints, 5, what="joint states")
+            side, p0, _ = chain_state(robot, state)
+            # A velocity path: a smooth stream (5 cm in 1 s), not a burst the joint limits would cut.
+            step = np.array([0.0006, 0.0, 0.0008, 0, 0, 0])
+            submit_for(loop, 1.5, lambda k: [ArmCommand(side=side, source="t", delta=step if 0 < k <= 50 else
+                                                        np.zeros(6))])
+            time.sleep(0.5)
+            _, p1, _ = chain_state(robot, state)
+            q_after = state.q(robot.arms[side].state_names)
+            time.sleep(0.5)  # released (stream stopped): the controller was told to stop
+            assert np.abs(state.q(robot.arms[side].state_names) - q_after).max() < 1e-3
+            assert np.linalg.norm((p1 - p0) - np.array([0.03, 0.0, 0.04])) < 0.01, p1 - p0
+        finally:
+            loop.stop()
+    finally:
+        robot.stop()
+        state.close()
+        sim.stop()

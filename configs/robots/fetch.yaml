@@ -20,7 +20,8 @@ timeouts:
   torso: 0.2
   head: 0.5
 interface:                   # robots/fetch.py; every key is optional (the defaults are shown)
-  arm_controller: arm        # or arm_with_torso: one chain and one action for torso + arm
+  arm_controller: arm        # arm_with_torso: one chain and one action for torso + arm;
+                             # cartesian_twist: EE velocities on /arm_controller/cartesian_twist/command
   base_topic: /teleop/cmd_vel
   base_lateral: refuse       # or rotate: a lateral request turns the base instead
   mux_select: true           # select base_topic on /cmd_vel_mux/select while driving, as fetch_teleop does

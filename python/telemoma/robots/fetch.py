@@ -7,12 +7,16 @@ torso + arm chain and sends both on `/arm_with_torso_controller` (torso commands
 torso joint of that chain). Lateral base velocity is refused, or turned into rotation with
 `base_lateral: rotate`. Goals are sent at most at `goal_rate_hz` (each replaces the previous one;
 the IK still steps every tick) with a trajectory horizon covering two goal periods.
+`arm_controller: cartesian_twist` instead sends each tick's end-effector motion as a velocity on
+`/arm_controller/cartesian_twist/command` (TwistStamped, in torso_lift_link; its tip is
+wrist_roll_link, so the gripper_link motion is converted) and an empty frame_id to stop.
 
 The base mux forwards `/cmd_vel` until told otherwise: like Fetch's joystick teleop, the interface
 selects `/teleop/cmd_vel` on `/cmd_vel_mux/select` when the base starts moving and gives the
 previous input back after `mux_release_s` without base commands (`mux_select: false` disables it).
 """
 
+import dataclasses
 import logging
 import time
 from typing import Any, Optional
@@ -20,12 +24,15 @@ from typing import Any, Optional
 import numpy as np
 
 from ..channel.schema import Action
+from ..frames import matrix_from_quat
 from .base import RobotError
 from .options import Spec
-from .ros_io import GripperActionWriter, Requirement, TrajectoryActionWriter
+from .ros_io import GripperActionWriter, Requirement, TrajectoryActionWriter, TwistWriter
 from .ros_robot import GripperPart, RosRobot
 
 log = logging.getLogger("telemoma.robot.fetch")
+
+GRIPPER_OFFSET_M = 0.16645  # gripper_link along x of wrist_roll_link (fixed joint gripper_axis)
 
 ARM_JOINTS = ["shoulder_pan_joint", "shoulder_lift_joint", "upperarm_roll_joint", "elbow_flex_joint",
               "forearm_roll_joint", "wrist_flex_joint", "wrist_roll_joint"]
@@ -35,7 +42,9 @@ class FetchRobot(RosRobot):
     SPEC: Spec = {
         "joint_states": ("/joint_states", None),
         "odom": ("/odom", None),
-        "arm_controller": ("arm", ("arm", "arm_with_torso")),
+        "arm_controller": ("arm", ("arm", "arm_with_torso", "cartesian_twist")),
+        "cartesian_topic": ("/arm_controller/cartesian_twist/command", None),
+        "cartesian_frame": ("base_link", None),  # any frame but "end_effector_frame" = the chain root
         "arm_action": ("/arm_controller/follow_joint_trajectory", None),
         "arm_torso_action": ("/arm_with_torso_controller/follow_joint_trajectory", None),
         "torso_action": ("/torso_controller/follow_joint_trajectory", None),
@@ -57,6 +66,9 @@ class FetchRobot(RosRobot):
         self._mux_previous: Optional[str] = None
         self._mux_selected = False
         self._last_live = 0.0
+        self._twist: Any = None
+        self._twist_on = False
+        self._twist_t: Optional[float] = None
 
     def _build(self, urdf: str) -> None:
         o = self.opt
@@ -71,12 +83,14 @@ class FetchRobot(RosRobot):
                           rate_div=rate_div)
             if self.profile.torso:
                 self._torso_part("torso_lift_joint", coupled=side)
+        elif o["arm_controller"] == "cartesian_twist":
+            self._twist = self._writer(TwistWriter(o["cartesian_topic"], stamped=True, frame_id=o["cartesian_frame"]))
+            self._add_arm(side, self._chain(urdf, "arm"), [])  # FK for the observation; no IK output
         else:
             writer = TrajectoryActionWriter(o["arm_action"], ARM_JOINTS, h)
             self._add_arm(side, self._chain(urdf, "arm"), [(writer, ARM_JOINTS)], rate_div=rate_div)
-            if self.profile.torso:
-                self._torso_part("torso_lift_joint",
-                                 TrajectoryActionWriter(o["torso_action"], ["torso_lift_joint"], h))
+        if self.profile.torso and not with_torso:
+            self._torso_part("torso_lift_joint", TrajectoryActionWriter(o["torso_action"], ["torso_lift_joint"], h))
         gw = GripperActionWriter(o["gripper_action"], o["gripper_max_effort"])
         self.grippers[side] = GripperPart(side, self._writer(gw), o["gripper_closed"], o["gripper_open"],
                                           ("l_gripper_finger_joint", "r_gripper_finger_joint"))
@@ -129,7 +143,44 @@ class FetchRobot(RosRobot):
                 self._mux(False)
         super()._apply_base(action, extra, dt)
 
+    def apply(self, action: Action) -> None:
+        if self._twist is None:
+            super().apply(action)
+            return
+        t = action.stamp
+        dt = 0.01 if self._twist_t is None else min(0.05, max(0.002, t - self._twist_t))
+        self._twist_t = t
+        side = self.profile.arms[0]
+        act = action.arms.get(side)
+        if act is not None and act.mode == "delta" and not action.estopped and np.all(np.isfinite(act.delta)):
+            self._twist.send6(self._wrist_twist(act.delta / dt), frame_id=self.opt["cartesian_frame"])
+            self._twist_on = True
+            self._count(f"{side}_arm", act.stamp if act.stamp != self.arms[side].last_stamp else 0.0)
+            self.arms[side].last_stamp = act.stamp
+        elif self._twist_on:
+            self._twist.send6(np.zeros(6), frame_id="")  # an empty frame_id stops the controller
+            self._twist_on = False
+        held = dict(action.arms)
+        held.pop(side, None)  # the trackers stay idle: the controller does the IK
+        super().apply(dataclasses.replace(action, arms=held))
+
+    def _wrist_twist(self, v: np.ndarray) -> np.ndarray:
+        """gripper_link twist -> wrist_roll_link twist (the controller's tip), in the root frame."""
+        q = self._arm_q(self.arms[self.profile.arms[0]])
+        if q is None:
+            return np.zeros(6)
+        _, quat = self.arms[self.profile.arms[0]].chain.fk(q)
+        r = matrix_from_quat(quat) @ np.array([GRIPPER_OFFSET_M, 0.0, 0.0])  # wrist -> gripper, root frame
+        out = v.copy()
+        out[:3] = v[:3] - np.cross(v[3:], r)
+        return out
+
     def stop(self) -> None:
+        if self._twist is not None and self._twist_on and not self._stopped:
+            try:
+                self._twist.send6(np.zeros(6), frame_id="")
+            except Exception:
+                log.debug("final Cartesian stop failed", exc_info=True)
         if self._mux_selected and not self._stopped:
             super().stop()  # zero twists first, on our input, then hand the mux back
             try:

@@ -368,13 +368,15 @@ class TwistWriter:
         self._pub.publish(self._msg)
         self.sent += 1
 
-    def send6(self, v: np.ndarray) -> None:
-        """A full (vx, vy, vz, wx, wy, wz) twist (Cartesian arm twist)."""
+    def send6(self, v: np.ndarray, frame_id: Optional[str] = None) -> None:
+        """A full (vx, vy, vz, wx, wy, wz) twist (Cartesian arm twist); frame_id for this message."""
         t = self._msg.twist if self.stamped else self._msg
         if self.stamped:
             import rospy
 
             self._msg.header.stamp = rospy.Time.now()
+            if frame_id is not None:
+                self._msg.header.frame_id = frame_id
         t.linear.x, t.linear.y, t.linear.z = (float(x) for x in v[:3])
         t.angular.x, t.angular.y, t.angular.z = (float(x) for x in v[3:])
         self._pub.publish(self._msg)
