@@ -168,12 +168,14 @@ def trajectory_msg(joint_names: Sequence[str]):
     return msg
 
 
-def set_point(msg, positions: np.ndarray, horizon_s: float) -> None:
-    import rospy
-
+def set_point(msg, positions: np.ndarray, horizon_s: Optional[float] = None) -> None:
+    """Positions of the one-point trajectory (and its time_from_start, when given)."""
     pt = msg.points[0]
     pt.positions = positions.tolist()
-    pt.time_from_start = rospy.Duration.from_sec(horizon_s)
+    if horizon_s is not None:
+        import rospy
+
+        pt.time_from_start = rospy.Duration.from_sec(horizon_s)
 
 
 def twist_to(msg, v: np.ndarray) -> None:
@@ -202,6 +204,7 @@ class TrajectoryWriter:
         self.joint_names = list(joint_names)
         self.horizon_s = horizon_s
         self._msg = trajectory_msg(joint_names)
+        set_point(self._msg, np.zeros(len(self.joint_names)), horizon_s)  # the horizon is fixed: set once
         self._pub = publisher(topic, JointTrajectory)
         self.sent = 0
 
@@ -212,7 +215,7 @@ class TrajectoryWriter:
         return self._pub.get_num_connections() > 0
 
     def send(self, positions: np.ndarray) -> None:
-        set_point(self._msg, positions, self.horizon_s)
+        set_point(self._msg, positions)
         self._pub.publish(self._msg)
         self.sent += 1
 
@@ -283,6 +286,7 @@ class TrajectoryActionWriter:
         self.horizon_s = horizon_s
         self._msg = FollowJointTrajectoryActionGoal()
         self._msg.goal.trajectory = trajectory_msg(joint_names)
+        set_point(self._msg.goal.trajectory, np.zeros(len(self.joint_names)), horizon_s)
         self._prefix = rospy.get_name()
         self._pub = publisher(ns + "/goal", FollowJointTrajectoryActionGoal)
         self._watch = _ResultWatch(ns, "FollowJointTrajectoryActionResult")
@@ -296,7 +300,7 @@ class TrajectoryActionWriter:
 
     def send(self, positions: np.ndarray) -> None:
         _goal_id(self._msg, self._prefix)
-        set_point(self._msg.goal.trajectory, positions, self.horizon_s)
+        set_point(self._msg.goal.trajectory, positions)
         self._pub.publish(self._msg)
         self.sent += 1
 

@@ -1,0 +1,91 @@
+"""ROS message conversion, URDF limits and interface settings of the robot interfaces."""
+
+import math
+
+import numpy as np
+import pytest
+
+from telemoma.robots import RobotError
+from telemoma.robots.options import resolve
+from telemoma.robots.ros_io import odometry_to_arrays, relative_pose, set_point, trajectory_msg, twist_to
+from telemoma.robots.urdf_limits import joint_limits
+
+
+def test_trajectory_message_carries_names_positions_and_horizon():
+    msg = trajectory_msg(["a", "b"])
+    set_point(msg, np.array([0.1, -0.2]), 0.05)
+    assert msg.joint_names == ["a", "b"] and len(msg.points) == 1
+    assert msg.points[0].positions == [0.1, -0.2]
+    assert msg.points[0].time_from_start.to_sec() == pytest.approx(0.05)
+    assert msg.header.stamp.to_sec() == 0.0  # "start now" for ros_controllers
+    set_point(msg, np.array([0.3, 0.4]))
+    assert msg.points[0].positions == [0.3, 0.4] and msg.points[0].time_from_start.to_sec() == pytest.approx(0.05)
+
+
+def test_twist_and_odometry_conversion():
+    from geometry_msgs.msg import Twist
+    from nav_msgs.msg import Odometry
+
+    t = Twist()
+    twist_to(t, np.array([0.1, -0.2, 0.3]))
+    assert (t.linear.x, t.linear.y, t.linear.z, t.angular.z) == (0.1, -0.2, 0.0, 0.3)
+    o = Odometry()
+    o.pose.pose.position.x, o.pose.pose.position.y = 1.0, 2.0
+    o.pose.pose.orientation.z, o.pose.pose.orientation.w = math.sin(0.25), math.cos(0.25)
+    o.twist.twist.linear.x, o.twist.twist.angular.z = 0.5, -0.1
+    pose, vel = odometry_to_arrays(o)
+    assert np.allclose(pose, [1.0, 2.0, 0.5]) and np.allclose(vel, [0.5, 0.0, -0.1])
+
+
+def test_relative_pose_is_expressed_in_the_start_frame():
+    origin = np.array([1.0, 1.0, math.pi / 2])  # facing +y
+    rel = relative_pose(origin, np.array([1.0, 2.0, math.pi / 2 + 0.1]))
+    assert np.allclose(rel, [1.0, 0.0, 0.1])  # 1 m straight ahead
+    wrapped = relative_pose(np.array([0.0, 0.0, 3.1]), np.array([0.0, 0.0, -3.1]))
+    assert wrapped[2] == pytest.approx(2 * math.pi - 6.2)
+
+
+def test_joint_limits_from_the_bundled_urdf():
+    from telemoma.kinematics import bundled_urdf
+
+    lim = joint_limits(bundled_urdf("hsr"), ["head_tilt_joint", "hand_motor_joint"])
+    assert (lim["head_tilt_joint"].lower, lim["head_tilt_joint"].upper) == (-1.57, 0.52)
+    assert lim["hand_motor_joint"].upper == pytest.approx(1.24)
+    with pytest.raises(RobotError, match="no joint 'nope'"):
+        joint_limits(bundled_urdf("hsr"), ["nope"])
+    with pytest.raises(RobotError, match="not valid XML"):
+        joint_limits("<robot", ["x"])
+
+
+def test_interface_settings_are_validated():
+    spec = {"topic": ("/a", None), "mode": ("x", ("x", "y")), "horizon_s": (0.1, None), "lo": (-0.5, None),
+            "flag": (True, None)}
+    out = resolve(spec, {"topic": "/b", "lo": -1}, {"mode": "y"}, "robot.yaml")
+    assert out == {"topic": "/b", "mode": "y", "horizon_s": 0.1, "lo": -1.0, "flag": True}
+    for iface, opts, what in (({"nope": 1}, {}, "unknown interface key 'nope'"),
+                              ({}, {"mode": "z"}, "must be one of"),
+                              ({}, {"horizon_s": 0.0}, "must be > 0"),
+                              ({"flag": 1}, {}, "must be a bool"),
+                              ({"topic": 3}, {}, "must be a str")):
+        with pytest.raises(RobotError, match=what):
+            resolve(spec, iface, opts, "robot.yaml")
+
+
+def test_joint_state_reader_maps_names_in_any_order(ros_node):
+    from sensor_msgs.msg import JointState
+
+    from telemoma.robots.ros_io import JointStateReader
+
+    r = JointStateReader("/telemoma_test/joint_states")
+    try:
+        assert r.positions(("a", "b")) is None  # nothing yet
+        r._on_msg(JointState(name=["b", "a", "c"], position=[2.0, 1.0, 3.0]))
+        assert np.allclose(r.positions(("a", "b")), [1.0, 2.0])
+        r._on_msg(JointState(name=["a", "c"], position=[1.5, 3.0]))
+        assert r.positions(("a", "b")) is None  # a joint is missing: no partial state
+        r._on_msg(JointState(name=["a", "b"], position=[float("nan"), 1.0]))
+        assert r.positions(("a", "b")) is None  # NaN: never used
+        r._on_msg(JointState(name=["a", "b"], position=[7.0]))  # malformed: ignored, the previous one kept
+        assert np.allclose(r.positions(("b",)), [1.0])
+    finally:
+        r.close()
