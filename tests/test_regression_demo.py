@@ -88,7 +88,9 @@ def test_replayed_session_reproduces_the_recorded_commands(tiago_sim):
         elif "torso" in topic:
             assert err.max() < 0.01 and abs(vr[-1][0] - vn[-1][0]) < 0.005, topic
         elif "gripper" in topic:
-            assert np.percentile(err, 95) < 0.05 and abs(vr[-1][0] - vn[-1][0]) < 0.02, topic
+            shifted = np.min([np.abs(_held(tr, vr, grid) - _held(tn, vn, grid + s)).max(axis=1)
+                              for s in np.arange(-0.05, 0.051, 0.01)], axis=0)
+            assert np.percentile(shifted, 95) < 0.03 and abs(vr[-1][0] - vn[-1][0]) < 0.02, (topic, shifted.max())
         else:  # base twist: the distance commanded agrees
             dist_r = np.sum(np.abs(_held(tr, vr, grid)[:, 0])) * 0.02
             dist_n = np.sum(np.abs(_held(tn, vn, grid)[:, 0])) * 0.02
