@@ -5,8 +5,12 @@ from `/joint_states` and `/odom` (shared/ROBOTS.md §3).
 One arm (channel slot from the profile's `arms:`). `arm_controller: arm_with_torso` tracks the
 torso + arm chain and sends both on `/arm_with_torso_controller` (torso commands then move the
 torso joint of that chain). Lateral base velocity is refused, or turned into rotation with
-`base_lateral: rotate`. Goals are sent at most at `goal_rate_hz` (each replaces the previous one;
-the IK still steps every tick) with a trajectory horizon covering two goal periods.
+`base_lateral: rotate`. Arm goals go out at most at `goal_rate_hz` (default 50 Hz), torso,
+head and gripper goals at `aux_goal_rate_hz` (25 Hz): each goal replaces the previous one and makes
+the server preempt, report and restart, so the parts that need no 100 Hz do not pay for it. The IK
+still steps every tick; a held-back final target goes out on a later tick. Each goal's trajectory
+horizon covers two of its periods. At 50 Hz a device sample waits up to 20 ms for its goal; the
+simulator's Python action servers stall at 100 Hz, a real Fetch's controllers take it.
 `arm_controller: cartesian_twist` instead sends each tick's end-effector motion as a velocity on
 `/arm_controller/cartesian_twist/command` (TwistStamped, in torso_lift_link; its tip is
 wrist_roll_link, so the gripper_link motion is converted) and an empty frame_id to stop.
@@ -27,7 +31,7 @@ from ..channel.schema import Action
 from ..frames import matrix_from_quat
 from .base import RobotError
 from .options import Spec
-from .ros_io import GripperActionWriter, Requirement, TrajectoryActionWriter, TwistWriter
+from .ros_io import GripperActionWriter, Requirement, Throttled, TrajectoryActionWriter, TwistWriter
 from .ros_robot import GripperPart, RosRobot
 
 log = logging.getLogger("telemoma.robot.fetch")
@@ -54,7 +58,8 @@ class FetchRobot(RosRobot):
         "gripper_closed": (0.0, None),
         "gripper_open": (0.1, None),
         "base_topic": ("/teleop/cmd_vel", None),
-        "goal_rate_hz": (100.0, None),
+        "goal_rate_hz": (50.0, None),  # arm goals (the latency-critical ones)
+        "aux_goal_rate_hz": (25.0, None),  # torso, head and gripper goals
         "mux_select": (True, None),
         "mux_service": ("/cmd_vel_mux/select", None),
         "mux_release_s": (1.0, None),
@@ -72,32 +77,35 @@ class FetchRobot(RosRobot):
 
     def _build(self, urdf: str) -> None:
         o = self.opt
-        rate_div = max(1, int(round(100.0 / o["goal_rate_hz"])))
-        h = max(o["horizon_s"], 2.0 / o["goal_rate_hz"])
+        period = 1.0 / o["goal_rate_hz"]
+        h = max(o["horizon_s"], 2.0 * period)
+
+        aux = 1.0 / o["aux_goal_rate_hz"]
+
+        def goals(ns: str, joints: list, every: float) -> Throttled:
+            return Throttled(TrajectoryActionWriter(ns, joints, max(h, 2.0 * every)), every)
+
         side = self.profile.arms[0]
         with_torso = o["arm_controller"] == "arm_with_torso"
         if with_torso:
             joints = ["torso_lift_joint"] + ARM_JOINTS
-            writer = TrajectoryActionWriter(o["arm_torso_action"], joints, h)
-            self._add_arm(side, self._chain(urdf, "arm_torso"), [(writer, joints)], torso_joint="torso_lift_joint",
-                          rate_div=rate_div)
+            writer = goals(o["arm_torso_action"], joints, period)
+            self._add_arm(side, self._chain(urdf, "arm_torso"), [(writer, joints)], torso_joint="torso_lift_joint")
             if self.profile.torso:
                 self._torso_part("torso_lift_joint", coupled=side)
         elif o["arm_controller"] == "cartesian_twist":
             self._twist = self._writer(TwistWriter(o["cartesian_topic"], stamped=True, frame_id=o["cartesian_frame"]))
             self._add_arm(side, self._chain(urdf, "arm"), [])  # FK for the observation; no IK output
         else:
-            writer = TrajectoryActionWriter(o["arm_action"], ARM_JOINTS, h)
-            self._add_arm(side, self._chain(urdf, "arm"), [(writer, ARM_JOINTS)], rate_div=rate_div)
+            self._add_arm(side, self._chain(urdf, "arm"), [(goals(o["arm_action"], ARM_JOINTS, period), ARM_JOINTS)])
         if self.profile.torso and not with_torso:
-            self._torso_part("torso_lift_joint", TrajectoryActionWriter(o["torso_action"], ["torso_lift_joint"], h))
-        gw = GripperActionWriter(o["gripper_action"], o["gripper_max_effort"])
+            self._torso_part("torso_lift_joint", goals(o["torso_action"], ["torso_lift_joint"], aux))
+        gw = Throttled(GripperActionWriter(o["gripper_action"], o["gripper_max_effort"]), aux)
         self.grippers[side] = GripperPart(side, self._writer(gw), o["gripper_closed"], o["gripper_open"],
                                           ("l_gripper_finger_joint", "r_gripper_finger_joint"))
         if self.profile.head:
             names = ("head_pan_joint", "head_tilt_joint")
-            self._head_part(TrajectoryActionWriter(o["head_action"], names, h), names, "head_pan_joint",
-                            "head_tilt_joint")
+            self._head_part(goals(o["head_action"], list(names), aux), names, "head_pan_joint", "head_tilt_joint")
         self._base_part(o["base_topic"])
         if o["mux_select"]:
             import rospy

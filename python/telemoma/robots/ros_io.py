@@ -309,6 +309,34 @@ class TrajectoryActionWriter:
         self._watch.close()
 
 
+class Throttled:
+    """At most one send per `period_s`; a value held back goes out on a later flush(), so the
+    final target of a motion is never lost (action goals: each one makes the server preempt)."""
+
+    def __init__(self, writer, period_s: float) -> None:
+        self.writer = writer
+        self.period_s = period_s
+        self._last = -math.inf
+        self._pending: Optional[np.ndarray] = None
+
+    def __getattr__(self, name: str):
+        return getattr(self.writer, name)  # requirement(), connected(), close(), ns, topic
+
+    def send(self, values: np.ndarray) -> bool:
+        t = time.monotonic()
+        if t - self._last >= 0.9 * self.period_s:  # tolerate tick jitter: 50 Hz stays 50 Hz at 100 Hz ticks
+            self.writer.send(values)
+            self._last, self._pending = t, None
+            return True
+        self._pending = values.copy()
+        return False
+
+    def flush(self) -> bool:
+        if self._pending is None:
+            return False
+        return self.send(self._pending)
+
+
 class GripperActionWriter:
     """Gripper gaps as control_msgs/GripperCommand action goals (Fetch)."""
 

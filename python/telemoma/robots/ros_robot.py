@@ -31,6 +31,7 @@ from .ros_io import (
     JointStateReader,
     OdometryReader,
     Requirement,
+    Throttled,
     TwistWriter,
     ensure_node,
     relative_pose,
@@ -42,6 +43,7 @@ from .urdf_limits import joint_limits
 log = logging.getLogger("telemoma.robot")
 
 _HOLD = ArmAction()
+GRIPPER_RESEND_S = 0.5
 
 COMMON: Spec = {
     "joint_states": ("/joint_states", None),
@@ -69,9 +71,8 @@ class ArmPart:
     torso_scale: float = 1.0  # chain joint change per metre of torso command
     tracker: Optional[ArmTracker] = None
     virtual: bool = False
-    rate_div: int = 1  # send every n-th tick (action goals), IK steps every tick
-    _tick: int = 0
-    last_stamp: float = 0.0  # stamp of the newest device sample already commanded
+    last_stamp: float = 0.0  # stamp of the newest device sample seen
+    pending_stamp: float = 0.0  # stamp of the oldest sample not yet sent (throttled writers)
 
 
 @dataclass
@@ -83,6 +84,7 @@ class GripperPart:
     state_joints: Tuple[str, ...]
     state_scale: float = 1.0  # sum(state joints) * scale = value in command units
     last: Optional[float] = None
+    sent_at: float = 0.0
 
     def command(self, opening: float) -> float:
         return self.closed + opening * (self.opened - self.closed)
@@ -146,6 +148,7 @@ class RosRobot(RobotInterface):
         self.ee_errors: Dict[str, List[float]] = {s: [] for s in profile.arms}
         self.sent: Dict[str, int] = {}
         self._closers: List[Any] = []
+        self._throttled: List[Throttled] = []
         self._warned: set = set()
         self._last_t: Optional[float] = None
         self._obs: Optional[Observation] = None
@@ -173,11 +176,14 @@ class RosRobot(RobotInterface):
                              f"description: {exc}") from exc
 
     def _writer(self, w: Any) -> Any:
-        self._closers.append(w)
+        if w not in self._closers:
+            self._closers.append(w)
+        if isinstance(w, Throttled) and w not in self._throttled:
+            self._throttled.append(w)
         return w
 
     def _add_arm(self, side: str, chain: Any, outputs: Sequence[Tuple[Any, Sequence[str]]],
-                 torso_joint: Optional[str] = None, torso_scale: float = 1.0, rate_div: int = 1) -> ArmPart:
+                 torso_joint: Optional[str] = None, torso_scale: float = 1.0) -> ArmPart:
         from ..kinematics import default_weights
 
         names = list(chain.joint_names)
@@ -187,7 +193,7 @@ class RosRobot(RobotInterface):
             outs.append((self._writer(writer), np.array([names.index(j) for j in joints], dtype=int)))
         tidx = names.index(torso_joint) if torso_joint in names else None
         part = ArmPart(side, chain, tuple(names[3:] if virtual else names), outs, default_weights(chain), tidx,
-                       torso_scale, virtual=virtual, rate_div=max(1, rate_div))
+                       torso_scale, virtual=virtual)
         self.arms[side] = part
         return part
 
@@ -414,16 +420,17 @@ class RosRobot(RobotInterface):
             if a.virtual and a.tracker is not None:
                 base_extra += a.tracker.base_twist
             if q is not None:
-                a._tick += 1
-                # Throttled writers (action goals) still get the final, settled command.
-                if a._tick % a.rate_div == 0 or not a.tracker.active:  # type: ignore[union-attr]
-                    for writer, idx in a.outputs:
-                        writer.send(q[idx])
-                    # Latency counts the first command carrying a sample, not later ticks that only
-                    # finish a step or settle.
-                    fresh = act.mode != "hold" and act.stamp != a.last_stamp
-                    a.last_stamp = act.stamp if fresh else a.last_stamp
-                    self._count(f"{side}_arm", act.stamp if fresh else 0.0)
+                # Latency runs from the oldest device sample not yet commanded to the command that
+                # carries it; ticks that only finish a step or settle do not count.
+                if act.mode != "hold" and act.stamp != a.last_stamp:
+                    a.last_stamp = act.stamp
+                    a.pending_stamp = a.pending_stamp or act.stamp
+                sent = False
+                for writer, idx in a.outputs:
+                    sent = writer.send(q[idx]) is not False or sent  # False: a throttled writer held it
+                if sent:
+                    self._count(f"{side}_arm", a.pending_stamp)
+                    a.pending_stamp = 0.0
         if not coupled:
             self._apply_torso(action, dt)  # after the arms: they are the latency-critical commands
         for side in action.arms:
@@ -436,13 +443,17 @@ class RosRobot(RobotInterface):
             if g is None:
                 self._warn_once(f"grip:{side}", "%s has no %s gripper; ignoring it", self.profile.name, side)
                 continue
-            if g.last is None or abs(opening - g.last) > 1e-3:
+            # Sent when it changes, and again every GRIPPER_RESEND_S while commanded (a lost or
+            # overridden command does not stick).
+            if g.last is None or abs(opening - g.last) > 1e-3 or t - g.sent_at > GRIPPER_RESEND_S:
                 g.writer.send(np.array([g.command(opening)]))
-                g.last = opening
+                g.last, g.sent_at = opening, t
                 self._count(f"{side}_gripper")
         if action.head is not None:
             self._apply_head(action.head)
         self._apply_base(action, base_extra, dt)
+        for w in self._throttled:
+            w.flush()
 
     def _step_arm(self, a: ArmPart, act: ArmAction, dt: float) -> Optional[np.ndarray]:
         tr = a.tracker
