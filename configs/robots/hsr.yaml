@@ -14,7 +14,8 @@ limits:
   torso_max_vel: 0.1
   head_max_vel: 1.0
 timeouts:
-  base: 0.2                  # the controller's command_timeout is 0.5 s
+  base: 0.15                 # the controller's command_timeout is 0.5 s; 0.15 so that the base has stopped (odometry
+                             # at rest) within 0.25 s of the last command, controller and odometry delays included
   arm: 0.2
   gripper: 1.0
   torso: 0.2
