@@ -164,6 +164,10 @@ def run(args: argparse.Namespace) -> int:
     stop = threading.Event()
     signal.signal(signal.SIGINT, lambda *_: stop.set())
     signal.signal(signal.SIGTERM, lambda *_: stop.set())
+    if not args.dry_run:
+        import rospy
+
+        rospy.on_shutdown(stop.set)  # e.g. another node took our name: stop (and stop the base)
     # an SSH session that drops sends SIGHUP: stop the robot like on SIGTERM rather than die
     signal.signal(signal.SIGHUP, lambda *_: stop.set())
     try:
