@@ -35,4 +35,8 @@ def init_node(name: str, anonymous: bool = True, disable_signals: bool = True) -
             root.addHandler(handler)
     if kept:
         root.setLevel(level)
+    # a logging configuration may also disable loggers that already exist: ours must keep talking
+    for lname, lg in logging.Logger.manager.loggerDict.items():
+        if lname.startswith("telemoma") and isinstance(lg, logging.Logger):
+            lg.disabled = False
     return rospy.get_name()

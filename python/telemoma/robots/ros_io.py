@@ -19,6 +19,7 @@ from typing import Dict, Iterable, List, Optional, Sequence, Set, Tuple
 import numpy as np
 
 from ..frames import yaw_from_quat
+from ..rosnode import init_node
 from .base import RobotError
 
 log = logging.getLogger("telemoma.robot.ros")
@@ -32,20 +33,7 @@ def ensure_node(name: str = "telemoma_teleop") -> str:
     if not rospy.core.is_initialized():
         _check_master()
         # disable_signals: the teleop session owns SIGINT/SIGTERM so it can stop the base first.
-        root = logging.getLogger()
-        handlers, level = list(root.handlers), root.level
-        rospy.init_node(name, anonymous=True, disable_signals=True)
-        # rospy configures logging with fileConfig(), which replaces the root handlers and disables
-        # every logger that already exists: ours would go silent (errors included). Restore them.
-        for h in handlers:
-            if h not in root.handlers:
-                root.addHandler(h)
-        root.setLevel(level)
-        if level > logging.DEBUG:  # rospy's connection bookkeeping at INFO drowns the operator's console
-            logging.getLogger("rospy").setLevel(logging.WARNING)
-        for lname, lg in logging.Logger.manager.loggerDict.items():
-            if lname.startswith("telemoma") and isinstance(lg, logging.Logger):
-                lg.disabled = False
+        init_node(name, anonymous=True, disable_signals=True)
     return rospy.get_name()
 
 
