@@ -26,8 +26,8 @@ interface:                   # robots/fetch.py; every key is optional (the defau
   base_topic: /teleop/cmd_vel
   base_lateral: refuse       # or rotate: a lateral request turns the base instead
   mux_select: true           # select base_topic on /cmd_vel_mux/select while driving, as fetch_teleop does
-  goal_rate_hz: 50.0         # arm FollowJointTrajectory goals per second (each preempts the previous;
-                             # the simulator stalls at 100, a real Fetch takes 100 for less latency)
+  goal_rate_hz: 100.0        # arm FollowJointTrajectory goals per second (each preempts the previous);
+                             # 100 = every tick of the 100 Hz loop (real Fetch and the simulator keep up)
   aux_goal_rate_hz: 25.0     # torso, head and gripper goals per second
   gripper_max_effort: 10.0   # N; the controller clamps to (0, 10]
   # joint_states: /joint_states

@@ -5,12 +5,12 @@ from `/joint_states` and `/odom` (shared/ROBOTS.md §3).
 One arm (channel slot from the profile's `arms:`). `arm_controller: arm_with_torso` tracks the
 torso + arm chain and sends both on `/arm_with_torso_controller` (torso commands then move the
 torso joint of that chain). Lateral base velocity is refused, or turned into rotation with
-`base_lateral: rotate`. Arm goals go out at most at `goal_rate_hz` (default 50 Hz), torso,
-head and gripper goals at `aux_goal_rate_hz` (25 Hz): each goal replaces the previous one and makes
-the server preempt, report and restart, so the parts that need no 100 Hz do not pay for it. The IK
-still steps every tick; a held-back final target goes out on a later tick. Each goal's trajectory
-horizon covers two of its periods. At 50 Hz a device sample waits up to 20 ms for its goal; the
-simulator's Python action servers stall at 100 Hz, a real Fetch's controllers take it.
+`base_lateral: rotate`. Arm goals go out at most at `goal_rate_hz` (default 100 Hz: every tick of
+the 100 Hz loop, as a real Fetch's controllers and the simulator take), torso, head and gripper
+goals at `aux_goal_rate_hz` (25 Hz): each goal replaces the previous one and makes the server
+preempt, report and restart, so the parts that need no 100 Hz do not pay for it. The IK still steps
+every tick; a held-back final target goes out on a later tick. Each goal's trajectory horizon covers
+two of its periods.
 `arm_controller: cartesian_twist` instead sends each tick's end-effector motion as a velocity on
 `/arm_controller/cartesian_twist/command` (TwistStamped, in torso_lift_link; its tip is
 wrist_roll_link, so the gripper_link motion is converted) and an empty frame_id to stop.
@@ -58,7 +58,7 @@ class FetchRobot(RosRobot):
         "gripper_closed": (0.0, None),
         "gripper_open": (0.1, None),
         "base_topic": ("/teleop/cmd_vel", None),
-        "goal_rate_hz": (50.0, None),  # arm goals (the latency-critical ones)
+        "goal_rate_hz": (100.0, None),  # arm goals (the latency-critical ones)
         "aux_goal_rate_hz": (25.0, None),  # torso, head and gripper goals
         "mux_select": (True, None),
         "mux_service": ("/cmd_vel_mux/select", None),

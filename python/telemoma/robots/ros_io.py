@@ -14,7 +14,7 @@ import os
 import threading
 import time
 from dataclasses import dataclass
-from typing import Dict, Iterable, List, Optional, Sequence, Set, Tuple
+from typing import Callable, Dict, Iterable, List, Optional, Sequence, Set, Tuple
 
 import numpy as np
 
@@ -298,21 +298,33 @@ class TrajectoryActionWriter:
 
 
 class Throttled:
-    """At most one send per `period_s`; a value held back goes out on a later flush(), so the
-    final target of a motion is never lost (action goals: each one makes the server preempt)."""
+    """At most one send per `period_s`, on the call nearest to when the next one is due: a send goes
+    out once `period_s` minus half the usual call interval has passed, so tick jitter neither halves
+    the rate (a 10 ms goal period at 100 Hz ticks is every tick, not every other one) nor doubles it
+    (a 20 ms period at 100 Hz ticks is every other tick). A value held back goes out on a later
+    flush(), so the final target of a motion is never lost (action goals: each one makes the server
+    preempt)."""
 
-    def __init__(self, writer, period_s: float) -> None:
+    def __init__(self, writer, period_s: float, clock: Callable[[], float] = time.monotonic) -> None:
         self.writer = writer
         self.period_s = period_s
+        self._clock = clock
         self._last = -math.inf
+        self._last_call = -math.inf
+        self._call_dt = 0.0  # smoothed interval between send() calls (each counted as at most period_s)
         self._pending: Optional[np.ndarray] = None
 
     def __getattr__(self, name: str):
         return getattr(self.writer, name)  # requirement(), connected(), close(), ns, topic
 
     def send(self, values: np.ndarray) -> bool:
-        t = time.monotonic()
-        if t - self._last >= 0.9 * self.period_s:  # tolerate tick jitter: 50 Hz stays 50 Hz at 100 Hz ticks
+        t = self._clock()
+        self._call_dt = 0.8 * self._call_dt + 0.2 * min(t - self._last_call, self.period_s)
+        self._last_call = t
+        return self._try(values, t)
+
+    def _try(self, values: np.ndarray, t: float) -> bool:
+        if t - self._last >= self.period_s - 0.5 * self._call_dt:
             self.writer.send(values)
             self._last, self._pending = t, None
             return True
@@ -322,7 +334,7 @@ class Throttled:
     def flush(self) -> bool:
         if self._pending is None:
             return False
-        return self.send(self._pending)
+        return self._try(self._pending, self._clock())
 
 
 class GripperActionWriter:

@@ -10,6 +10,7 @@ import rospy
 
 from telemoma.msgs import control_msgs
 
+from .action_server import batched_action_server
 from .config import GripperConfig
 from .runtime import SimContext
 
@@ -32,12 +33,10 @@ class GripperActionController:
         self.exposed: List[str] = []
 
     def start(self) -> None:
-        import actionlib
-
         name = f"{self.cfg.ns.rstrip('/')}/{self.cfg.action}"
-        self.server = actionlib.ActionServer(name, self.cm.GripperCommandAction, self._on_goal, self._on_cancel,
-                                             auto_start=False)
+        self.server = batched_action_server(name, self.cm.GripperCommandAction, self._on_goal, self._on_cancel)
         self.server.start()
+        self.ctx.add_server(self.server)
         self.exposed.append(f"action {name} control_msgs/GripperCommandAction (gap {self.cfg.gap[0]}..."
                             f"{self.cfg.gap[1]} m)")
 

@@ -18,6 +18,7 @@ from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 from telemoma.msgs import control_msgs, control_srvs
 
 from . import trajectory as tj
+from .action_server import batched_action_server
 from .config import ControllerConfig
 from .runtime import SimContext
 
@@ -64,7 +65,6 @@ class JointTrajectoryController:
 
     # ---- set-up ---------------------------------------------------------------------------------
     def start(self) -> None:
-        import actionlib
         from std_srvs.srv import Empty, EmptyResponse
 
         for topic in self.cfg.commands:
@@ -81,9 +81,10 @@ class JointTrajectoryController:
             self.exposed.append(f"srv {qname} control_msgs/QueryTrajectoryState")
         for action in self.cfg.actions:
             name = _resolve(self.cfg.ns, action)
-            server = actionlib.ActionServer(name, self.cm.FollowJointTrajectoryAction, self._on_goal,
-                                            self._on_cancel, auto_start=False)
+            server = batched_action_server(name, self.cm.FollowJointTrajectoryAction, self._on_goal,
+                                           self._on_cancel)
             server.start()
+            self.ctx.add_server(server)
             self._servers.append(server)
             self.exposed.append(f"action {name} control_msgs/FollowJointTrajectoryAction")
         if self.cfg.grasp_services is not None:

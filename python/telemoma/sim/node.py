@@ -81,6 +81,7 @@ class SimNode:
 
             self.camera = SyntheticCamera(self.cfg.camera)
             parts.append(self.camera)
+        self.ctx.start()
         for p in parts:
             start = getattr(p, "start", None)
             if start is not None:
@@ -116,7 +117,6 @@ class SimNode:
             positions = self.store.all_positions()
             velocities = self.store.all_velocities()
             odom_state = self.base.model.odom
-        self.ctx.run_deferred()
         for pub, m in states:
             pub.publish(m)
         if odom is not None:
@@ -167,6 +167,7 @@ class SimNode:
     def stop(self) -> None:
         for c in self.controllers:
             c.stop()
+        self.ctx.stop()
         if self._description_set:  # leave no stale description for the next node on this master
             try:
                 if rospy.get_param("/robot_description", None) == self.urdf_xml:

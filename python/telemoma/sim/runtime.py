@@ -1,16 +1,19 @@
 """What every simulated controller shares: the joint store, one lock, and deferred actionlib calls.
 
 actionlib calls our goal/cancel callbacks while holding its own lock; to rule out lock-order
-deadlocks, code holding `lock` never calls into actionlib directly but hands the call to `defer`, and
-the node's loop runs deferred calls with no lock held.
+deadlocks, code holding `lock` never calls into actionlib directly but hands the call to `defer`.
+Deferred calls and the action servers' status arrays run on one action thread, never on the tick
+thread: at 100 goals/s actionlib's bookkeeping would otherwise delay the tick and joint_states.
 """
 
 import threading
+import time
 from collections import deque
-from typing import Callable, Deque
+from typing import Callable, Deque, List, Optional
 
 import rospy
 
+from .action_server import STATUS_PERIOD_S
 from .joints import JointStore
 
 
@@ -19,13 +22,23 @@ class SimContext:
         self.store = store
         self.lock = threading.RLock()
         self._deferred: Deque[Callable[[], None]] = deque()
+        self._servers: List[object] = []
+        self._wake = threading.Event()
+        self._stop = threading.Event()
+        self._thread: Optional[threading.Thread] = None
 
     @staticmethod
     def now() -> float:
         return rospy.get_time()
 
+    def add_server(self, server: object) -> None:
+        """An action server from action_server.batched_action_server whose status this context publishes."""
+        self._servers.append(server)
+        self._wake.set()
+
     def defer(self, fn: Callable[[], None]) -> None:
         self._deferred.append(fn)
+        self._wake.set()
 
     def run_deferred(self) -> None:
         while self._deferred:
@@ -34,3 +47,34 @@ class SimContext:
                 fn()
             except Exception as exc:  # a failed status update must not stop the simulation
                 rospy.logerr("sim: deferred action-server call failed: %s", exc)
+
+    def flush_status(self, force: bool = False) -> None:
+        now = time.monotonic()
+        for s in self._servers:
+            try:
+                s.flush_status(now, force)  # type: ignore[attr-defined]
+            except Exception as exc:
+                rospy.logerr_throttle(1.0, f"sim: status publish failed: {exc!r}")
+
+    # ---- the action thread ------------------------------------------------------------------------
+    def start(self) -> None:
+        if self._thread is None:
+            self._thread = threading.Thread(target=self._run, name="sim-actions", daemon=True)
+            self._thread.start()
+
+    def stop(self) -> None:
+        self._stop.set()
+        self._wake.set()
+        if self._thread is not None:
+            self._thread.join(2.0)
+            self._thread = None
+        self.run_deferred()
+        self.flush_status(force=True)
+
+    def _run(self) -> None:
+        while not self._stop.is_set():
+            # woken by each deferred call; the timeout lets a held-back status go out on time
+            self._wake.wait(STATUS_PERIOD_S / 2)
+            self._wake.clear()
+            self.run_deferred()
+            self.flush_status()
