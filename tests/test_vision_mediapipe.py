@@ -267,3 +267,11 @@ def test_device_tracks_the_operator_from_a_recorded_camera_bag():
     assert dev.overlay is not None and dev.overlay.shape == (480, 640, 3)
     # end of stream: an explicit stop, then silence (the channel's staleness holds the robot)
     assert np.allclose(samples[-3].twist, 0) and not samples[-1].engaged
+
+
+def test_unbundled_model_is_a_clear_error_not_a_download(photos):
+    # only the "full" pose model ships in the wheel; 0 and 2 would make MediaPipe fetch from the internet
+    r = _cli(photos["astronaut"], "--depth-m", "1.5", "--model-complexity", "0", "--json")
+    assert r.returncode == 2
+    assert "model_complexity 0 needs" in r.stderr and "pose_landmark_lite.tflite" in r.stderr
+    assert "Traceback" not in r.stderr and "urlopen" not in r.stderr

@@ -1,6 +1,7 @@
 """Body + hand landmarks from an RGB image with MediaPipe holistic (legacy `solutions` API, 0.10.21)."""
 
 import logging
+import os
 from typing import Any, Optional
 
 import numpy as np
@@ -24,6 +25,21 @@ def _load_holistic() -> Any:
                            "`.venv/bin/pip install --no-deps mediapipe==0.10.21` (requirements-nodeps.txt)") from exc
 
 
+# Only the "full" pose model ships inside the mediapipe wheel; MediaPipe downloads the others on first
+# use, which a robot PC without internet cannot do (it would fail deep inside MediaPipe).
+_POSE_MODELS = {0: "pose_landmark_lite.tflite", 1: "pose_landmark_full.tflite", 2: "pose_landmark_heavy.tflite"}
+
+
+def _check_pose_model(model_complexity: int) -> None:
+    import mediapipe as mp
+
+    path = os.path.join(os.path.dirname(mp.__file__), "modules", "pose_landmark", _POSE_MODELS[model_complexity])
+    if not os.path.isfile(path):
+        raise TrackerError(f"model_complexity {model_complexity} needs {path}, which is not in the mediapipe wheel "
+                           "and would be downloaded from the internet; use model_complexity 1 (bundled), or "
+                           "copy that model file there")
+
+
 class HolisticTracker:
     """One MediaPipe holistic graph. `still=True` treats every image on its own (no temporal tracking)."""
 
@@ -32,6 +48,7 @@ class HolisticTracker:
         if model_complexity not in (0, 1, 2):
             raise ValueError(f"model_complexity must be 0, 1 or 2, got {model_complexity!r}")
         holistic = _load_holistic()
+        _check_pose_model(model_complexity)
         self.mirrored = mirrored  # a selfie-view image swaps the operator's sides
         self._graph = holistic.Holistic(static_image_mode=still, model_complexity=model_complexity,
                                         smooth_landmarks=True, min_detection_confidence=min_detection,
