@@ -7,7 +7,7 @@ import pytest
 
 from telemoma.robots import RobotError
 from telemoma.robots.options import resolve
-from telemoma.robots.ros_io import odometry_to_arrays, relative_pose, set_point, trajectory_msg, twist_to
+from telemoma.robots.ros_io import Throttled, odometry_to_arrays, relative_pose, set_point, trajectory_msg, twist_to
 from telemoma.robots.urdf_limits import joint_limits
 
 
@@ -89,3 +89,47 @@ def test_joint_state_reader_maps_names_in_any_order(ros_node):
         assert np.allclose(r.positions(("b",)), [1.0])
     finally:
         r.close()
+
+
+class _Sink:
+    """A writer that keeps what it was sent."""
+
+    def __init__(self) -> None:
+        self.sent: list = []
+
+    def send(self, values: np.ndarray) -> None:
+        self.sent.append(float(values[0]))
+
+
+def _ticks(period_s: float, rate_hz: float, n: int, jitter_s: float):
+    """Drive a Throttled at `rate_hz` ticks whose times alternate early/late by jitter_s; flush each tick."""
+    clock = [0.0]
+    sink = _Sink()
+    w = Throttled(sink, period_s, clock=lambda: clock[0])
+    for k in range(n):
+        clock[0] = k / rate_hz + (jitter_s if k % 2 else -jitter_s)
+        w.send(np.array([float(k)]))
+        w.flush()
+    return w, sink
+
+
+@pytest.mark.parametrize("goal_hz,expect", [(100.0, 200), (50.0, 100), (25.0, 50)])
+def test_throttled_sends_on_the_nearest_tick_despite_jitter(goal_hz, expect):
+    # 100 Hz ticks 2 ms early/late: a 100 Hz writer must send every tick (the old 0.9-period rule
+    # held every early tick back by a whole tick), 50 Hz every other tick, 25 Hz every fourth.
+    _, sink = _ticks(1.0 / goal_hz, 100.0, 200, 0.002)
+    assert abs(len(sink.sent) - expect) <= 2, len(sink.sent)
+
+
+def test_throttled_final_value_goes_out_on_a_later_flush():
+    clock = [0.0]
+    sink = _Sink()
+    w = Throttled(sink, 0.04, clock=lambda: clock[0])
+    assert w.send(np.array([1.0])) is True
+    clock[0] = 0.01
+    assert w.send(np.array([2.0])) is False  # held back, not dropped
+    clock[0] = 0.02
+    assert w.flush() is False and sink.sent == [1.0]
+    clock[0] = 0.045
+    assert w.flush() is True and sink.sent == [1.0, 2.0]
+    assert w.flush() is False  # nothing pending: no duplicate goal

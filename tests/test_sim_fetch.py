@@ -165,3 +165,58 @@ def test_cartesian_twist_moves_the_wrist_and_stops(ros) -> None:
     cmd.header.frame_id = ""  # an empty frame stops at once
     pub.publish(cmd)
     pub.unregister()
+
+
+def test_arm_goals_every_tick_keep_the_simulator_live(ros) -> None:
+    """100 goals/s, each preempting the previous (what the Fetch interface sends): joint_states keep their
+    50 Hz, every goal gets its result, the status array reports the last goal, and the arm follows."""
+    import numpy as np
+    import rospy
+    from actionlib_msgs.msg import GoalStatusArray
+    from sensor_msgs.msg import JointState
+
+    from telemoma.msgs import control_msgs
+    from telemoma.robots.ros_io import TrajectoryActionWriter
+
+    ns = "/arm_controller/follow_joint_trajectory"
+    results: list = []
+    js_times: list = []
+    rsub = rospy.Subscriber(ns + "/result", control_msgs().FollowJointTrajectoryActionResult,
+                            lambda m: results.append((m.status.goal_id.id, m.status.status)), queue_size=1000)
+    jsub = rospy.Subscriber("/joint_states", JointState, lambda m: js_times.append(time.monotonic()),
+                            queue_size=100)
+    status = Latest(ns + "/status", GoalStatusArray)
+    writer = TrajectoryActionWriter(ns, ARM, 0.05)
+    try:
+        wait_for(lambda: writer.connected() and rsub.get_num_connections() > 0, 5, what="the arm action server")
+        q0 = joint_positions(ros["js"].fresh())
+        target = np.array([q0[j] for j in ARM])
+        start_pan, n = target[0], 300
+        time.sleep(0.3)
+        del js_times[:]
+        t0 = time.monotonic()
+        for k in range(n):
+            target[0] = start_pan + 0.3 * math.sin(math.pi * k / n)  # out and back over 3 s, 0.3 rad/s peak
+            writer.send(target)
+            time.sleep(max(0.0, t0 + (k + 1) * 0.01 - time.monotonic()))
+        burst = time.monotonic() - t0
+        t_end = time.monotonic()
+        wait_for(lambda: len(results) >= n, 5, what=f"{n} results (got {len(results)})")
+        # joint_states while goals arrived every 10 ms: no stall, rate kept (50 Hz configured)
+        during = np.array([t for t in js_times if t <= t_end])
+        gaps = np.diff(during)
+        assert gaps.max() < 0.1, f"joint_states stalled for {gaps.max():.3f} s"
+        assert len(during) >= 0.85 * 50 * burst, f"{len(during)} joint_states in {burst:.2f} s"
+        # every goal but the last was preempted by the next; the last one succeeded
+        states = [s for _, s in results[-n:]]
+        assert states[:-1] == [PREEMPTED] * (n - 1) and states[-1] == SUCCEEDED, set(states)
+        last_id = results[-1][0]
+        wait_for(lambda: any(s.goal_id.id == last_id and s.status == SUCCEEDED for s in status.msg.status_list),
+                 1.0, what="the status array to report the last goal succeeded")
+        q = joint_positions(ros["js"].fresh())
+        assert q["shoulder_pan_joint"] == pytest.approx(start_pan, abs=0.01)
+    finally:
+        writer.close()
+        rsub.unregister()
+        jsub.unregister()
+        status.close()

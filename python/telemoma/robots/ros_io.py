@@ -311,7 +311,7 @@ class Throttled:
         self._clock = clock
         self._last = -math.inf
         self._last_call = -math.inf
-        self._call_dt = 0.0  # smoothed interval between send() calls (each counted as at most period_s)
+        self._call_dt = 0.0  # smoothed interval between send() calls (a pause counts as two periods)
         self._pending: Optional[np.ndarray] = None
 
     def __getattr__(self, name: str):
@@ -319,12 +319,12 @@ class Throttled:
 
     def send(self, values: np.ndarray) -> bool:
         t = self._clock()
-        self._call_dt = 0.8 * self._call_dt + 0.2 * min(t - self._last_call, self.period_s)
+        self._call_dt = 0.8 * self._call_dt + 0.2 * min(t - self._last_call, 2.0 * self.period_s)
         self._last_call = t
         return self._try(values, t)
 
     def _try(self, values: np.ndarray, t: float) -> bool:
-        if t - self._last >= self.period_s - 0.5 * self._call_dt:
+        if t - self._last >= self.period_s - 0.5 * min(self._call_dt, self.period_s):
             self.writer.send(values)
             self._last, self._pending = t, None
             return True

@@ -55,7 +55,7 @@ class BaseController:
             store.write(self.wheel_idx, store.position[self.wheel_idx] + rates * dt, rates)
 
     def odom_message(self, now: float) -> Optional[Odometry]:
-        if now - self._last_odom < self.period:
+        if not self.ctx.due(now, self._last_odom, self.period):
             return None
         self._last_odom = now
         o = self.model.odom

@@ -268,7 +268,7 @@ class JointTrajectoryController:
 
     def state_message(self, now: float):
         """The state to publish now, or None when it is not due (lock held)."""
-        if self.state_pub is None or now - self._last_state < self.state_period:
+        if self.state_pub is None or not self.ctx.due(now, self._last_state, self.state_period):
             return None
         self._last_state = now
         actual = self.ctx.store.position[self.idx].copy()

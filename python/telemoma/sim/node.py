@@ -41,7 +41,7 @@ class SimNode:
         self.urdf_xml = urdf_xml
         self.model = UrdfModel.from_string(urdf_xml)
         self.store = JointStore(self.model, cfg.initial_positions)
-        self.ctx = SimContext(self.store)
+        self.ctx = SimContext(self.store, 1.0 / cfg.rate_hz)
         self.want_camera = camera
         self.set_description = set_description
         self.controllers = [JointTrajectoryController(c, self.ctx) for c in cfg.controllers]
@@ -130,7 +130,7 @@ class SimNode:
     _last_tf = 0.0
 
     def _publish_joint_states(self, now: float, positions, velocities) -> None:
-        if self.js_pub is None or now - self._last_js < 1.0 / self.cfg.joint_states_rate_hz:
+        if self.js_pub is None or not self.ctx.due(now, self._last_js, 1.0 / self.cfg.joint_states_rate_hz):
             return
         self._last_js = now
         msg = JointState(name=self.js_names, position=[positions.get(n, 0.0) for n in self.js_names],
@@ -139,7 +139,7 @@ class SimNode:
         self.js_pub.publish(msg)
 
     def _publish_tf(self, now: float, positions, odom) -> None:
-        if self.tf is None or now - self._last_tf < 1.0 / self.cfg.tf_rate_hz:
+        if self.tf is None or not self.ctx.due(now, self._last_tf, 1.0 / self.cfg.tf_rate_hz):
             return
         self._last_tf = now
         self.tf.publish(now, positions, odom)

@@ -18,8 +18,9 @@ from .joints import JointStore
 
 
 class SimContext:
-    def __init__(self, store: JointStore) -> None:
+    def __init__(self, store: JointStore, tick_s: float = 0.01) -> None:
         self.store = store
+        self.tick_s = tick_s  # the node's integration period
         self.lock = threading.RLock()
         self._deferred: Deque[Callable[[], None]] = deque()
         self._servers: List[object] = []
@@ -30,6 +31,11 @@ class SimContext:
     @staticmethod
     def now() -> float:
         return rospy.get_time()
+
+    def due(self, now: float, last: float, period: float) -> bool:
+        """A `period` publication is due on the tick nearest its time: a 50 Hz topic on 100 Hz ticks goes
+        out every other tick, not every third one whenever a tick comes a little early."""
+        return now - last >= period - 0.5 * min(self.tick_s, period)
 
     def add_server(self, server: object) -> None:
         """An action server from action_server.batched_action_server whose status this context publishes."""
