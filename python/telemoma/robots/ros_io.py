@@ -182,18 +182,13 @@ def odometry_to_arrays(msg) -> Tuple[np.ndarray, np.ndarray]:
 
 
 # ------------------------------------------------------------------------------------- writers
-class TrajectoryWriter:
-    """Joint targets as one-point trajectories on a JointTrajectory command topic."""
+class _TopicWriter:
+    """What every command writer shares: one publisher of a reused message, a send count, and what
+    start() waits for (a subscriber on the command topic)."""
 
-    def __init__(self, topic: str, joint_names: Sequence[str], horizon_s: float) -> None:
-        from trajectory_msgs.msg import JointTrajectory
-
+    def __init__(self, topic: str, msg_type) -> None:
         self.topic = topic
-        self.joint_names = list(joint_names)
-        self.horizon_s = horizon_s
-        self._msg = trajectory_msg(joint_names)
-        set_point(self._msg, np.zeros(len(self.joint_names)), horizon_s)  # the horizon is fixed: set once
-        self._pub = publisher(topic, JointTrajectory)
+        self._pub = publisher(topic, msg_type)
         self.sent = 0
 
     def requirement(self) -> Requirement:
@@ -202,13 +197,29 @@ class TrajectoryWriter:
     def connected(self) -> bool:
         return self._pub.get_num_connections() > 0
 
-    def send(self, positions: np.ndarray) -> None:
-        set_point(self._msg, positions)
+    def _publish(self) -> None:
         self._pub.publish(self._msg)
         self.sent += 1
 
     def close(self) -> None:
         self._pub.unregister()
+
+
+class TrajectoryWriter(_TopicWriter):
+    """Joint targets as one-point trajectories on a JointTrajectory command topic."""
+
+    def __init__(self, topic: str, joint_names: Sequence[str], horizon_s: float) -> None:
+        from trajectory_msgs.msg import JointTrajectory
+
+        super().__init__(topic, JointTrajectory)
+        self.joint_names = list(joint_names)
+        self.horizon_s = horizon_s
+        self._msg = trajectory_msg(joint_names)
+        set_point(self._msg, np.zeros(len(self.joint_names)), horizon_s)  # the horizon is fixed: set once
+
+    def send(self, positions: np.ndarray) -> None:
+        set_point(self._msg, positions)
+        self._publish()
 
 
 def _control_msgs():
@@ -262,39 +273,45 @@ def _goal_id(msg, prefix: str) -> None:
     msg.goal_id.id = f"{prefix}-{next(_goal_ids)}-{now.to_sec():.6f}"
 
 
-class TrajectoryActionWriter:
-    """Joint targets as FollowJointTrajectory goals (Fetch: its controllers take only actions)."""
+class _ActionGoalWriter(_TopicWriter):
+    """Goals published straight on an action's goal topic (no client-side state machine to slow the
+    tick), each with a fresh goal id; failed results are logged once."""
 
-    def __init__(self, ns: str, joint_names: Sequence[str], horizon_s: float) -> None:
+    def __init__(self, ns: str, goal_type, result_type: str) -> None:
         import rospy
 
-        FollowJointTrajectoryActionGoal = _control_msgs().FollowJointTrajectoryActionGoal
+        super().__init__(ns + "/goal", goal_type)
         self.ns = ns
-        self.joint_names = list(joint_names)
-        self.horizon_s = horizon_s
-        self._msg = FollowJointTrajectoryActionGoal()
-        self._msg.goal.trajectory = trajectory_msg(joint_names)
-        set_point(self._msg.goal.trajectory, np.zeros(len(self.joint_names)), horizon_s)
         self._prefix = rospy.get_name()
-        self._pub = publisher(ns + "/goal", FollowJointTrajectoryActionGoal)
-        self._watch = _ResultWatch(ns, "FollowJointTrajectoryActionResult")
-        self.sent = 0
+        self._watch = _ResultWatch(ns, result_type)
 
     def requirement(self) -> Requirement:
         return Requirement("action", self.ns)
 
-    def connected(self) -> bool:
-        return self._pub.get_num_connections() > 0
-
-    def send(self, positions: np.ndarray) -> None:
+    def _publish(self) -> None:
         _goal_id(self._msg, self._prefix)
-        set_point(self._msg.goal.trajectory, positions)
-        self._pub.publish(self._msg)
-        self.sent += 1
+        super()._publish()
 
     def close(self) -> None:
-        self._pub.unregister()
+        super().close()
         self._watch.close()
+
+
+class TrajectoryActionWriter(_ActionGoalWriter):
+    """Joint targets as FollowJointTrajectory goals (Fetch: its controllers take only actions)."""
+
+    def __init__(self, ns: str, joint_names: Sequence[str], horizon_s: float) -> None:
+        cm = _control_msgs()
+        super().__init__(ns, cm.FollowJointTrajectoryActionGoal, "FollowJointTrajectoryActionResult")
+        self.joint_names = list(joint_names)
+        self.horizon_s = horizon_s
+        self._msg = cm.FollowJointTrajectoryActionGoal()
+        self._msg.goal.trajectory = trajectory_msg(joint_names)
+        set_point(self._msg.goal.trajectory, np.zeros(len(self.joint_names)), horizon_s)
+
+    def send(self, positions: np.ndarray) -> None:
+        set_point(self._msg.goal.trajectory, positions)
+        self._publish()
 
 
 class Throttled:
@@ -337,57 +354,31 @@ class Throttled:
         return self._try(self._pending, self._clock())
 
 
-class GripperActionWriter:
+class GripperActionWriter(_ActionGoalWriter):
     """Gripper gaps as control_msgs/GripperCommand action goals (Fetch)."""
 
     def __init__(self, ns: str, max_effort: float) -> None:
-        import rospy
-
-        GripperCommandActionGoal = _control_msgs().GripperCommandActionGoal
-        self.ns = ns
-        self._msg = GripperCommandActionGoal()
+        cm = _control_msgs()
+        super().__init__(ns, cm.GripperCommandActionGoal, "GripperCommandActionResult")
+        self._msg = cm.GripperCommandActionGoal()
         self._msg.goal.command.max_effort = float(max_effort)
-        self._prefix = rospy.get_name()
-        self._pub = publisher(ns + "/goal", GripperCommandActionGoal)
-        self._watch = _ResultWatch(ns, "GripperCommandActionResult")
-        self.sent = 0
-
-    def requirement(self) -> Requirement:
-        return Requirement("action", self.ns)
-
-    def connected(self) -> bool:
-        return self._pub.get_num_connections() > 0
 
     def send(self, positions: np.ndarray) -> None:
-        _goal_id(self._msg, self._prefix)
         self._msg.goal.command.position = float(positions[0])
-        self._pub.publish(self._msg)
-        self.sent += 1
-
-    def close(self) -> None:
-        self._pub.unregister()
-        self._watch.close()
+        self._publish()
 
 
-class TwistWriter:
+class TwistWriter(_TopicWriter):
     """Base twists on a geometry_msgs/Twist topic (or TwistStamped with a frame, for Cartesian twist)."""
 
     def __init__(self, topic: str, stamped: bool = False, frame_id: str = "") -> None:
         from geometry_msgs.msg import Twist, TwistStamped
 
-        self.topic = topic
+        super().__init__(topic, TwistStamped if stamped else Twist)
         self.stamped = stamped
         self._msg = TwistStamped() if stamped else Twist()
         if stamped:
             self._msg.header.frame_id = frame_id
-        self._pub = publisher(topic, TwistStamped if stamped else Twist)
-        self.sent = 0
-
-    def requirement(self) -> Requirement:
-        return Requirement("command", self.topic)
-
-    def connected(self) -> bool:
-        return self._pub.get_num_connections() > 0
 
     def send(self, v: np.ndarray) -> None:
         if self.stamped:
@@ -397,8 +388,7 @@ class TwistWriter:
             twist_to(self._msg.twist, v)
         else:
             twist_to(self._msg, v)
-        self._pub.publish(self._msg)
-        self.sent += 1
+        self._publish()
 
     def send6(self, v: np.ndarray, frame_id: Optional[str] = None) -> None:
         """A full (vx, vy, vz, wx, wy, wz) twist (Cartesian arm twist); frame_id for this message."""
@@ -411,11 +401,7 @@ class TwistWriter:
                 self._msg.header.frame_id = frame_id
         t.linear.x, t.linear.y, t.linear.z = (float(x) for x in v[:3])
         t.angular.x, t.angular.y, t.angular.z = (float(x) for x in v[3:])
-        self._pub.publish(self._msg)
-        self.sent += 1
-
-    def close(self) -> None:
-        self._pub.unregister()
+        self._publish()
 
 
 # ------------------------------------------------------------------------------------- readers
