@@ -19,6 +19,7 @@ from test_sim_support import (
     joint_positions,
     publish_for,
     sim_fixture,
+    state_fixture,
     wait_connected,
 )
 
@@ -28,17 +29,7 @@ ARM = ["shoulder_pan_joint", "shoulder_lift_joint", "upperarm_roll_joint", "elbo
        "forearm_roll_joint", "wrist_flex_joint", "wrist_roll_joint"]
 
 
-@pytest.fixture(scope="module")
-def ros(sim, ros_node):
-    from nav_msgs.msg import Odometry
-    from sensor_msgs.msg import JointState
-
-    h = {"js": Latest("/joint_states", JointState), "odom": Latest("/odom", Odometry)}
-    for v in h.values():
-        v.wait(10)
-    yield h
-    for v in h.values():
-        v.close()
+ros = state_fixture("/joint_states", "/odom")
 
 
 def test_exposes_the_real_interfaces(ros) -> None:

@@ -19,6 +19,7 @@ from test_sim_support import (
     joint_positions,
     publish_for,
     sim_fixture,
+    state_fixture,
     trajectory,
     wait_connected,
 )
@@ -28,17 +29,7 @@ sim = sim_fixture("hsr")
 ARM = ["arm_lift_joint", "arm_flex_joint", "arm_roll_joint", "wrist_flex_joint", "wrist_roll_joint"]
 
 
-@pytest.fixture(scope="module")
-def ros(sim, ros_node):
-    from nav_msgs.msg import Odometry
-    from sensor_msgs.msg import JointState
-
-    h = {"js": Latest("/hsrb/joint_states", JointState), "odom": Latest("/hsrb/odom", Odometry)}
-    for v in h.values():
-        v.wait(10)
-    yield h
-    for v in h.values():
-        v.close()
+ros = state_fixture("/hsrb/joint_states", "/hsrb/odom")
 
 
 def test_exposes_the_real_interfaces(ros) -> None:

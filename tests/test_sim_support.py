@@ -42,6 +42,25 @@ def sim_fixture(robot: str, *extra: str):
     return _sim
 
 
+def state_fixture(joint_states: str, odom: str):
+    """Module fixture: test-side subscriptions to a robot's joint states ("js") and odometry ("odom"),
+    each with a first message received."""
+
+    @pytest.fixture(scope="module")
+    def _ros(sim, ros_node):
+        from nav_msgs.msg import Odometry
+        from sensor_msgs.msg import JointState
+
+        h = {"js": Latest(joint_states, JointState), "odom": Latest(odom, Odometry)}
+        for v in h.values():
+            v.wait(10)
+        yield h
+        for v in h.values():
+            v.close()
+
+    return _ros
+
+
 def graph() -> Tuple[Dict[str, str], set, set, set]:
     """(topic -> type, published topics, subscribed topics, services) from the master."""
     master = xmlrpc.client.ServerProxy(os.environ["ROS_MASTER_URI"])
