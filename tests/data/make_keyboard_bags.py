@@ -22,8 +22,7 @@ Run: .venv/bin/python tests/data/make_keyboard_bags.py
 import os
 from typing import List, Tuple
 
-from rosbags.rosbag1 import Writer
-from rosbags.typesys import Stores, get_typestore
+from string_bag import write_string_bag
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 T0 = 1000.0
@@ -54,14 +53,7 @@ def session() -> List[Tuple[float, str]]:
 
 
 def write(path: str) -> None:
-    ts = get_typestore(Stores.ROS1_NOETIC)
-    String = ts.types["std_msgs/msg/String"]
-    if os.path.exists(path):
-        os.remove(path)
-    with Writer(path) as w:
-        conn = w.add_connection(TOPIC, String.__msgtype__, typestore=ts)
-        for t, data in session():
-            w.write(conn, int((T0 + t) * 1e9), ts.serialize_ros1(String(data=data), String.__msgtype__))
+    write_string_bag(path, TOPIC, session(), T0)
 
 
 if __name__ == "__main__":
