@@ -198,9 +198,12 @@ def test_arm_goals_every_tick_keep_the_simulator_live(ros) -> None:
         gaps = np.diff(during)
         assert gaps.max() < 0.1, f"joint_states stalled for {gaps.max():.3f} s"
         assert len(during) >= 0.85 * 50 * burst, f"{len(during)} joint_states in {burst:.2f} s"
-        # every goal but the last was preempted by the next; the last one succeeded
+        # every goal but the last was preempted by the next (or, when the sender's 10 ms sleep ran late
+        # under load, had already reached its 50 ms-horizon point: SUCCEEDED); none was rejected or
+        # aborted, and the last one succeeded
         states = [s for _, s in results[-n:]]
-        assert states[:-1] == [PREEMPTED] * (n - 1) and states[-1] == SUCCEEDED, set(states)
+        assert set(states) <= {PREEMPTED, SUCCEEDED} and states[-1] == SUCCEEDED, set(states)
+        assert states.count(PREEMPTED) >= 0.9 * (n - 1), states.count(PREEMPTED)
         last_id = results[-1][0]
         wait_for(lambda: any(s.goal_id.id == last_id and s.status == SUCCEEDED for s in status.msg.status_list),
                  1.0, what="the status array to report the last goal succeeded")
