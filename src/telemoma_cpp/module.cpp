@@ -70,6 +70,14 @@ Eigen::Matrix4d to_matrix(const Mat3& R, const Vec3& p) {
   return T;
 }
 
+// A joint vector for `model`: numbers, the chain's length, finite.
+Eigen::VectorXd joint_arg(const Model& model, const py::object& obj, const char* what) {
+  const Eigen::VectorXd q = vec_arg(obj, what);
+  require_size(q, model.dof, std::string(what) + " (joint vector of " + model.base + " -> " + model.tip + ")");
+  require_finite(q, what);
+  return q;
+}
+
 class PyChain {
  public:
   PyChain(const std::string& urdf, const std::string& base, const std::string& tip, bool virtual_planar_base,
@@ -86,12 +94,7 @@ class PyChain {
   const Model& model() const { return *model_; }
   std::shared_ptr<Model> shared_model() const { return model_; }
 
-  Eigen::VectorXd q_arg(const py::object& obj, const char* what = "q") const {
-    const Eigen::VectorXd q = vec_arg(obj, what);
-    require_size(q, model_->dof, std::string(what) + " (joint vector of " + model_->base + " -> " + model_->tip + ")");
-    require_finite(q, what);
-    return q;
-  }
+  Eigen::VectorXd q_arg(const py::object& obj, const char* what = "q") const { return joint_arg(*model_, obj, what); }
 
   py::tuple fk(const py::object& q) {
     const Eigen::VectorXd qq = q_arg(q);
@@ -185,11 +188,9 @@ class PyTrackingIK {
     ik_.reset(new TrackingIK(*model_, o));
   }
   TrackingResult step(const py::object& q_obj, const py::object& pos_obj, const py::object& quat_obj, double dt) {
-    const Eigen::VectorXd q = vec_arg(q_obj, "q");
+    const Eigen::VectorXd q = joint_arg(*model_, q_obj, "q");
     const Eigen::VectorXd pos = vec_arg(pos_obj, "target_pos");
     const Eigen::VectorXd quat = vec_arg(quat_obj, "target_quat_xyzw");
-    require_size(q, model_->dof, "q (joint vector of " + model_->base + " -> " + model_->tip + ")");
-    require_finite(q, "q");
     const Vec3 p = vec3_arg(pos, "target_pos");
     const Mat3 R = quat_arg(quat, "target_quat_xyzw");
     require_positive_dt(dt);
@@ -199,11 +200,9 @@ class PyTrackingIK {
   }
   TrackingResult step_delta(const py::object& q_obj, const py::object& dpos_obj, const py::object& drot_obj,
                             double dt) {
-    const Eigen::VectorXd q = vec_arg(q_obj, "q");
+    const Eigen::VectorXd q = joint_arg(*model_, q_obj, "q");
     const Eigen::VectorXd dpos = vec_arg(dpos_obj, "delta_pos");
     const Eigen::VectorXd drot = vec_arg(drot_obj, "delta_rotvec");
-    require_size(q, model_->dof, "q (joint vector of " + model_->base + " -> " + model_->tip + ")");
-    require_finite(q, "q");
     const Vec3 d = vec3_arg(dpos, "delta_pos");
     const Vec3 w = vec3_arg(drot, "delta_rotvec");
     require_positive_dt(dt);
