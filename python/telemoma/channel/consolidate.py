@@ -34,7 +34,6 @@ from .schema import (
     BaseCommand,
     GripperCommand,
     HeadCommand,
-    InvalidCommand,
     Observation,
     SafetySignal,
     Sample,
@@ -44,6 +43,7 @@ from .schema import (
 
 log = logging.getLogger("telemoma.channel")
 
+_SAMPLE_TYPES = (ArmCommand, GripperCommand, BaseCommand, TorsoCommand, HeadCommand, SafetySignal)
 # A sample stamped further in the future than this is a clock bug, not a command.
 MAX_FUTURE_S = 0.05
 # Backlog of arm motion carried over when a tick's step limit clips it, in ticks' worth of steps.
@@ -116,8 +116,7 @@ class Channel:
         t = self.clock()
         part = getattr(sample, "part", None)
         source = getattr(sample, "source", "?")
-        if not isinstance(sample, (ArmCommand, GripperCommand, BaseCommand, TorsoCommand, HeadCommand,
-                                   SafetySignal)):
+        if not isinstance(sample, _SAMPLE_TYPES):
             self.counts["rejected"] += 1
             self._warn_once(("type", type(sample).__name__), "rejected a %s: not a channel sample",
                             type(sample).__name__)
@@ -322,10 +321,3 @@ class Channel:
             acc[k], acc[k + 1], acc[k + 2] = x * keep, y * keep, z * keep
         slot.acc[:] = acc
         return np.array(out), clamped
-
-
-def validate_sample(sample: object) -> None:
-    """Raise InvalidCommand unless `sample` is a channel sample (used at untrusted boundaries)."""
-    if not isinstance(sample, (ArmCommand, GripperCommand, BaseCommand, TorsoCommand, HeadCommand,
-                               SafetySignal)):
-        raise InvalidCommand(f"not a channel sample: {type(sample).__name__}")
