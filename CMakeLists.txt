@@ -1,5 +1,15 @@
-cmake_minimum_required(VERSION 3.18)
-project(telemoma_cpp LANGUAGES CXX)
+# Two builds from this one file:
+#  - scikit-build-core (`pip install .`, scripts/setup.sh): the extension goes into the wheel/venv;
+#  - catkin (`catkin_make` / `catkin build` in a workspace, as on a ROS Noetic robot PC): the extension
+#    goes into the devel/install space next to a relay of python/telemoma (setup.py, catkin_python_setup).
+# 3.16: Ubuntu 20.04's CMake (Noetic); the scikit-build-core path asks pip for a newer one.
+cmake_minimum_required(VERSION 3.16)
+project(telemoma LANGUAGES CXX)
+if(CATKIN_DEVEL_PREFIX OR CATKIN_TOPLEVEL OR catkin_FOUND)
+  set(TELEMOMA_CATKIN ON)
+else()
+  set(TELEMOMA_CATKIN OFF)
+endif()
 
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -8,7 +18,16 @@ if(NOT CMAKE_BUILD_TYPE)
   set(CMAKE_BUILD_TYPE Release)
 endif()
 
-find_package(Python 3.8 REQUIRED COMPONENTS Interpreter Development.Module)
+if(TELEMOMA_CATKIN)
+  # Executables in the checkout that are developer tools (scripts/, bench/), not part of the package.
+  #catkin_lint: ignore uninstalled_script
+  find_package(catkin REQUIRED)
+  catkin_python_setup()
+  catkin_package()
+else()
+  find_package(Python 3.8 REQUIRED COMPONENTS Interpreter Development.Module)
+endif()
+# catkin: pybind11 (Ubuntu/Debian pybind11-dev) uses the Python catkin configured (PYTHON_EXECUTABLE).
 find_package(pybind11 CONFIG REQUIRED)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(orocos_kdl REQUIRED)
@@ -28,7 +47,16 @@ set(TELEMOMA_CPP_SOURCES
   src/telemoma_cpp/kdl_solvers.cpp
   src/telemoma_cpp/benchmark.cpp
   src/telemoma_cpp/module.cpp)
-pybind11_add_module(_kinematics MODULE ${TELEMOMA_CPP_SOURCES})
+if(TELEMOMA_CATKIN)
+  # pybind11_add_module by hand: Noetic's pybind11 (2.4) has no pybind11_extension(), and catkin_lint
+  # follows targets made by add_library.
+  add_library(_kinematics MODULE ${TELEMOMA_CPP_SOURCES})
+  target_link_libraries(_kinematics PRIVATE pybind11::module)
+  set_target_properties(_kinematics PROPERTIES PREFIX "" SUFFIX "${PYTHON_MODULE_EXTENSION}"
+    CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
+else()
+  pybind11_add_module(_kinematics MODULE ${TELEMOMA_CPP_SOURCES})
+endif()
 target_include_directories(_kinematics PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src/telemoma_cpp
   ${orocos_kdl_INCLUDE_DIRS} ${urdfdom_INCLUDE_DIRS} ${urdfdom_headers_INCLUDE_DIRS} ${console_bridge_INCLUDE_DIRS})
 target_link_libraries(_kinematics PRIVATE Eigen3::Eigen ${orocos_kdl_LIBRARIES} ${urdfdom_LIBRARIES}
@@ -36,4 +64,22 @@ target_link_libraries(_kinematics PRIVATE Eigen3::Eigen ${orocos_kdl_LIBRARIES} 
 target_compile_options(_kinematics PRIVATE -O3 -Wall -Wextra)
 # Eigen vectorisation without tying the binary to the build machine's CPU.
 target_compile_definitions(_kinematics PRIVATE EIGEN_NO_DEBUG)
-install(TARGETS _kinematics LIBRARY DESTINATION telemoma)
+if(TELEMOMA_CATKIN)
+  # Next to catkin's relay of python/telemoma in the devel space, so `import telemoma._kinematics` works
+  # after `source devel/setup.bash`; installed beside the Python package by `catkin_make install`.
+  set_target_properties(_kinematics PROPERTIES
+    LIBRARY_OUTPUT_DIRECTORY ${CATKIN_DEVEL_PREFIX}/${CATKIN_PACKAGE_PYTHON_DESTINATION})
+  # control_msgs and topic_tools' MuxSelect for a ROS without them (Debian): generated into the source
+  # package as scripts/setup.sh does; a robot PC's installed packages still win at import time.
+  add_custom_target(${PROJECT_NAME}_msgs ALL
+    COMMAND ${CMAKE_COMMAND} -E env PYTHONPATH=${CMAKE_CURRENT_SOURCE_DIR}/python
+            ${PYTHON_EXECUTABLE} -m telemoma.msgs.generate --quiet
+    WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}
+    COMMENT "telemoma: generating control_msgs/topic_tools Python classes")
+  install(TARGETS _kinematics LIBRARY DESTINATION ${CATKIN_PACKAGE_PYTHON_DESTINATION})
+  install(DIRECTORY configs launch urdf DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION}
+    PATTERN telemoma_node EXCLUDE)
+  install(PROGRAMS launch/telemoma_node DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+else()
+  install(TARGETS _kinematics LIBRARY DESTINATION telemoma)
+endif()

@@ -14,6 +14,8 @@ APT_PACKAGES=(
   python3-genmsg python3-std-msgs python3-std-srvs python3-geometry-msgs python3-sensor-msgs
   python3-nav-msgs python3-trajectory-msgs python3-tf2-msgs python3-visualization-msgs
   liborocos-kdl-dev liburdfdom-dev libeigen3-dev libusb-1.0-0 g++ make
+  catkin catkin-tools catkin-lint   # the robot-PC path: a catkin workspace (tests/test_catkin.py) ...
+  pybind11-dev python3-dev python3-numpy python3-yaml   # ... builds the extension for the system python3
   chromium chromium-driver   # headless browser for the phone/Quest page tests
 )
 
@@ -60,11 +62,18 @@ PTH="$SITE/zz_debian_ros.pth"
 # the system Python) as already satisfying the venv's requirement.
 rm -f "$PTH"
 
+# Runtime dependencies come from pyproject.toml (base + these extras, via scripts/deps.py); the build,
+# test and lint tools from requirements.txt.
+EXTRAS=(ros vision vr devices web export)
 stamp=.venv/.telemoma-deps
-if [ ! -f "$stamp" ] || ! "$VPY" -c "import yaml, numpy" 2>/dev/null || [ requirements.txt -nt "$stamp" ] || [ requirements-nodeps.txt -nt "$stamp" ]; then
-  say "installing Python dependencies into .venv (requirements.txt)"
+if [ ! -f "$stamp" ] || ! "$VPY" -c "import yaml, numpy" 2>/dev/null || [ requirements.txt -nt "$stamp" ] \
+   || [ requirements-nodeps.txt -nt "$stamp" ] || [ pyproject.toml -nt "$stamp" ]; then
+  say "installing Python dependencies into .venv (pyproject.toml [${EXTRAS[*]}], requirements.txt)"
   "$VPY" -m pip install -q --upgrade pip >/dev/null || die "pip upgrade failed"
-  "$VPY" -m pip install -q -r requirements.txt || die "pip install -r requirements.txt failed"
+  mkdir -p build
+  "$VPY" scripts/deps.py "${EXTRAS[@]}" > build/runtime-requirements.txt || die "could not read pyproject.toml"
+  "$VPY" -m pip install -q -r build/runtime-requirements.txt -r requirements.txt \
+    || die "pip install of pyproject.toml's dependencies and requirements.txt failed"
   if [ -s requirements-nodeps.txt ]; then
     # MediaPipe's declared dependencies drag in jax and a GUI OpenCV that fights the headless one.
     "$VPY" -m pip install -q --no-deps -r requirements-nodeps.txt || die "pip install --no-deps -r requirements-nodeps.txt failed"
@@ -78,7 +87,7 @@ fi
 echo "/usr/lib/python3/dist-packages" > "$PTH"
 
 say "building the C++ extension and installing telemoma into .venv"
-"$VPY" -m pip install -q --no-build-isolation -e . \
+"$VPY" -m pip install -q --no-build-isolation --no-deps -e . \
   -Cbuild-dir=build/{wheel_tag} || die "building telemoma failed (see the compiler output above)"
 
 if "$VPY" -c "import telemoma.msgs.generate" 2>/dev/null; then

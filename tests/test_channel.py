@@ -199,6 +199,7 @@ def test_real_time_loop_with_threaded_device_and_stream_stop(tiago):
     robot = DryRunRobot(tiago, log_every=10 ** 6, keep=1000)
     loop = ControlLoop(ch, robot, 100.0)
     stop_feed = threading.Event()
+    fed = [0]
 
     def feed():
         ch.submit(arm("right", [0] * 6, now()))
@@ -206,6 +207,7 @@ def test_real_time_loop_with_threaded_device_and_stream_stop(tiago):
             t = now()
             ch.submit(arm("right", [0.0004, 0, 0, 0, 0, 0], t))  # 2 cm/s at 50 Hz
             ch.submit(BaseCommand(twist=[0.1, 0, 0], source="dev", stamp=t))
+            fed[0] += 1
             time.sleep(0.02)
 
     th = threading.Thread(target=feed, daemon=True)
@@ -219,12 +221,19 @@ def test_real_time_loop_with_threaded_device_and_stream_stop(tiago):
     loop_thread.join(5)
     th.join(1)
     moved = robot.ee["right"][0] - x0
-    assert 0.012 < moved < 0.025  # ~1 s of 2 cm/s, each delta applied exactly once
-    # after the stream stopped, the base is zero within the timeout and stays zero
+    # each delta the feed submitted is applied exactly once (however many a busy machine let it send in
+    # the 1 s): the first is the re-anchoring sample, and at most one may have been left unconsumed
+    assert fed[0] >= 10
+    assert (fed[0] - 2) * 0.0004 - 1e-9 <= moved <= fed[0] * 0.0004 + 1e-9, (moved, fed[0])
+    # after the stream stopped, the base is zero within the timeout (+ two ticks) and stays zero
     late = [a for a in robot.history if a.stamp > t_stop + tiago.timeouts.base + 0.02]
     assert late and all(np.all(a.base == 0) for a in late)
     stats = loop.stats.summary(100.0)
-    assert abs(stats["rate_hz"] - 100.0) < 5.0
+    # absolute deadlines: never faster than 100 Hz; and 100 Hz within a tick over the run unless the loop
+    # overran (a busy machine), when the missed deadlines are skipped, not burst
+    assert stats["rate_hz"] < 100.0 * (1 + 2 / stats["ticks"]) + 0.5, stats
+    if stats["overruns"] == 0:
+        assert abs(stats["rate_hz"] - 100.0) < 5.0, stats
 
 
 def test_torso_deltas_faster_than_its_speed_limit_are_carried_over_not_lost(tiago):

@@ -174,7 +174,9 @@ def test_arm_goals_every_tick_keep_the_simulator_live(ros) -> None:
     js_times: list = []
     rsub = rospy.Subscriber(ns + "/result", control_msgs().FollowJointTrajectoryActionResult,
                             lambda m: results.append((m.status.goal_id.id, m.status.status)), queue_size=1000)
-    jsub = rospy.Subscriber("/joint_states", JointState, lambda m: js_times.append(time.monotonic()),
+    # the simulator's own tick times (header stamps): what its tick thread did, not when this busy test
+    # process (sending 100 goals/s, taking 100 results/s) got round to its callbacks
+    jsub = rospy.Subscriber("/joint_states", JointState, lambda m: js_times.append(m.header.stamp.to_sec()),
                             queue_size=100)
     status = Latest(ns + "/status", GoalStatusArray)
     writer = TrajectoryActionWriter(ns, ARM, 0.05)
@@ -183,27 +185,36 @@ def test_arm_goals_every_tick_keep_the_simulator_live(ros) -> None:
         q0 = joint_positions(ros["js"].fresh())
         target = np.array([q0[j] for j in ARM])
         start_pan, n = target[0], 300
-        time.sleep(0.3)
+        # the same stream for 1 s without goals: the reference for "kept its rate" on this machine, now
+        t_idle = rospy.get_time()
+        wait_for(lambda: js_times and js_times[-1] >= t_idle + 1.0, 5, what="1 s of idle joint_states")
+        idle = np.array([t for t in js_times if t >= t_idle])
         del js_times[:]
         t0 = time.monotonic()
+        r0 = rospy.get_time()
+        sent = []
         for k in range(n):
             target[0] = start_pan + 0.3 * math.sin(math.pi * k / n)  # out and back over 3 s, 0.3 rad/s peak
             writer.send(target)
+            sent.append(time.monotonic())
             time.sleep(max(0.0, t0 + (k + 1) * 0.01 - time.monotonic()))
-        burst = time.monotonic() - t0
-        t_end = time.monotonic()
-        wait_for(lambda: len(results) >= n, 5, what=f"{n} results (got {len(results)})")
-        # joint_states while goals arrived every 10 ms: no stall, rate kept (50 Hz configured)
-        during = np.array([t for t in js_times if t <= t_end])
-        gaps = np.diff(during)
-        assert gaps.max() < 0.1, f"joint_states stalled for {gaps.max():.3f} s"
-        assert len(during) >= 0.85 * 50 * burst, f"{len(during)} joint_states in {burst:.2f} s"
-        # every goal but the last was preempted by the next (or, when the sender's 10 ms sleep ran late
-        # under load, had already reached its 50 ms-horizon point: SUCCEEDED); none was rejected or
-        # aborted, and the last one succeeded
+        r_end = rospy.get_time()
+        wait_for(lambda: len(results) >= n, 10, what=f"{n} results (got {len(results)})")
+        # joint_states while goals arrived every 10 ms: no stall and the rate kept (50 Hz configured), both
+        # against the idle second above (a regression here fell to 12 Hz and stalled for 100s of ms)
+        during = np.array([t for t in js_times if r0 <= t <= r_end])
+        idle_rate = (len(idle) - 1) / (idle[-1] - idle[0])
+        rate = (len(during) - 1) / (during[-1] - during[0])
+        gaps, idle_gap = np.diff(during).max(), np.diff(idle).max()
+        assert rate >= 0.85 * min(idle_rate, 50.0), f"joint_states at {rate:.1f} Hz under goals, {idle_rate:.1f} idle"
+        assert gaps <= max(0.1, 2 * idle_gap), f"joint_states stalled for {gaps:.3f} s ({idle_gap:.3f} s idle)"
+        # every goal but the last was preempted by the next, unless the next one was sent late enough for
+        # this one to reach its 50 ms-horizon point first (SUCCEEDED: the sender's 10 ms sleep ran late);
+        # none was rejected or aborted, and the last one succeeded
         states = [s for _, s in results[-n:]]
         assert set(states) <= {PREEMPTED, SUCCEEDED} and states[-1] == SUCCEEDED, set(states)
-        assert states.count(PREEMPTED) >= 0.9 * (n - 1), states.count(PREEMPTED)
+        late = int(np.sum(np.diff(np.array(sent)) > 0.025))  # next goal > 2.5 periods later: may succeed
+        assert states.count(PREEMPTED) >= 0.9 * (n - 1) - late, (states.count(PREEMPTED), late)
         last_id = results[-1][0]
         wait_for(lambda: any(s.goal_id.id == last_id and s.status == SUCCEEDED for s in status.msg.status_list),
                  1.0, what="the status array to report the last goal succeeded")
