@@ -22,11 +22,14 @@ from telemoma.robots import load_profile
 DATA = os.path.join(os.path.dirname(__file__), "data")
 LAYOUT = os.path.join(DATA, "can_layout.yaml")
 
+# Frame timeouts of 0.25 s: the sender below is this test process, and a busy machine may deschedule it
+# for 100 ms; a healthy bus must not look silent then. Latch bounds below derive from TIMEOUT.
+TIMEOUT = 0.25
 FRAMES = [
-    {"name": "box", "id": 0x101, "dlc": 2, "timeout": 0.1,
+    {"name": "box", "id": 0x101, "dlc": 2, "timeout": TIMEOUT,
      "signals": {"estop": {"byte": 0, "bit": 0, "active_low": True}, "reset": {"byte": 0, "bit": 1}},
      "counter": {"byte": 1, "bit": 0, "length": 4}},
-    {"name": "pedal", "id": 0x102, "dlc": 2, "timeout": 0.1,
+    {"name": "pedal", "id": 0x102, "dlc": 2, "timeout": TIMEOUT,
      "signals": {"deadman": {"byte": 0, "bit": 0}, "left_engage": {"byte": 0, "bit": 1},
                  "mode": {"byte": 0, "bit": 4, "length": 2}},
      "checksum": {"byte": 1, "kind": "xor8"}},
@@ -39,18 +42,21 @@ class Sender:
     def __init__(self, channel: str) -> None:
         self.bus = can.Bus(interface="virtual", channel=channel)
         self.counter = 0
+        self.last_sent = 0.0  # monotonic time of the last frame sent
 
     def box(self, pressed: bool = False, reset: bool = False, counter=None) -> None:
         c = self.counter if counter is None else counter
         self.counter = (c + 1) % 16
         self.bus.send(can.Message(arbitration_id=0x101, data=[(0 if pressed else 1) | (reset << 1), c],
                                   is_extended_id=False))
+        self.last_sent = time.monotonic()
 
     def pedal(self, held: bool = True, engage: bool = False, mode: int = 0, bad_sum: bool = False) -> None:
         b0 = int(held) | (int(engage) << 1) | (mode << 4)
         data = bytes([b0, 0])
         cs = checksum(data, 1, "xor8") ^ (0xFF if bad_sum else 0)
         self.bus.send(can.Message(arbitration_id=0x102, data=[b0, cs], is_extended_id=False))
+        self.last_sent = time.monotonic()
 
     def raw(self, fid: int, data: List[int]) -> None:
         self.bus.send(can.Message(arbitration_id=fid, data=data, is_extended_id=False))
@@ -85,18 +91,24 @@ def last_safety(samples) -> SafetySignal:
     return [s for s in samples if isinstance(s, SafetySignal)][-1]
 
 
+def wait_safety(samples, pred, what: str, timeout: float = 2.0) -> SafetySignal:
+    """The device's newest SafetySignal once it satisfies `pred` (its thread decodes frames asynchronously)."""
+    wait_for(lambda: any(isinstance(x, SafetySignal) for x in samples) and pred(last_safety(samples)),
+             timeout, what=what)
+    return last_safety(samples)
+
+
 def test_healthy_bus_deadman_and_estop_press_release(rig) -> None:
     dev, tx, samples = rig
     tx.healthy(5)
-    s = last_safety(samples)
-    assert s.estop is False and s.deadman is True
+    wait_safety(samples, lambda s: s.estop is False and s.deadman is True, "healthy bus, deadman held")
     tx.healthy(3, held=False)
-    assert last_safety(samples).deadman is False
+    assert wait_safety(samples, lambda s: s.deadman is False, "deadman released").estop is False
     tx.box(pressed=True)
     tx.pedal()
     wait_for(lambda: last_safety(samples).estop, 2, what="e-stop")
     tx.healthy(3)
-    assert last_safety(samples).estop is False  # released (the channel's latch holds until reset)
+    wait_safety(samples, lambda s: s.estop is False, "e-stop released (the channel's latch holds until reset)")
     tx.box(reset=True)
     wait_for(lambda: any(isinstance(x, SafetySignal) and x.reset for x in samples), 2, what="reset")
     assert dev.state()["left_engage"] == 0
@@ -105,18 +117,20 @@ def test_healthy_bus_deadman_and_estop_press_release(rig) -> None:
 def test_engage_and_mode_signals_are_decoded(rig) -> None:
     dev, tx, samples = rig
     tx.healthy(3, engage=True, mode=2)
-    st = dev.state()
+    st = wait_for(lambda: dev.state()["mode"] == 2 and dev.state(), 2, what="decoded pedal state")
     assert st["left_engage"] == 1 and st["mode"] == 2 and st["deadman"] == 1 and st["estop"] == 0
 
 
 def test_silent_bus_latches_estop(rig, caplog) -> None:
     dev, tx, samples = rig
     tx.healthy(5)
-    assert last_safety(samples).estop is False
+    wait_safety(samples, lambda s: s.estop is False, "a healthy bus")
     with caplog.at_level(logging.ERROR):
-        t0 = time.monotonic()
         wait_for(lambda: last_safety(samples).estop, 2, what="heartbeat latch")
-        assert time.monotonic() - t0 < 0.5  # frame timeout 0.1 s + a supervision period, with slack for load
+        latched = last_safety(samples).stamp - tx.last_sent
+        # never before the frame timeout after the last frames; within it + one supervision period (50 Hz),
+        # plus slack for a descheduled device thread on a busy machine
+        assert TIMEOUT - 0.01 <= latched < TIMEOUT + 0.02 + 0.3, latched  # -0.01: the box frame went just before
     s = last_safety(samples)
     assert s.deadman is False
     assert "no frame from box, pedal within its timeout" in caplog.text
@@ -130,9 +144,12 @@ def test_never_heard_is_latched_after_the_timeout(rig) -> None:
 def test_only_one_device_silent_latches(rig) -> None:
     dev, tx, samples = rig
     tx.healthy(3)
-    for _ in range(10):  # the pedal keeps sending, the box went silent
+    deadline = time.monotonic() + TIMEOUT + 2.0
+    while not last_safety(samples).estop:  # the pedal keeps sending, the box went silent
+        assert time.monotonic() < deadline, "a silent box did not latch the e-stop"
         tx.pedal()
         time.sleep(0.02)
+    tx.pedal()
     assert last_safety(samples).estop is True and dev.silent_frames(time.monotonic()) == ["box"]
 
 
@@ -144,7 +161,8 @@ def test_malformed_frames_are_logged_and_ignored(rig, caplog) -> None:
         tx.pedal(held=False, bad_sum=True)  # bad checksum: must not release the deadman
         tx.box(counter=(tx.counter + 5) % 16)  # counter jump
         tx.raw(0x7FF, [1, 2, 3])  # unknown id: filtered by the kernel/bus filter or ignored
-        time.sleep(0.05)
+        wait_for(lambda: dev.counts["malformed"] >= 3 and "counter" in caplog.text, 2,
+                 what="the malformed frames decoded")
     assert "DLC 1, expected 2" in caplog.text
     assert "xor8 checksum" in caplog.text
     assert "counter" in caplog.text
@@ -175,8 +193,19 @@ def test_deadman_gates_motion_through_a_real_channel(request) -> None:
     profile = load_profile("tiago")
     ch = Channel(profile, None, rate_hz=100.0, require_deadman=True)
     channel = f"telemoma-test-{request.node.name}"
+    seen: List[SafetySignal] = []
+
+    def submit(sample) -> None:
+        ch.submit(sample)
+        if isinstance(sample, SafetySignal):
+            seen.append(sample)
+
+    def settled(what: str, **want) -> None:
+        """Wait until the device has submitted a SafetySignal with these fields (it decodes asynchronously)."""
+        wait_for(lambda: seen and all(getattr(seen[-1], k) == v for k, v in want.items()), 2, what=what)
+
     dev = CanSafetyDevice("safety", [], {"interface": "virtual", "channel": channel, "deadman": True,
-                                          "frames": FRAMES}, ch.submit)
+                                          "frames": FRAMES}, submit)
     tx = Sender(channel)
     dev.start()
     try:
@@ -185,15 +214,18 @@ def test_deadman_gates_motion_through_a_real_channel(request) -> None:
             ch.submit(ArmCommand(side="left", source="vr", delta=np.array([0.001, 0, 0, 0, 0, 0]), engaged=True))
 
         tx.healthy(3, held=False)
+        settled("pedal up", deadman=False)
         drive()
         a = ch.consolidate()
         assert a.base[0] == 0.0 and not a.arms["left"].engaged  # pedal up: nothing moves
         tx.healthy(3, held=True)
+        settled("pedal down", deadman=True, arms_enabled=())
         drive()
         a = ch.consolidate()
         # pedal down: the base moves; the left arm has an engage button of its own, not pressed yet
         assert a.base[0] == pytest.approx(0.2) and not a.arms["left"].engaged and a.arms["right"].mode == "hold"
         tx.healthy(3, held=True, engage=True)
+        settled("left engage pressed", deadman=True, arms_enabled=("left",))
         drive()
         a = ch.consolidate()
         assert a.base[0] == pytest.approx(0.2) and a.arms["left"].engaged
@@ -209,7 +241,7 @@ def test_deadman_gates_motion_through_a_real_channel(request) -> None:
         tx.healthy(2)
         drive()
         assert ch.consolidate().base[0] == pytest.approx(0.2)
-        time.sleep(0.2)  # the bus goes silent
+        wait_for(lambda: ch.estopped, TIMEOUT + 2.0, what="the silent bus latching the channel's e-stop")
         drive()
         assert ch.estopped and ch.consolidate().base[0] == 0.0
     finally:

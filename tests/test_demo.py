@@ -7,7 +7,7 @@ import shutil
 import subprocess
 import sys
 
-from conftest import ROOT, VENV_BIN
+from conftest import ROOT, VENV_BIN, wait_for
 
 TELEMOMA = os.path.join(VENV_BIN, "telemoma")
 SHORT_BAG = os.path.join(ROOT, "tests", "data", "vr_reanchor.bag")  # 3 s of right-hand motion
@@ -101,6 +101,12 @@ def test_ctrl_c_stops_the_demo_and_its_children():
 
     pids = [int(m) for m in re.findall(r"\(pid (\d+)", "".join(lines) + out)]
     assert len(pids) == 2, out[-2000:]
-    time.sleep(0.5)
-    for pid in pids:
-        assert not os.path.exists(f"/proc/{pid}") or "zombie" in open(f"/proc/{pid}/status").read().lower()
+    def gone(pid: int) -> bool:
+        try:
+            with open(f"/proc/{pid}/status") as f:
+                return "zombie" in f.read().lower()
+        except FileNotFoundError:
+            return True
+
+    # the demo has exited: its children were signalled and waited for; allow their reaping to be seen
+    wait_for(lambda: all(gone(pid) for pid in pids), 5, what=f"roscore and sim ({pids}) to be gone")

@@ -65,13 +65,24 @@ def test_live_terminal_keys_drive_the_base_and_mode_is_restored(pty_pair) -> Non
         os.write(master, b"w")
         wait_for(lambda: any(isinstance(s, BaseCommand) and s.twist[0] > 0 for s in samples), 3, what="forward")
         # a held key: repeats every 33 ms keep it moving steadily
+        written = []
         for _ in range(15):
             os.write(master, b"w")
+            written.append(time.monotonic())
             time.sleep(0.033)
-        assert samples[-1].twist[0] > 0
-        time.sleep(0.4)  # released: no repeat within repeat_timeout
-        last = [s for s in samples if isinstance(s, BaseCommand)][-1]
-        assert last.twist[0] == 0.0
+
+        def base():
+            return [s for s in samples if isinstance(s, BaseCommand)]
+
+        wait_for(lambda: base()[-1].stamp >= written[-1] and base()[-1].twist[0] > 0, 3, what="still moving")
+        # released: stopped once no repeat came within repeat_timeout (0.15 s) after the last one; if this
+        # test thread was descheduled between two repeats for longer than that, the last key counts as a
+        # new press, held up to initial_delay (0.7 s). Never before repeat_timeout; bounds + two 100 Hz ticks.
+        stop = wait_for(lambda: next((s for s in base() if s.stamp > written[-1] and s.twist[0] == 0.0), None), 3,
+                        what="the base to stop after the key was released")
+        gap = max(b - a for a, b in zip(written, written[1:]))
+        hold = 0.15 if gap < 0.15 else 0.7
+        assert 0.15 - 0.02 <= stop.stamp - written[-1] <= hold + 0.02 + 0.1, (stop.stamp - written[-1], gap)
         os.write(master, b" ")
         wait_for(lambda: any(isinstance(s, SafetySignal) and s.estop for s in samples), 3, what="e-stop")
     finally:

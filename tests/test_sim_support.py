@@ -1,11 +1,12 @@
 """Shared helpers for the simulator tests (no tests here): start one simulator per test module, read the
 ROS graph, keep the latest message of a topic, send trajectories."""
 
+import collections
 import math
 import os
 import time
 import xmlrpc.client
-from typing import Any, Dict, Iterator, List, Sequence, Tuple
+from typing import Any, Callable, Deque, Dict, Iterator, List, Sequence, Tuple
 
 import pytest
 
@@ -79,19 +80,41 @@ def assert_action(types: Dict[str, str], ns: str, action_type: str) -> None:
 
 
 class Latest:
-    """The newest message on a topic, with its arrival time."""
+    """The newest message on a topic, with its arrival time; for stamped messages also the last few
+    seconds of (header stamp, message), so that timing is read on the simulator's own clock (its tick
+    times) instead of when this test process, busy or descheduled, got round to a callback."""
 
-    def __init__(self, topic: str, cls: Any) -> None:
+    def __init__(self, topic: str, cls: Any, keep: int = 500) -> None:
         import rospy
 
         self.msg: Any = None
         self.count = 0
         self.stamp = 0.0
-        self.sub = rospy.Subscriber(topic, cls, self._cb, queue_size=5)
+        self.log: Deque[Tuple[float, Any]] = collections.deque(maxlen=keep)
+        # the simulator's clock is rospy's wall clock (no /use_sim_time in the tests)
+        self.sub = rospy.Subscriber(topic, cls, self._cb, queue_size=50)
 
     def _cb(self, m: Any) -> None:
         self.msg, self.stamp = m, time.monotonic()
         self.count += 1
+        header = getattr(m, "header", None)
+        if header is not None:
+            self.log.append((header.stamp.to_sec(), m))
+
+    def stamped_between(self, t0: float, t1: float, timeout: float = 5.0) -> List[Tuple[float, Any]]:
+        """Messages stamped in [t0, t1] (ROS time), once one stamped after t1 has arrived."""
+        wait_for(lambda: self.log and self.log[-1][0] > t1, timeout + max(0.0, t1 - wall()),
+                 what=f"a message on {self.sub.name} stamped after {t1:.3f}")
+        return [(t, m) for t, m in list(self.log) if t0 <= t <= t1]
+
+    def first_stamped(self, pred: Callable[[Any], bool], after: float = 0.0,
+                      timeout: float = 5.0) -> Tuple[float, Any]:
+        """The first (stamp, message) stamped after `after` that satisfies `pred`."""
+
+        def find():
+            return next(((t, m) for t, m in list(self.log) if t > after and pred(m)), None)
+
+        return wait_for(find, timeout, what=f"a matching message on {self.sub.name}")
 
     def wait(self, timeout: float = 5.0) -> Any:
         wait_for(lambda: self.msg is not None, timeout, what=f"a message on {self.sub.name}")
@@ -105,6 +128,13 @@ class Latest:
 
     def close(self) -> None:
         self.sub.unregister()
+
+
+def wall() -> float:
+    """ROS time (wall clock here: the simulator stamps its messages with it)."""
+    import rospy
+
+    return rospy.get_time()
 
 
 def joint_positions(js_msg: Any) -> Dict[str, float]:
@@ -140,11 +170,15 @@ def fjt_goal(joints: Sequence[str], points: Sequence[Tuple[Sequence[float], floa
     return g
 
 
-def publish_for(pub: Any, msg: Any, seconds: float, rate_hz: float = 50.0) -> None:
+def publish_for(pub: Any, msg: Any, seconds: float, rate_hz: float = 50.0) -> float:
+    """Publish `msg` at about `rate_hz` for `seconds`; returns the ROS time of the last publish."""
     end = time.monotonic() + seconds
+    last = wall()
     while time.monotonic() < end:
         pub.publish(msg)
+        last = wall()
         time.sleep(1.0 / rate_hz)
+    return last
 
 
 def wait_connected(pub: Any, timeout: float = 5.0) -> None:

@@ -22,6 +22,7 @@ from test_sim_support import (
     sim_fixture,
     trajectory,
     wait_connected,
+    wall,
 )
 
 pytestmark = pytest.mark.ros
@@ -98,9 +99,8 @@ def test_initial_pose_and_description(ros) -> None:
 
 def test_state_topic_rate(ros) -> None:
     st = ros["arm_l"]
-    n0, t0 = st.count, time.monotonic()
-    time.sleep(1.0)
-    rate = (st.count - n0) / (time.monotonic() - t0)
+    t0 = wall()
+    rate = len(st.stamped_between(t0, t0 + 1.0))  # one second of the simulator's ticks
     assert 35 <= rate <= 70, rate
     assert st.msg.joint_names == ARM_L and len(st.msg.actual.positions) == 7
 
@@ -115,15 +115,17 @@ def test_command_trajectory_moves_over_its_duration(ros) -> None:
     goal = list(start)
     goal[0] += 0.3
     goal[3] -= 0.2
-    t_send = time.monotonic()
+    t_send = wall()
     pub.publish(trajectory(ARM_L, [(goal, 1.0)]))
-    time.sleep(0.5)
-    mid = ros["arm_l"].fresh().actual.positions
-    frac = (mid[0] - start[0]) / 0.3
-    assert 0.25 < frac < 0.85, frac  # halfway along (linear interpolation), not jumped
-    wait_for(lambda: abs(ros["arm_l"].msg.actual.positions[0] - goal[0]) < 1e-3, 3, what="arm to reach goal")
-    assert time.monotonic() - t_send >= 0.95
-    assert ros["arm_l"].msg.actual.positions[3] == pytest.approx(goal[3], abs=1e-3)
+    # on the simulator's clock (its state stamps): from the first tick that moved the arm, 0.5 s later it is
+    # about halfway along (linear interpolation), not jumped; it arrives no sooner than the 1 s duration
+    t_move, _ = ros["arm_l"].first_stamped(lambda m: abs(m.actual.positions[0] - start[0]) > 1e-6, t_send, 3)
+    _, mid = ros["arm_l"].first_stamped(lambda m: True, t_move + 0.5, 3)
+    frac = (mid.actual.positions[0] - start[0]) / 0.3
+    assert 0.25 < frac < 0.85, frac
+    t_done, done = ros["arm_l"].first_stamped(lambda m: abs(m.actual.positions[0] - goal[0]) < 1e-3, t_send, 4)
+    assert t_done - t_move >= 0.95 - 0.02, t_done - t_move  # - one 50 Hz state period
+    assert done.actual.positions[3] == pytest.approx(goal[3], abs=1e-3)
     pub.unregister()
 
 
@@ -135,9 +137,12 @@ def test_velocity_limit_slows_a_too_fast_trajectory(ros) -> None:
     pub = rospy.Publisher("/torso_controller/safe_command", JointTrajectory, queue_size=1)
     wait_connected(pub)
     z0 = joint_positions(ros["js"].fresh())["torso_lift_joint"]
+    t_send = wall()
     pub.publish(trajectory(["torso_lift_joint"], [([z0 + 0.1], 0.2)]))
-    time.sleep(0.6)
-    z = joint_positions(ros["js"].fresh())["torso_lift_joint"]
+    # 0.6 s after it started moving (the simulator's joint_states stamps): limited to 0.07 m/s, not 0.5 m/s
+    t_move, _ = ros["js"].first_stamped(lambda m: abs(joint_positions(m)["torso_lift_joint"] - z0) > 1e-6, t_send, 3)
+    _, m = ros["js"].first_stamped(lambda m: True, t_move + 0.6, 3)
+    z = joint_positions(m)["torso_lift_joint"]
     assert 0.02 < z - z0 < 0.06, z - z0
     wait_for(lambda: abs(joint_positions(ros["js"].msg)["torso_lift_joint"] - (z0 + 0.1)) < 1e-3, 3,
              what="torso to arrive")
@@ -243,14 +248,20 @@ def test_bad_commands_do_not_move_anything(ros, sim) -> None:
     tw = Twist()
     tw.linear.x = math.inf
     publish_for(base, tw, 0.2)
+
+    def logged() -> bool:
+        log = open(sim).read()
+        return "rejected trajectory on /arm_left_controller/command" in log \
+            and "ignored command on /mobile_base_controller/cmd_vel" in log
+
+    # the simulator is handling them (its rejections are logged at most once a second, so not one by one);
+    # then half a second in which a wrongly accepted command would have moved something
+    wait_for(logged, 5, what="the simulator to reject the bad commands")
     time.sleep(0.5)
     after = joint_positions(ros["js"].fresh())
     assert all(abs(after[j] - before[j]) < 1e-9 for j in ARM_L)
     odom1 = ros["odom"].fresh().pose.pose.position
     assert (odom1.x, odom1.y) == pytest.approx((odom0.x, odom0.y), abs=1e-9)
-    log = open(sim).read()
-    assert "rejected trajectory on /arm_left_controller/command" in log
-    assert "ignored command on /mobile_base_controller/cmd_vel" in log
     pub.unregister()
     base.unregister()
 
@@ -264,15 +275,14 @@ def test_base_twist_to_odometry_and_timeout(ros) -> None:
     o0 = ros["odom"].fresh().pose.pose.position
     tw = Twist()
     tw.linear.x, tw.linear.y = 0.2, -0.1  # omni base: lateral motion
-    publish_for(pub, tw, 1.0)
-    t_last = time.monotonic()
+    t_last = publish_for(pub, tw, 1.0)
     od = ros["odom"].fresh()
     assert od.twist.twist.linear.x == pytest.approx(0.2) and od.twist.twist.linear.y == pytest.approx(-0.1)
     assert od.header.frame_id == "odom" and od.child_frame_id == "base_footprint"
-    # the controller timeout (0.25 s) stops the base
-    wait_for(lambda: ros["odom"].msg.twist.twist.linear.x == 0.0, 1.0, what="base to stop")
-    stopped_after = time.monotonic() - t_last
-    assert 0.15 < stopped_after < 0.45, stopped_after
+    # the controller timeout (0.25 s) stops the base: on the simulator's clock (odometry stamps), 0.25 s
+    # after the last command arrived (no sooner than it was sent), + a tick, + the delivery latency
+    t_stop, _ = ros["odom"].first_stamped(lambda m: m.twist.twist.linear.x == 0.0, t_last, 2)
+    assert 0.25 - 0.02 < t_stop - t_last < 0.45, t_stop - t_last
     p = ros["odom"].fresh().pose.pose.position
     assert p.x - o0.x == pytest.approx(0.2 * 1.25, abs=0.04)  # 1 s of commands + the 0.25 s timeout
     assert p.y - o0.y == pytest.approx(-0.1 * 1.25, abs=0.03)
@@ -300,17 +310,17 @@ def test_twist_mux_priority(ros) -> None:
     while time.monotonic() < end:  # both inputs live: joystick (100) beats navigation (10)
         nav.publish(slow)
         joy.publish(fast)
+        t_stop = wall()
         time.sleep(0.02)
     assert ros["odom"].fresh().twist.twist.linear.x == pytest.approx(0.3)
-    # joystick silent: after its 0.5 s timeout navigation drives again
-    t_stop = time.monotonic()
-    seen_nav = None
-    while time.monotonic() - t_stop < 1.2:
+    # joystick silent (since t_stop): after its 0.5 s timeout navigation drives again
+    end = time.monotonic() + 1.2
+    while time.monotonic() < end:
         nav.publish(slow)
         time.sleep(0.02)
-        if seen_nav is None and ros["odom"].msg.twist.twist.linear.x == pytest.approx(0.1):
-            seen_nav = time.monotonic() - t_stop
-    assert seen_nav is not None and 0.4 < seen_nav < 0.8, seen_nav
+    # on the simulator's clock (odometry stamps): navigation drives again after the joystick's timeout
+    t_nav, _ = ros["odom"].first_stamped(lambda m: m.twist.twist.linear.x == pytest.approx(0.1), t_stop, 2)
+    assert 0.4 < t_nav - t_stop < 0.8, t_nav - t_stop
     nav.unregister()
     joy.unregister()
 
