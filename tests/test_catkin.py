@@ -4,6 +4,7 @@ extension imports from the devel space, and `roslaunch telemoma demo.launch` run
 simulator until Ctrl-C. catkin_lint finds no problem. Slow: a full C++ build (about 2-4 min on 2 cores)."""
 
 import os
+import re
 import shutil
 import signal
 import subprocess
@@ -80,27 +81,34 @@ def test_devel_space_imports_the_extension_with_the_system_python(workspace) -> 
 
 def test_roslaunch_demo_runs_from_the_workspace(workspace) -> None:
     port = free_port()
+    env = dict(CLEAN_ENV, ROS_HOME=workspace, ROS_MASTER_URI=f"http://127.0.0.1:{port}", ROS_IP="127.0.0.1")
     script = f"source devel/setup.bash && exec roslaunch -p {port} telemoma demo.launch robot:=tiago"
-    p = subprocess.Popen(["bash", "-c", script], cwd=workspace, env=dict(CLEAN_ENV, ROS_HOME=workspace),
-                         stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, start_new_session=True)
+    p = subprocess.Popen(["bash", "-c", script], cwd=workspace, env=env, stdout=subprocess.PIPE,
+                         stderr=subprocess.STDOUT, text=True, start_new_session=True)
     lines = []
     try:
         deadline = time.monotonic() + 90
-        while time.monotonic() < deadline:  # teleop logs its first loop statistics once the session runs
+        while time.monotonic() < deadline:  # teleop says which device drives what once the session runs
             line = p.stdout.readline()
             if not line and p.poll() is not None:
                 break
             lines.append(line)
-            if "ticks=" in line:
+            if "telemoma.teleop: device vr (vr) drives" in line:
                 break
         out = "".join(lines)
-        assert "ticks=" in out, out[-4000:]
-        assert "telemoma_sim" in out and "telemoma_teleop" in out, out[-4000:]
+        assert "drives base" in out, out[-4000:]
+        # the teleop node's commands reach the simulator's topics (the base twist goes out every tick)
+        echo = subprocess.run(["bash", "-c", "source devel/setup.bash && exec rostopic echo -n 1 /key_vel"],
+                              cwd=workspace, env=env, capture_output=True, text=True, timeout=60)
+        assert echo.returncode == 0 and "linear:" in echo.stdout, echo.stdout + echo.stderr
         os.killpg(p.pid, signal.SIGINT)  # Ctrl-C: roslaunch stops both nodes
         rest, _ = p.communicate(timeout=60)
     finally:
         if p.poll() is None:
             os.killpg(p.pid, signal.SIGKILL)
             p.wait(10)
-    assert "Traceback" not in out + rest, (out + rest)[-4000:]
-    assert "shutting down processing monitor" in rest or "done" in rest, rest[-2000:]
+    full = out + rest
+    assert "Traceback" not in full, full[-4000:]
+    ran = re.search(r"telemoma.teleop: ran (\d+) ticks", full)
+    assert ran and int(ran.group(1)) > 0, full[-3000:]
+    assert "telemoma sim: stopped" in full and "shutting down processing monitor" in full, full[-3000:]

@@ -27,6 +27,12 @@ def within_limits(chain, q, eps=1e-9):
     return bool(np.all(q >= chain.lower - eps) and np.all(q <= chain.upper + eps))
 
 
+# The solver's budget is wall-clock time: on a busy machine a descheduled test thread loses part of the
+# default 5 ms and with it the restarts that solve the hard targets. These tests check what it solves, so
+# they give it a budget no scheduler eats; how fast it solves is measured by bench/ (numbers, not asserts).
+BUDGET_MS = 250.0
+
+
 # ----------------------------------------------------------------------------------------------- global IK
 @pytest.mark.parametrize("robot,name", ALL_CHAINS)
 def test_global_ik_solves_random_reachable_targets(robot, name):
@@ -35,7 +41,7 @@ def test_global_ik_solves_random_reachable_targets(robot, name):
     solved = 0
     for q_true in configs:
         pos, quat = chain.fk(q_true)
-        q, ok = chain.ik(pos, quat)
+        q, ok = chain.ik(pos, quat, timeout_ms=BUDGET_MS)
         assert q.shape == (chain.dof,) and np.all(np.isfinite(q))
         assert within_limits(chain, q)
         if ok:
@@ -55,20 +61,20 @@ def test_global_ik_seed_tol_and_stats():
     assert stats["restarts"] == 0 and stats["max_error"] <= 1e-9
     assert chain.ik_max_iterations == 20
     chain.ik_max_iterations = 5
-    assert chain.ik(pos, quat)[1]
+    assert chain.ik(pos, quat, timeout_ms=BUDGET_MS)[1]
     with pytest.raises(ValueError, match="ik_max_iterations must be >= 1"):
         chain.ik_max_iterations = 0
-    q2, ok2 = chain.ik(list(pos), list(quat), seed=chain.nominal, tol=1e-3, timeout_ms=1.0)
+    q2, ok2 = chain.ik(list(pos), list(quat), seed=chain.nominal, tol=1e-3, timeout_ms=20.0)
     assert ok2 and pose_error(chain, q2, pos, quat)[0] <= 1e-3
 
 
 def test_global_ik_unreachable_target_fails_within_timeout():
     chain = kin.chain_for("fetch", "arm")
-    t0 = time.perf_counter()
+    t0 = time.thread_time()  # CPU time of this thread: what the solver spent, however it was scheduled
     q, ok = chain.ik([3.0, 0.0, 0.5], [0, 0, 0, 1], timeout_ms=5.0)
-    elapsed = time.perf_counter() - t0
+    elapsed = time.thread_time() - t0
     assert not ok
-    assert elapsed < 0.05
+    assert elapsed < 0.05  # 5 ms budget (+ the 8-iteration chunk between deadline checks), 10x margin
     assert np.all(np.isfinite(q)) and within_limits(chain, q)
     # the best configuration points the arm toward the target
     p, _ = chain.fk(q)
@@ -79,7 +85,7 @@ def test_global_ik_wraps_continuous_joints():
     chain = kin.chain_for("fetch", "arm")
     cont = np.array(chain.continuous)
     for q_true in chain.random_configurations(50, 8):
-        q, ok = chain.ik(*chain.fk(q_true))
+        q, ok = chain.ik(*chain.fk(q_true), timeout_ms=BUDGET_MS)
         assert ok and np.all(np.abs(q[cont]) <= math.pi)
 
 

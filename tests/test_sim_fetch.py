@@ -21,6 +21,7 @@ from test_sim_support import (
     sim_fixture,
     state_fixture,
     wait_connected,
+    wall,
 )
 
 pytestmark = pytest.mark.ros
@@ -108,19 +109,23 @@ def test_cmd_vel_mux_select_and_diff_drive(ros) -> None:
     a, b = Twist(), Twist()
     a.linear.x, a.linear.y = 0.2, 0.3  # diff drive: linear.y ignored
     b.angular.z = 0.4
+    t0 = wall()
     publish_for(user, a, 0.4)
-    od = ros["odom"].fresh()
-    assert od.twist.twist.linear.x == pytest.approx(0.2) and od.twist.twist.linear.y == 0.0
+    # read on the simulator's clock (odometry stamps), not after this test thread got round to it
+    _, od = ros["odom"].first_stamped(lambda m: m.twist.twist.linear.x == pytest.approx(0.2), t0, 3)
+    assert od.twist.twist.linear.y == 0.0
     assert od.child_frame_id == "base_link"
-    publish_for(teleop, b, 0.3)  # not selected: ignored
-    assert ros["odom"].fresh().twist.twist.angular.z == 0.0
+    t1 = wall()
+    t_last = publish_for(teleop, b, 0.3)  # not selected: ignored
+    assert all(m.twist.twist.angular.z == 0.0 for _, m in ros["odom"].stamped_between(t1, t_last + 0.05))
     select = rospy.ServiceProxy("/cmd_vel_mux/select", mux_select_srv())
     assert select("/teleop/cmd_vel").prev_topic == "/cmd_vel"
     sel = Latest("/cmd_vel_mux/selected", String)
     assert sel.wait().data == "/teleop/cmd_vel"
     sel.close()
+    t2 = wall()
     publish_for(teleop, b, 0.3)
-    assert ros["odom"].fresh().twist.twist.angular.z == pytest.approx(0.4)
+    ros["odom"].first_stamped(lambda m: m.twist.twist.angular.z == pytest.approx(0.4), t2, 3)
     with pytest.raises(rospy.ServiceException):
         select("/not_an_input")
     assert select("/cmd_vel").prev_topic == "/teleop/cmd_vel"
@@ -143,15 +148,17 @@ def test_cartesian_twist_moves_the_wrist_and_stops(ros) -> None:
     cmd = TwistStamped()
     cmd.header.frame_id = "torso_lift_link"
     cmd.twist.linear.z = 0.05
-    publish_for(pub, cmd, 1.0)
-    q1 = joint_positions(ros["js"].fresh())
+    t_last = publish_for(pub, cmd, 1.0)
+    # on the simulator's clock (joint_states stamps): about 1 s of 5 cm/s when the last command was sent
+    _, m1 = ros["js"].first_stamped(lambda m: True, t_last, 3)
+    q1 = joint_positions(m1)
     p1, _ = chain.fk([q1[j] for j in chain.joint_names])
     assert p1[2] - p0[2] == pytest.approx(0.05, abs=0.015)
     assert abs(p1[0] - p0[0]) < 0.01 and abs(p1[1] - p0[1]) < 0.01
-    time.sleep(0.8)  # > 0.5 s without commands: stopped
-    a = joint_positions(ros["js"].fresh())
-    time.sleep(0.2)
-    b = joint_positions(ros["js"].fresh())
+    # 0.5 s (its command timeout) + 0.3 s for the last command to arrive: stopped, and stays so
+    _, ma = ros["js"].first_stamped(lambda m: True, t_last + 0.8, 3)
+    _, mb = ros["js"].first_stamped(lambda m: True, t_last + 1.0, 3)
+    a, b = joint_positions(ma), joint_positions(mb)
     assert all(abs(a[j] - b[j]) < 1e-9 for j in ARM)
     cmd.header.frame_id = ""  # an empty frame stops at once
     pub.publish(cmd)

@@ -22,6 +22,7 @@ from test_sim_support import (
     state_fixture,
     trajectory,
     wait_connected,
+    wall,
 )
 
 pytestmark = pytest.mark.ros
@@ -62,9 +63,13 @@ def test_torso_follows_arm_lift(ros) -> None:
     c = action_client("/hsrb/arm_trajectory_controller/follow_joint_trajectory")
     goal = [q[j] for j in ARM]
     goal[0] = 0.4
+    t_send = wall()
     c.send_goal(fjt_goal(ARM, [(goal, 1.2)]))
-    time.sleep(0.6)
-    mid = joint_positions(ros["js"].fresh())
+    # halfway through the 1.2 s goal on the simulator's clock (joint_states stamps): between start and goal
+    t_move, _ = ros["js"].first_stamped(
+        lambda m: abs(joint_positions(m)["arm_lift_joint"] - q["arm_lift_joint"]) > 1e-6, t_send, 3)
+    _, m = ros["js"].first_stamped(lambda m: True, t_move + 0.6, 3)
+    mid = joint_positions(m)
     assert q["arm_lift_joint"] < mid["arm_lift_joint"] < 0.4
     assert mid["torso_lift_joint"] == pytest.approx(0.5 * mid["arm_lift_joint"], abs=1e-9)
     assert c.wait_for_result() and c.get_state() == SUCCEEDED
@@ -118,12 +123,13 @@ def test_base_timeout_is_half_a_second(ros) -> None:
     wait_connected(pub)
     tw = Twist()
     tw.linear.y, tw.angular.z = 0.1, 0.3  # omni base
-    publish_for(pub, tw, 0.5)
-    t_last = time.monotonic()
+    t_last = publish_for(pub, tw, 0.5)
     od = ros["odom"].fresh()
     assert od.twist.twist.linear.y == pytest.approx(0.1) and od.twist.twist.angular.z == pytest.approx(0.3)
-    time.sleep(0.3)
-    assert ros["odom"].fresh().twist.twist.linear.y == pytest.approx(0.1)  # still within 0.5 s
-    wait_for(lambda: ros["odom"].msg.twist.twist.linear.y == 0.0, 1.0, what="base to stop")
-    assert 0.4 < time.monotonic() - t_last < 0.75
+    # on the simulator's clock (odometry stamps): still moving 0.3 s after the last command, stopped 0.5 s
+    # after it arrived (no sooner than it was sent; - one 50 Hz odometry period), + delivery latency
+    _, od = ros["odom"].first_stamped(lambda m: True, t_last + 0.3, 3)
+    assert od.twist.twist.linear.y == pytest.approx(0.1)
+    t_stop, _ = ros["odom"].first_stamped(lambda m: m.twist.twist.linear.y == 0.0, t_last, 3)
+    assert 0.5 - 0.02 < t_stop - t_last < 0.75, t_stop - t_last
     pub.unregister()
