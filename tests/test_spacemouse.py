@@ -3,7 +3,6 @@ unplug -> hold), HID report decoding, device selection, and a missing device at 
 
 import logging
 import os
-import time
 from typing import List
 
 import numpy as np
@@ -152,7 +151,7 @@ def test_missing_device_at_start_holds_and_retries(caplog) -> None:
         dev.start()
         try:
             wait_for(lambda: len(samples) > 20, 3, what="hold commands")
-            time.sleep(0.3)
+            wait_for(lambda: dev.connect_attempts >= 3, 3, what="three connection attempts (every 0.1 s)")
         finally:
             dev.stop()
     assert "no SpaceMouse at /dev/hidraw-none; holding every part, retrying every 0.1 s" in caplog.text

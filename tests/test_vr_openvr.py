@@ -9,6 +9,7 @@ import numpy as np
 import openvr
 import pytest
 
+from conftest import wait_for
 from telemoma.channel.assignment import parse_assignment
 from telemoma.channel.consolidate import Channel
 from telemoma.devices.base import DeviceError
@@ -119,7 +120,7 @@ devices:
     assert reanchors == 2
     seen = [g for g in grippers if g is not None]
     assert seen[-1] == 0.0 and 1.0 in seen
-    # the stream ended: the arm holds and the base stops, nothing is replayed
-    time.sleep(0.3)
-    act = ch.consolidate()
-    assert act.arms["right"].mode == "hold" and np.all(act.base == 0)
+    # the stream ended: once its staleness timeouts pass (their timing is test_channel's, on a virtual
+    # clock), the arm holds and the base stops; nothing is replayed
+    wait_for(lambda: (lambda a: a.arms["right"].mode == "hold" and np.all(a.base == 0))(ch.consolidate()), 3,
+             what="the arm to hold and the base to stop after the stream ended")
