@@ -117,9 +117,11 @@ def test_malformed_xr_and_wrong_role_messages(quest, caplog):
     dev, ch, open_ws = quest
     ws = open_ws()
     welcome(ws)
+    n0 = dev.frames
     for k in range(5):
         ws.send(xr(k, {"right": pad([0.2, 1.0, -0.3 - 0.002 * k], grip=1.0)}))
         time.sleep(0.02)
+    wait_for(lambda: dev.frames == n0 + 5, 5, what="the server to handle 5 frames")
     assert ch.consolidate().arms["right"].engaged
     bad = [
         xr(6, {"right": {"pose": {"p": [0, 0, 0], "q": IDENT}, "buttons": [2.0]}}),  # value > 1
@@ -145,12 +147,14 @@ def test_silence_stops_the_base_and_both_arms(quest):
     dev, ch, open_ws = quest
     ws = open_ws()
     welcome(ws)
+    n0 = dev.frames
     for k in range(5):
         ws.send(xr(k, {"right": pad([0.2, 1.0, -0.3], grip=1.0), "left": pad([-0.2, 1, -0.3], axes=[0, 0, 0, -1])}))
         time.sleep(0.02)
+    wait_for(lambda: dev.frames == n0 + 5, 5, what="the server to handle 5 frames")
     act = ch.consolidate()
     assert act.arms["right"].engaged and act.base[0] > 0
-    time.sleep(0.3)
+    time.sleep(0.3)  # > silence_ms (200) after the last frame: the condition below holds from then on
     act = ch.consolidate()
     assert not act.arms["right"].engaged and np.all(act.base == 0)
 
