@@ -18,6 +18,35 @@ SHARED = os.path.join(os.path.dirname(ROOT), "shared")
 VENV_BIN = os.path.dirname(sys.executable)
 
 
+def pytest_configure(config: pytest.Config) -> None:
+    """A private base for tmp_path: pytest's default /tmp/pytest-of-USER keeps only the 3 newest runs, so on
+    a machine where other pytest runs start meanwhile (other checkouts, other users of one account) a
+    long test's temporary directory is deleted under it. `--basetemp` still wins."""
+    if config.option.basetemp is None and not hasattr(config, "workerinput"):
+        config.option.basetemp = tempfile.mkdtemp(prefix="telemoma-pytest-")
+        config._telemoma_basetemp = config.option.basetemp  # type: ignore[attr-defined]
+
+
+def pytest_unconfigure(config: pytest.Config) -> None:
+    """Remove the private base after a run that passed; keep it (with what failed) otherwise."""
+    base = getattr(config, "_telemoma_basetemp", None)
+    if base and getattr(config, "_telemoma_passed", False):
+        shutil.rmtree(base, ignore_errors=True)
+
+
+def pytest_sessionfinish(session: pytest.Session, exitstatus: int) -> None:
+    session.config._telemoma_passed = exitstatus == 0  # type: ignore[attr-defined]
+    if exitstatus != 0 and getattr(session.config, "_telemoma_basetemp", None):
+        print(f"\ntemporary files of this run kept in {session.config._telemoma_basetemp}")  # type: ignore
+
+
+def pytest_collection_modifyitems(config: pytest.Config, items: List[pytest.Item]) -> None:
+    """A test that uses the private roscore needs ROS: mark it `ros` (the Python 3.8 leg deselects those)."""
+    for item in items:
+        if {"ros_master", "ros_node"} & set(getattr(item, "fixturenames", ())):
+            item.add_marker(pytest.mark.ros)
+
+
 def free_port() -> int:
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))

@@ -14,7 +14,7 @@ import pytest
 
 from conftest import ROOT, free_port
 
-pytestmark = [pytest.mark.slow, pytest.mark.ros]
+pytestmark = [pytest.mark.slow, pytest.mark.ros, pytest.mark.timeout(1800)]  # the build: minutes on 2 busy cores
 
 # A robot PC's shell: the system's tools only (no venv, no pyenv shims, no ROS variables of the tests).
 CLEAN_ENV = {"PATH": "/usr/sbin:/usr/bin:/sbin:/bin", "HOME": os.environ.get("HOME", "/root"), "LANG": "C.UTF-8"}

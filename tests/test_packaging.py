@@ -77,6 +77,7 @@ def test_setup_installs_the_declared_dependencies() -> None:
 
 
 @pytest.mark.slow
+@pytest.mark.timeout(1800)  # downloads + a C++ build in pip's isolated environment
 def test_pip_install_vision_into_a_clean_venv(tmp_path) -> None:
     """What a user without scripts/setup.sh does: a fresh venv, `pip install .[vision]` (the C++ extension
     built in pip's isolated build environment), then the package and its command work."""
