@@ -9,8 +9,8 @@ ROOT=$(pwd)
 say() { printf '\033[1m[py38]\033[0m %s\n' "$*"; }
 die() { printf '\033[1;31m[py38] error:\033[0m %s\n' "$*" >&2; exit 1; }
 
-# Test modules of the leg: channel, kinematics, devices' parsers, config and schemas (and export, once
-# it exists). A test in these files that needs ROS 1 (a roscore, Debian's rosbag) is marked `ros`.
+# Test modules of the leg: channel, kinematics, devices' parsers (fed from recorded bags), config and
+# schemas (and export, once it exists). A test in these files that needs a roscore is marked `ros`.
 PY38_TESTS=(
   tests/test_channel.py tests/test_schema.py tests/test_config.py tests/test_robot_arm.py
   tests/test_kinematics_fk.py tests/test_kinematics_refmodel.py tests/test_kinematics_solvers.py
@@ -48,9 +48,15 @@ say "building the C++ extension for $("$VPY" -c 'import platform; print("CPython
 "$VPY" -m pip install -q --no-build-isolation --no-deps -e . -Cbuild-dir=build/{wheel_tag} \
   || die "building telemoma for Python 3.8 failed (see the compiler output above)"
 "$VPY" -m pip check >/dev/null || { "$VPY" -m pip check; die "the oldest pins do not satisfy pyproject.toml"; }
+# Debian's ROS 1 Python packages (ros_comm 1.15, the series Noetic ships for Python 3.8) are pure Python:
+# appended after the venv's own packages, as scripts/setup.sh does for .venv, so the device parsers can
+# be fed from recorded bags through Debian's rosbag. No roscore runs in this leg (`-m "not ros"`).
+SITE=$("$VPY" -c 'import sysconfig; print(sysconfig.get_paths()["purelib"])')
+if [ -d /usr/lib/python3/dist-packages ]; then
+  echo "/usr/lib/python3/dist-packages" > "$SITE/zz_debian_ros.pth"
+fi
 say "numpy $("$VPY" -c 'import numpy; print(numpy.__version__)'), PyYAML $("$VPY" -c 'import yaml; print(yaml.__version__)')"
 junit=()
 [ -n "${TELEMOMA_JUNIT:-}" ] && junit=(--junitxml="${TELEMOMA_JUNIT}-py38.xml")
 say "pytest (${#PY38_TESTS[@]} modules, -m 'not ros')"
-# No Debian dist-packages on this venv's path: a test that needs ROS fails here instead of passing by luck.
 "$VPY" -m pytest -p no:cacheprovider -m "not ros" "${junit[@]}" "${PY38_TESTS[@]}" "$@"

@@ -468,7 +468,9 @@ def test_bench_cli_small_run(capsys):
     bench.add_arguments(parser)
     assert bench.run(parser.parse_args(["--list", "--robot", "tiago"])) == 0
     assert capsys.readouterr().out.split() == ["left", "right", "left_torso", "right_torso"]
-    rc = bench.run(parser.parse_args(["--robot", "fetch", "--chain", "arm", "--queries", "50", "--json"]))
+    # the CLI's plumbing, not its speed: a budget (--timeout-ms) no scheduler eats (see BUDGET_MS)
+    rc = bench.run(parser.parse_args(["--robot", "fetch", "--chain", "arm", "--queries", "50", "--json",
+                                      "--timeout-ms", str(BUDGET_MS)]))
     assert rc == 0
     out = json.loads(capsys.readouterr().out)
     assert (out["robot"], out["chain"], out["dof"], out["queries"]) == ("fetch", "arm", 7, 50)

@@ -10,7 +10,7 @@ import pytest
 from conftest import wait_for
 from telemoma.channel.schema import Action, ArmAction, ArmCommand, TorsoCommand, now
 from telemoma.robots import create_robot, load_profile
-from test_robot_ros import Loop, Sim, State, chain_state, submit_for
+from test_robot_ros import Loop, Sim, State, chain_state, submit_for, submit_n
 
 pytestmark = pytest.mark.ros
 
@@ -103,8 +103,9 @@ def test_fetch_cartesian_twist_path_moves_the_gripper_and_stops(ros_node):
             side, p0, _ = chain_state(robot, state)
             # A velocity path: a smooth stream (5 cm in 1 s), not a burst the joint limits would cut.
             step = np.array([0.0006, 0.0, 0.0008, 0, 0, 0])
-            submit_for(loop, 1.5, lambda k: [ArmCommand(side=side, source="t", delta=step if 0 < k <= 50 else
-                                                        np.zeros(6))])
+            # exactly 50 steps after the anchor, then 0.5 s of zeros, however slow the machine
+            submit_n(loop, 76, lambda k: [ArmCommand(side=side, source="t", delta=step if 0 < k <= 50 else
+                                                     np.zeros(6))])
             time.sleep(0.5)
             _, p1, _ = chain_state(robot, state)
             q_after = state.q(robot.arms[side].state_names)

@@ -167,6 +167,16 @@ def submit_for(loop, seconds, make, rate=50.0):
     return k
 
 
+def submit_n(loop, n, make, rate=50.0):
+    """Exactly `n` samples at about `rate` (a busy machine stretches the time, never drops a sample)."""
+    t0 = time.monotonic()
+    for k in range(n):
+        for s in make(k):
+            loop.channel.submit(s)
+        time.sleep(max(0.0, t0 + (k + 1) / rate - time.monotonic()))
+    return n
+
+
 def test_commands_appear_on_the_real_topics_with_the_real_types(rig):
     import rosgraph
     import rospy
@@ -205,9 +215,13 @@ def test_ee_follows_a_5cm_delta_to_within_5mm(rig):
         return [ArmCommand(side=side, source="t", delta=d, engaged=True)]
 
     submit_for(loop, 1.5, make)
-    time.sleep(0.8)  # settle (hold after the stream stops)
+    target = np.array([0.03, 0.0, 0.04])
+    # settled within 5 mm (hold after the stream stops); a busy machine may take longer than the usual 0.8 s
+    wait_for(lambda: np.linalg.norm(ee_in_odom(robot, state, robot_name) - start - target) < 0.005, 5,
+             what="the end effector to settle within 5 mm of the 5 cm delta")
+    time.sleep(0.3)  # and it stays there
     moved = ee_in_odom(robot, state, robot_name) - start
-    assert np.linalg.norm(moved - np.array([0.03, 0.0, 0.04])) < 0.005, moved
+    assert np.linalg.norm(moved - target) < 0.005, moved
 
 
 def test_odometry_follows_a_commanded_twist_and_a_stopped_stream_stops_the_base(rig):
@@ -216,9 +230,12 @@ def test_odometry_follows_a_commanded_twist_and_a_stopped_stream_stops_the_base(
     x0, y0, yaw0 = state.odom[:3]
     vy = 0.0 if profile.base == "diff" else 0.1
     twist = np.array([0.2, vy, 0.0])
+    t_first = time.monotonic()
     submit_for(loop, 1.5, lambda k: [BaseCommand(twist=twist, source="t")])
     t_last = now()
-    v_moving = state.odom[3:]
+    # the velocity while the stream ran (received after the 0.5 s ramp-up, before the stream ended): read
+    # from the log, not after this thread got round to it (by then the base may rightly have stopped)
+    v_moving = [o for t, o in state.odom_log if t_first + 0.5 < t <= t_last][-1][3:]
     assert abs(v_moving[0] - 0.2) < 0.03 and abs(v_moving[1] - vy) < 0.03, v_moving
     wait_for(lambda: abs(state.odom[3]) < 1e-3 and abs(state.odom[4]) < 1e-3, 2.0, what="base to stop")
     stopped = next(t for t, o in state.odom_log if t > t_last and abs(o[3]) < 1e-3 and abs(o[4]) < 1e-3)
