@@ -35,9 +35,14 @@ def test_teleop_node_drives_the_robot_and_stops_the_base_on_sigint(ros_node, pro
         os.killpg(teleop.pid, signal.SIGINT)
         out, _ = teleop.communicate(timeout=15)
         assert teleop.returncode == 0, out[-2000:]
-        time.sleep(0.3)
-        with lock:
-            assert twists[-1] == (0.0, 0.0), "the last command to the base must be a stop"
+        # the teleop node has exited: its last message (however late this subscriber gets it) is a stop
+        def last():
+            with lock:
+                return twists[-1]
+
+        wait_for(lambda: last() == (0.0, 0.0), 5, what=f"the last command to the base to be a stop ({last()})")
+        time.sleep(0.3)  # and nothing else comes after it
+        assert last() == (0.0, 0.0), "the last command to the base must be a stop"
         assert "ran " in out and " ticks" in out
     finally:
         sub.unregister()
