@@ -123,6 +123,7 @@ def test_two_phones_drive_two_arms_on_one_port(session):
     left, right = session.phone("left"), session.phone("right")
     assert welcome(left)["arm"] == "left" and welcome(right)["arm"] == "right"
     drain(session.channel)
+    before = session.server.stats["messages"]
     moved = {"left": np.zeros(6), "right": np.zeros(6)}
     for k in range(26):
         left.send(pose(k, [0.0, 0.0, -0.002 * k]))  # forward (-z) -> robot +x
@@ -130,7 +131,7 @@ def test_two_phones_drive_two_arms_on_one_port(session):
         time.sleep(0.02)
         for side, d in drain(session.channel).items():
             moved[side] += d
-    time.sleep(0.05)
+    wait_for(lambda: session.server.stats["messages"] >= before + 52, 5, what="the server to handle 52 messages")
     for side, d in drain(session.channel).items():
         moved[side] += d
     assert moved["left"][:3] == pytest.approx([0.05, 0.0, 0.0], abs=1e-3)
@@ -163,9 +164,8 @@ def test_silence_disengages_and_resume_does_not_jump(session, caplog):
     ws = session.phone("left")
     welcome(ws)
     seq = session.stream(ws, 0, [0, 0, 0], [0, 0, -0.002], 5)
-    with caplog.at_level(logging.WARNING, logger="telemoma.web"):
-        time.sleep(0.35)  # silence_ms: 200, connection still open
-    assert "no message for 200 ms" in caplog.text
+    with caplog.at_level(logging.WARNING, logger="telemoma.web"):  # silence_ms: 200, connection still open
+        wait_for(lambda: "no message for 200 ms" in caplog.text, 3, what="the silence warning")
     assert not session.channel.consolidate().arms["left"].engaged
     drain(session.channel)
     session.stream(ws, seq, [0, 0, -0.5], [0, 0, -0.002], 6)
@@ -304,10 +304,12 @@ def test_orientation_only_phone_rotates_but_does_not_translate(session):
     ws = session.phone("left")
     welcome(ws)
     drain(session.channel)
+    before = session.server.stats["messages"]
     for k in range(11):
         a = 0.02 * k  # turning about up (VR +y) -> robot +z rotation
         ws.send(pose(k, [0.5 * k, 0, 0], q=[0.0, math.sin(a / 2), 0.0, math.cos(a / 2)], tracking="orientation"))
         time.sleep(0.02)
+    wait_for(lambda: session.server.stats["messages"] >= before + 11, 5, what="the server to handle 11 messages")
     moved = drain(session.channel, 0.1)["left"]
     assert moved[:3] == pytest.approx([0, 0, 0], abs=1e-9)
     assert moved[3:] == pytest.approx([0, 0, 0.2], abs=2e-3)
@@ -320,8 +322,9 @@ def test_gripper_button_toggles(session):
     presses = [False, True, True, False, False, True, False]
     seen = []
     for k, g in enumerate(presses):
+        before = session.server.stats["messages"]
         ws.send(pose(k, [0, 0, 0], engage=False, gripper=g))
-        time.sleep(0.03)
+        wait_for(lambda b=before: session.server.stats["messages"] > b, 5, what="the server to handle the message")
         seen.append(session.channel.consolidate().grippers["right"])
     assert seen == [1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0]
     ws.close()
