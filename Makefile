@@ -15,4 +15,4 @@ lint: setup
 	@.venv/bin/vermin -q --no-tips --violations -t=3.8- python
 
 clean:
-	rm -rf build .venv python/telemoma/msgs/_generated
+	rm -rf build .venv .venv38 python/telemoma/msgs/_generated
