@@ -57,8 +57,7 @@ def workspace(tmp_path_factory):
     r = in_ws(ws, "nice catkin_make -j2 2>&1", 1500)
     assert r.returncode == 0, r.stdout[-4000:]
     print(f"catkin_make took {time.monotonic() - t0:.0f} s")
-    yield ws
-    shutil.rmtree(ws, ignore_errors=True)
+    return ws  # under tmp_path's base: removed after a run that passed, kept to look at otherwise
 
 
 def test_catkin_lint_is_clean() -> None:
@@ -96,7 +95,10 @@ def test_roslaunch_demo_runs_from_the_workspace(workspace) -> None:
             if "telemoma.teleop: device vr (vr) drives" in line:
                 break
         out = "".join(lines)
-        assert "drives base" in out, out[-4000:]
+        if "drives base" not in out:  # say where the workspace's python3 found the package and its messages
+            where = in_ws(workspace, "source devel/setup.bash && python3 -c 'import telemoma.msgs as m; "
+                                     "print(m.__file__, m.SOURCES)'; ls -la src/telemoma/python/telemoma/msgs", 60)
+            pytest.fail(f"{out[-4000:]}\n--- diagnosis:\n{where.stdout}")
         # the teleop node's commands reach the simulator's topics (the base twist goes out every tick)
         echo = subprocess.run(["bash", "-c", "source devel/setup.bash && exec rostopic echo -n 1 /key_vel"],
                               cwd=workspace, env=env, capture_output=True, text=True, timeout=60)
