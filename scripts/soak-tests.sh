@@ -78,7 +78,7 @@ for i in $(seq 1 "$N"); do
   secs=$(( $(date +%s) - t0 ))
   stop_hog
   printf '%s\t%s\t%s\t%s\n' "$i" "$hog" "$rc" "$secs" >> "$WORK/runs.tsv"
-  say "run $i: exit $rc in $secs s: $(grep -E '^=+ .* in [0-9.]+s' "$WORK/run-$i.log" | tr -d '=' | paste -sd'|' -)"
+  say "run $i: exit $rc in $secs s: $(grep -E '^=* ?[0-9]+ (passed|failed).* in [0-9.]+s' "$WORK/run-$i.log" | tr -d '=' | paste -sd'|' -)"
 done
 
 # The table: per test, failures (failed or error) under the hog and without, from every leg's JUnit XML.
