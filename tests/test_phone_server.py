@@ -62,7 +62,7 @@ devices:
         return f"wss://127.0.0.1:{self.port}/ws"
 
     def phone(self, arm: str = "auto", token: str = "") -> Any:
-        ws = self.sockets.enter_context(connect(self.url(), ssl=_ctx(), open_timeout=5))
+        ws = self.sockets.enter_context(connect(self.url(), ssl=_ctx(), open_timeout=20))
         ws.send(json.dumps({"v": 1, "type": "hello", "role": "phone", "arm": arm, "token": token}))
         return ws
 

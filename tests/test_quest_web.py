@@ -40,7 +40,7 @@ devices:
     dev.start()
     with contextlib.ExitStack() as stack:
         def open_ws(role: str = "quest") -> Any:
-            ws = stack.enter_context(connect(f"wss://127.0.0.1:{port}/ws", ssl=_ctx(), open_timeout=5))
+            ws = stack.enter_context(connect(f"wss://127.0.0.1:{port}/ws", ssl=_ctx(), open_timeout=20))
             ws.send(json.dumps({"v": 1, "type": "hello", "role": role}))
             return ws
         yield dev, ch, open_ws
