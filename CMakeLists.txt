@@ -21,6 +21,8 @@ find_package(console_bridge REQUIRED)  # urdfdom's error messages are collected 
 set(TELEMOMA_CPP_SOURCES
   src/telemoma_cpp/model.cpp
   src/telemoma_cpp/urdf_reader.cpp
+  src/telemoma_cpp/urdf_tree.cpp
+  src/telemoma_cpp/collision.cpp
   src/telemoma_cpp/kinematics.cpp
   src/telemoma_cpp/global_ik.cpp
   src/telemoma_cpp/tracking_ik.cpp

@@ -63,9 +63,15 @@ def test_limits_and_names_match_reference(robot):
             j = ref.joints[jn]
             if j.type == "continuous":
                 assert chain.continuous[i] and chain.lower[i] == -math.inf and chain.upper[i] == math.inf
-            else:
-                assert chain.lower[i] == pytest.approx(j.lower, abs=1e-12)
-                assert chain.upper[i] == pytest.approx(j.upper, abs=1e-12)
+            else:  # soft limits where the upstream description has them (Tiago), else <limit>
+                assert chain.lower[i] == pytest.approx(j.soft_lower, abs=1e-12), jn
+                assert chain.upper[i] == pytest.approx(j.soft_upper, abs=1e-12), jn
+                assert chain.hard_lower[i] == pytest.approx(j.lower, abs=1e-12), jn
+                assert chain.hard_upper[i] == pytest.approx(j.upper, abs=1e-12), jn
+    if robot == "tiago":  # the soft limits are really narrower there: 0.07 rad on joints 1-4, 0.02 on 5-7
+        chain = kin.chain_for("tiago", "left")
+        inset = np.asarray(chain.lower) - np.asarray(chain.hard_lower)
+        assert inset == pytest.approx([0.07] * 4 + [0.02] * 3, abs=1e-9)
 
 
 @pytest.mark.parametrize("robot,name", ISSUE_CHAINS)

@@ -51,6 +51,12 @@ class ReferenceJoint:
         limit = el.find("limit")
         self.lower = float(limit.get("lower", 0)) if limit is not None else 0.0
         self.upper = float(limit.get("upper", 0)) if limit is not None else 0.0
+        # <safety_controller> soft limits (the range the robot's controllers enforce), as TRAC-IK reads them
+        safety = el.find("safety_controller")
+        self.soft_lower, self.soft_upper = self.lower, self.upper
+        if safety is not None and "soft_lower_limit" in safety.attrib and "soft_upper_limit" in safety.attrib:
+            self.soft_lower = max(self.lower, float(safety.get("soft_lower_limit")))
+            self.soft_upper = min(self.upper, float(safety.get("soft_upper_limit")))
         mimic = el.find("mimic")
         self.mimic = None  # type: Optional[Tuple[str, float, float]]
         if mimic is not None:

@@ -2,7 +2,8 @@
 <!-- TeleMoMa kinematic model of PAL Tiago++ (tiago_dual, omni base, Robotiq 2F-85 style grippers).
      Written for this project from the joint facts of pal-robotics/tiago_dual_robot and tiago_robot
      (kinetic-devel): names, origins, axes and limits. The right wrist carries the F/T sensor frames as on
-     TeleMoMa's robot. Primitive geometry only, no meshes. -->
+     TeleMoMa's robot. Primitive geometry only, no meshes. Soft limits (<safety_controller>) as in PAL's description: the
+     limits PAL's controllers enforce, 0.07 rad inside <limit> on arm joints 1-4 and the head, 0.02 rad on 5-7. -->
 <robot name="tiago_dual">
   <material name="grey"><color rgba="0.6 0.6 0.6 1"/></material>
   <link name="base_footprint"/>
@@ -32,6 +33,7 @@
     <origin xyz="0 0 0.597" rpy="0 0 0"/>
     <axis xyz="0 0 1"/>
     <limit lower="0" upper="0.35" effort="2000" velocity="0.07"/>
+    <safety_controller k_position="20" k_velocity="20" soft_lower_limit="0.0" soft_upper_limit="0.35"/>
   </joint>
   <link name="torso_lift_link">
     <visual><origin xyz="0 0 -0.1" rpy="0 0 0"/><geometry><box size="0.25 0.4 0.3"/></geometry><material name="grey"/></visual>
@@ -44,6 +46,7 @@
     <origin xyz="0.182 0 0" rpy="0 0 0"/>
     <axis xyz="0 0 1"/>
     <limit lower="-1.3089969389957472" upper="1.3089969389957472" effort="5.197" velocity="3.0"/>
+    <safety_controller k_position="20" k_velocity="20" soft_lower_limit="-1.2389969389957471" soft_upper_limit="1.2389969389957471"/>
   </joint>
   <link name="head_1_link">
     <visual><origin xyz="0 0 0.05" rpy="0 0 0"/><geometry><cylinder radius="0.05" length="0.1"/></geometry><material name="grey"/></visual>
@@ -56,6 +59,7 @@
     <origin xyz="0.005 0 0.098" rpy="1.5707963267948966 0 0"/>
     <axis xyz="0 0 1"/>
     <limit lower="-1.0471975511965976" upper="0.7853981633974483" effort="2.77" velocity="3.0"/>
+    <safety_controller k_position="20" k_velocity="20" soft_lower_limit="-0.9771975511965976" soft_upper_limit="0.7153981633974482"/>
   </joint>
   <link name="head_2_link">
     <visual><origin xyz="0.05 0.08 0" rpy="0 0 0"/><geometry><box size="0.15 0.2 0.2"/></geometry><material name="grey"/></visual>
@@ -110,6 +114,7 @@
     <origin xyz="0.02556 0.19 -0.171" rpy="3.141592653589793 0 1.5707963267948966"/>
     <axis xyz="0 0 1"/>
     <limit lower="-1.1780972450961724" upper="1.5707963267948966" effort="43.0" velocity="1.95"/>
+    <safety_controller k_position="20" k_velocity="20" soft_lower_limit="-1.1080972450961724" soft_upper_limit="1.5007963267948965"/>
   </joint>
   <link name="arm_left_1_link">
     <visual><origin xyz="0 0 0" rpy="0 0 0"/><geometry><cylinder radius="0.05" length="0.1"/></geometry><material name="grey"/></visual>
@@ -122,6 +127,7 @@
     <origin xyz="0.125 -0.0195 0.031" rpy="1.5707963267948966 0 0"/>
     <axis xyz="0 0 1"/>
     <limit lower="-1.1780972450961724" upper="1.5707963267948966" effort="43.0" velocity="1.95"/>
+    <safety_controller k_position="20" k_velocity="20" soft_lower_limit="-1.1080972450961724" soft_upper_limit="1.5007963267948965"/>
   </joint>
   <link name="arm_left_2_link">
     <visual><origin xyz="0 0 0" rpy="0 0 0"/><geometry><cylinder radius="0.05" length="0.1"/></geometry><material name="grey"/></visual>
@@ -134,6 +140,7 @@
     <origin xyz="0.0895 0 -0.0015" rpy="-1.5707963267948966 3.141592653589793 -1.5707963267948966"/>
     <axis xyz="0 0 1"/>
     <limit lower="-0.7853981633974483" upper="3.9269908169872414" effort="26" velocity="2.35"/>
+    <safety_controller k_position="20" k_velocity="20" soft_lower_limit="-0.7153981633974482" soft_upper_limit="3.8569908169872416"/>
   </joint>
   <link name="arm_left_3_link">
     <visual><origin xyz="0 0 0" rpy="0 0 0"/><geometry><cylinder radius="0.05" length="0.1"/></geometry><material name="grey"/></visual>
@@ -146,6 +153,7 @@
     <origin xyz="-0.02 -0.027 0.222" rpy="1.5707963267948966 -1.5707963267948966 0"/>
     <axis xyz="0 0 1"/>
     <limit lower="-0.39269908169872414" upper="2.356194490192345" effort="26" velocity="2.35"/>
+    <safety_controller k_position="20" k_velocity="20" soft_lower_limit="-0.32269908169872413" soft_upper_limit="2.286194490192345"/>
   </joint>
   <link name="arm_left_4_link">
     <visual><origin xyz="0 0 0" rpy="0 0 0"/><geometry><cylinder radius="0.05" length="0.1"/></geometry><material name="grey"/></visual>
@@ -158,6 +166,7 @@
     <origin xyz="0.162 -0.02 -0.027" rpy="1.5707963267948966 -1.5707963267948966 -1.5707963267948966"/>
     <axis xyz="0 0 1"/>
     <limit lower="-2.0943951023931953" upper="2.0943951023931953" effort="3" velocity="1.95"/>
+    <safety_controller k_position="20" k_velocity="20" soft_lower_limit="-2.0743951023931952" soft_upper_limit="2.0743951023931952"/>
   </joint>
   <link name="arm_left_5_link">
     <visual><origin xyz="0 0 0" rpy="0 0 0"/><geometry><cylinder radius="0.05" length="0.1"/></geometry><material name="grey"/></visual>
@@ -170,6 +179,7 @@
     <origin xyz="0 0 -0.15" rpy="0 -1.5707963267948966 -1.5707963267948966"/>
     <axis xyz="0 0 1"/>
     <limit lower="-1.413716694115407" upper="1.413716694115407" effort="6.6" velocity="1.76"/>
+    <safety_controller k_position="20" k_velocity="20" soft_lower_limit="-1.3937166941154069" soft_upper_limit="1.3937166941154069"/>
   </joint>
   <link name="arm_left_6_link">
     <visual><origin xyz="0 0 0" rpy="0 0 0"/><geometry><cylinder radius="0.05" length="0.1"/></geometry><material name="grey"/></visual>
@@ -182,6 +192,7 @@
     <origin xyz="0 0 0" rpy="1.5707963267948966 0 1.5707963267948966"/>
     <axis xyz="0 0 1"/>
     <limit lower="-2.0943951023931953" upper="2.0943951023931953" effort="6.6" velocity="1.76"/>
+    <safety_controller k_position="20" k_velocity="20" soft_lower_limit="-2.0743951023931952" soft_upper_limit="2.0743951023931952"/>
   </joint>
   <link name="arm_left_7_link">
     <visual><origin xyz="0 0 0" rpy="0 0 0"/><geometry><cylinder radius="0.05" length="0.1"/></geometry><material name="grey"/></visual>
@@ -269,6 +280,7 @@
     <origin xyz="0.02556 -0.19 -0.171" rpy="0 0 -1.5707963267948966"/>
     <axis xyz="0 0 1"/>
     <limit lower="-1.1780972450961724" upper="1.5707963267948966" effort="43.0" velocity="1.95"/>
+    <safety_controller k_position="20" k_velocity="20" soft_lower_limit="-1.1080972450961724" soft_upper_limit="1.5007963267948965"/>
   </joint>
   <link name="arm_right_1_link">
     <visual><origin xyz="0 0 0" rpy="0 0 0"/><geometry><cylinder radius="0.05" length="0.1"/></geometry><material name="grey"/></visual>
@@ -281,6 +293,7 @@
     <origin xyz="0.125 -0.0195 -0.031" rpy="-1.5707963267948966 0 0"/>
     <axis xyz="0 0 1"/>
     <limit lower="-1.1780972450961724" upper="1.5707963267948966" effort="43.0" velocity="1.95"/>
+    <safety_controller k_position="20" k_velocity="20" soft_lower_limit="-1.1080972450961724" soft_upper_limit="1.5007963267948965"/>
   </joint>
   <link name="arm_right_2_link">
     <visual><origin xyz="0 0 0" rpy="0 0 0"/><geometry><cylinder radius="0.05" length="0.1"/></geometry><material name="grey"/></visual>
@@ -293,6 +306,7 @@
     <origin xyz="0.0895 0 -0.0015" rpy="-1.5707963267948966 0 1.5707963267948966"/>
     <axis xyz="0 0 1"/>
     <limit lower="-0.7853981633974483" upper="3.9269908169872414" effort="26" velocity="2.35"/>
+    <safety_controller k_position="20" k_velocity="20" soft_lower_limit="-0.7153981633974482" soft_upper_limit="3.8569908169872416"/>
   </joint>
   <link name="arm_right_3_link">
     <visual><origin xyz="0 0 0" rpy="0 0 0"/><geometry><cylinder radius="0.05" length="0.1"/></geometry><material name="grey"/></visual>
@@ -305,6 +319,7 @@
     <origin xyz="-0.02 -0.027 -0.222" rpy="-1.5707963267948966 -1.5707963267948966 0"/>
     <axis xyz="0 0 1"/>
     <limit lower="-0.39269908169872414" upper="2.356194490192345" effort="26" velocity="2.35"/>
+    <safety_controller k_position="20" k_velocity="20" soft_lower_limit="-0.32269908169872413" soft_upper_limit="2.286194490192345"/>
   </joint>
   <link name="arm_right_4_link">
     <visual><origin xyz="0 0 0" rpy="0 0 0"/><geometry><cylinder radius="0.05" length="0.1"/></geometry><material name="grey"/></visual>
@@ -317,6 +332,7 @@
     <origin xyz="-0.162 0.02 0.027" rpy="1.5707963267948966 -1.5707963267948966 -1.5707963267948966"/>
     <axis xyz="0 0 1"/>
     <limit lower="-2.0943951023931953" upper="2.0943951023931953" effort="3" velocity="1.95"/>
+    <safety_controller k_position="20" k_velocity="20" soft_lower_limit="-2.0743951023931952" soft_upper_limit="2.0743951023931952"/>
   </joint>
   <link name="arm_right_5_link">
     <visual><origin xyz="0 0 0" rpy="0 0 0"/><geometry><cylinder radius="0.05" length="0.1"/></geometry><material name="grey"/></visual>
@@ -329,6 +345,7 @@
     <origin xyz="0 0 0.15" rpy="0 -1.5707963267948966 -1.5707963267948966"/>
     <axis xyz="0 0 1"/>
     <limit lower="-1.413716694115407" upper="1.413716694115407" effort="6.6" velocity="1.76"/>
+    <safety_controller k_position="20" k_velocity="20" soft_lower_limit="-1.3937166941154069" soft_upper_limit="1.3937166941154069"/>
   </joint>
   <link name="arm_right_6_link">
     <visual><origin xyz="0 0 0" rpy="0 0 0"/><geometry><cylinder radius="0.05" length="0.1"/></geometry><material name="grey"/></visual>
@@ -341,6 +358,7 @@
     <origin xyz="0 0 0" rpy="1.5707963267948966 0 1.5707963267948966"/>
     <axis xyz="0 0 1"/>
     <limit lower="-2.0943951023931953" upper="2.0943951023931953" effort="6.6" velocity="1.76"/>
+    <safety_controller k_position="20" k_velocity="20" soft_lower_limit="-2.0743951023931952" soft_upper_limit="2.0743951023931952"/>
   </joint>
   <link name="arm_right_7_link">
     <visual><origin xyz="0 0 0" rpy="0 0 0"/><geometry><cylinder radius="0.05" length="0.1"/></geometry><material name="grey"/></visual>

@@ -31,3 +31,18 @@ interface:                   # robots/hsr.py; every key is optional (the default
   # gripper_topic: /hsrb/gripper_controller/command
   # head_topic: /hsrb/head_trajectory_controller/command
   # base_topic: /hsrb/command_velocity
+collision:                   # self-collision avoidance in the tracking IK and the simulator's commands
+  margin: 0.03
+  influence: 0.05
+  shapes:                    # capsules/spheres (link frame) fitted to urdf/hsrb.urdf's links
+    base_link:               # cylinder r 0.215, 0.3 high
+      - {capsule: [[-0.07, 0, 0.15], [0.07, 0, 0.15]], radius: 0.15}
+      - {capsule: [[0, -0.07, 0.15], [0, 0.07, 0.15]], radius: 0.15}
+    arm_flex_link: [{to: arm_roll_link, radius: 0.05}]
+    wrist_flex_link: [{sphere: [0, 0, 0], radius: 0.045}]
+    wrist_roll_link: [{sphere: [0, 0, 0.015], radius: 0.045}]
+    hand_palm_link: [{capsule: [[0, 0, -0.04], [0, 0, 0.06]], radius: 0.05}]
+  groups:
+    hand: [wrist_flex_link, wrist_roll_link, hand_palm_link]
+  pairs:
+    - [hand, base_link]

@@ -38,3 +38,49 @@ interface:                   # robots/tiago.py; every key is optional (the defau
   # cmd_vel_topic: /mobile_base_controller/cmd_vel
   # publish: sync            # `queued`: rospy writer threads (slower, never blocks on a stalled link)
   # connect_timeout_s: 5.0
+collision:                   # self-collision avoidance in the tracking IK and the simulator's safe_command
+  margin: 0.03               # m kept between the surfaces of every checked pair
+  influence: 0.05            # m beyond the margin at which a pair enters the IK as a constraint
+  shapes:                    # capsules/spheres (link frame) fitted to urdf/tiago_dual.urdf's links
+    base_link:               # box 0.6 x 0.5 x 0.25 at z 0.05
+      - {capsule: [[-0.15, 0.1, 0.05], [0.15, 0.1, 0.05]], radius: 0.15}
+      - {capsule: [[-0.15, -0.1, 0.05], [0.15, -0.1, 0.05]], radius: 0.15}
+    torso_fixed_link:        # box 0.23 x 0.3 x 0.6 at z 0.3
+      - {capsule: [[0, 0, 0.13], [0, 0, 0.47]], radius: 0.15}
+    torso_lift_link:         # box 0.25 x 0.4 x 0.3 at z -0.1 (the shoulders sit on its sides)
+      - {capsule: [[0, -0.07, -0.1], [0, 0.07, -0.1]], radius: 0.13}
+    head_2_link:             # box 0.15 x 0.2 x 0.2 at (0.05, 0.08, 0)
+      - {sphere: [0.05, 0.08, 0], radius: 0.13}
+    arm_left_1_link: [{to: arm_left_2_link, radius: 0.055}]
+    arm_left_2_link: [{to: arm_left_3_link, radius: 0.055}]
+    arm_left_3_link: [{to: arm_left_4_link, radius: 0.055}]
+    arm_left_4_link: [{to: arm_left_5_link, radius: 0.05}]
+    arm_left_5_link: [{to: arm_left_6_link, radius: 0.05}]
+    arm_left_6_link: [{sphere: [0, 0, 0], radius: 0.05}]
+    arm_left_7_link: [{to: arm_left_tool_link, radius: 0.045}]
+    gripper_left_base_link: [{capsule: [[0, 0, 0.02], [0, 0, 0.11]], radius: 0.05}]
+    arm_right_1_link: [{to: arm_right_2_link, radius: 0.055}]
+    arm_right_2_link: [{to: arm_right_3_link, radius: 0.055}]
+    arm_right_3_link: [{to: arm_right_4_link, radius: 0.055}]
+    arm_right_4_link: [{to: arm_right_5_link, radius: 0.05}]
+    arm_right_5_link: [{to: arm_right_6_link, radius: 0.05}]
+    arm_right_6_link: [{sphere: [0, 0, 0], radius: 0.05}]
+    arm_right_7_link: [{to: arm_right_tool_link, radius: 0.045}]
+    gripper_right_base_link: [{capsule: [[0, 0, 0.02], [0, 0, 0.11]], radius: 0.05}]
+  groups:
+    left_arm: [arm_left_3_link, arm_left_4_link, arm_left_5_link, arm_left_6_link, arm_left_7_link,
+               gripper_left_base_link]
+    right_arm: [arm_right_3_link, arm_right_4_link, arm_right_5_link, arm_right_6_link, arm_right_7_link,
+                gripper_right_base_link]
+    left_shoulder: [arm_left_1_link, arm_left_2_link]
+    right_shoulder: [arm_right_1_link, arm_right_2_link]
+    body: [base_link, torso_fixed_link, torso_lift_link, head_2_link]
+  pairs:
+    - [left_arm, right_arm]
+    - [left_arm, right_shoulder]
+    - [right_arm, left_shoulder]
+    - [left_arm, body]
+    - [right_arm, body]
+  exclude:                   # adjacent: the upper arm starts at the shoulder, next to the torso top
+    - [arm_left_3_link, torso_lift_link]
+    - [arm_right_3_link, torso_lift_link]

@@ -27,9 +27,10 @@ void check_inputs(const Model& m, const Eigen::MatrixXd& targets, const Eigen::M
 }
 }  // namespace
 
-BenchRun bench_global(const Model& m, const std::string& solver, const Eigen::MatrixXd& targets,
+BenchRun bench_global(const ModelPtr& mp, const std::string& solver, const Eigen::MatrixXd& targets,
                       const Eigen::MatrixXd& seeds, double tol, double timeout_ms, uint64_t rng_seed,
                       int max_iterations) {
+  const Model& m = *mp;
   check_inputs(m, targets, seeds);
   const long N = targets.rows();
   BenchRun out;
@@ -38,11 +39,11 @@ BenchRun bench_global(const Model& m, const std::string& solver, const Eigen::Ma
   std::unique_ptr<GlobalIK> ours;
   std::unique_ptr<KdlIK> kdl;
   if (solver == "telemoma") {
-    ours.reset(new GlobalIK(m, rng_seed));
+    ours.reset(new GlobalIK(mp, rng_seed));
     ours->max_iterations_per_attempt = max_iterations;
   }
-  else if (solver == "kdl_nr_jl") kdl.reset(new KdlIK(m, KdlIK::Kind::NR_JL, tol, rng_seed));
-  else if (solver == "kdl_lma") kdl.reset(new KdlIK(m, KdlIK::Kind::LMA, tol, rng_seed));
+  else if (solver == "kdl_nr_jl") kdl.reset(new KdlIK(mp, KdlIK::Kind::NR_JL, tol, rng_seed));
+  else if (solver == "kdl_lma") kdl.reset(new KdlIK(mp, KdlIK::Kind::LMA, tol, rng_seed));
   else throw std::invalid_argument("unknown solver '" + solver + "' (telemoma, kdl_nr_jl, kdl_lma)");
   Eigen::VectorXd seed(m.dof), q(m.dof);
   for (long i = 0; i < N; ++i) {

@@ -16,7 +16,7 @@ struct BenchRun {
 };
 
 // targets: N x 7 (x, y, z, qx, qy, qz, qw); seeds: N x dof. solver: "telemoma", "kdl_nr_jl", "kdl_lma".
-BenchRun bench_global(const Model& m, const std::string& solver, const Eigen::MatrixXd& targets,
+BenchRun bench_global(const ModelPtr& mp, const std::string& solver, const Eigen::MatrixXd& targets,
                       const Eigen::MatrixXd& seeds, double tol, double timeout_ms, uint64_t rng_seed,
                       int max_iterations = 20);
 

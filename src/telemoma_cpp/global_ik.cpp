@@ -19,7 +19,8 @@ inline double wrap_pi(double a) {
 }
 }  // namespace
 
-GlobalIK::GlobalIK(const Model& model, uint64_t seed) : m_(model), data_(model), rng_(seed) {}
+GlobalIK::GlobalIK(ModelPtr model, uint64_t seed)
+    : model_(std::move(model)), m_(*model_), data_(*model_), rng_(seed) {}
 
 void GlobalIK::random_config(VecX& q) {
   for (int i = 0; i < m_.dof; ++i) q[i] = rng_.uniform(m_.sample_lower(i), m_.sample_upper(i));

@@ -13,7 +13,7 @@ struct GlobalIkStats {
 
 class GlobalIK {
  public:
-  explicit GlobalIK(const Model& model, uint64_t seed = 1);
+  explicit GlobalIK(ModelPtr model, uint64_t seed = 1);
 
   // Solves for the tip pose (Rt, pt) starting at `seed` (clamped into the limits). Writes the best
   // configuration found to q_out (within limits; continuous joints wrapped to [-pi, pi]). Succeeds when
@@ -29,6 +29,7 @@ class GlobalIK {
   void random_config(VecX& q);
   void clamp(VecX& q) const;
 
+  ModelPtr model_;  // keeps the model alive as long as the solver
   const Model& m_;
   Data data_;
   Rng rng_;

@@ -54,21 +54,26 @@ void kdl_forward(const Model& m, const KDL::Chain& chain, const double* q, Mat3&
   from_frame(f, R, p);
 }
 
+static constexpr int kLmaSlice = 5;  // LMA iterations between two deadline checks
+
 struct KdlIK::Impl {
+  ModelPtr model;
   const Model& m;
   Kind kind;
   double tol;
   KDL::Chain chain;
-  KDL::JntArray qmin, qmax, qinit, qout;
+  KDL::JntArray qmin, qmax, qinit, qout, dq, qcur;
+  KDL::Frame f;
+  KDL::Twist delta;
   std::unique_ptr<KDL::ChainFkSolverPos_recursive> fk;
   std::unique_ptr<KDL::ChainIkSolverVel_pinv> vik;
   std::unique_ptr<KDL::ChainIkSolverPos_NR_JL> nrjl;
   std::unique_ptr<KDL::ChainIkSolverPos_LMA> lma;
   Data data;
   Rng rng;
-  Impl(const Model& model, Kind k, double t, uint64_t seed)
-      : m(model), kind(k), tol(t), chain(to_kdl_chain(model)), qmin(model.dof), qmax(model.dof),
-        qinit(model.dof), qout(model.dof), data(model), rng(seed) {
+  Impl(ModelPtr mp, Kind k, double t, uint64_t seed)
+      : model(std::move(mp)), m(*model), kind(k), tol(t), chain(to_kdl_chain(m)), qmin(m.dof), qmax(m.dof),
+        qinit(m.dof), qout(m.dof), dq(m.dof), qcur(m.dof), data(m), rng(seed) {
     for (int i = 0; i < m.dof; ++i) {
       qmin(i) = m.lower[i];
       qmax(i) = m.upper[i];
@@ -76,10 +81,9 @@ struct KdlIK::Impl {
     fk.reset(new KDL::ChainFkSolverPos_recursive(chain));
     if (kind == Kind::NR_JL) {
       vik.reset(new KDL::ChainIkSolverVel_pinv(chain));
-      nrjl.reset(new KDL::ChainIkSolverPos_NR_JL(chain, qmin, qmax, *fk, *vik, 100, tol));
     } else {
       Eigen::Matrix<double, 6, 1> L = Eigen::Matrix<double, 6, 1>::Ones();
-      lma.reset(new KDL::ChainIkSolverPos_LMA(chain, L, tol, 500, 1e-15));
+      lma.reset(new KDL::ChainIkSolverPos_LMA(chain, L, tol, kLmaSlice, 1e-15));
     }
   }
   // Accept only solutions within the limits (revolute joints may be moved by 2*pi into range) and
@@ -102,7 +106,7 @@ struct KdlIK::Impl {
   }
 };
 
-KdlIK::KdlIK(const Model& m, Kind kind, double tol, uint64_t seed) : impl_(new Impl(m, kind, tol, seed)) {}
+KdlIK::KdlIK(ModelPtr m, Kind kind, double tol, uint64_t seed) : impl_(new Impl(std::move(m), kind, tol, seed)) {}
 KdlIK::~KdlIK() = default;
 
 bool KdlIK::solve(const Mat3& Rt, const Vec3& pt, const double* seed, double timeout_ms, double* q_out) {
@@ -110,16 +114,46 @@ bool KdlIK::solve(const Mat3& Rt, const Vec3& pt, const double* seed, double tim
   const int n = s.m.dof;
   const double deadline = now_s() + timeout_ms * 1e-3;
   const KDL::Frame target = to_frame(Rt, pt);
-  for (int i = 0; i < n; ++i) s.qinit(i) = std::min(s.m.upper[i], std::max(s.m.lower[i], seed[i]));
-  while (true) {
-    const int rc = s.kind == Kind::NR_JL ? s.nrjl->CartToJnt(s.qinit, target, s.qout)
-                                         : s.lma->CartToJnt(s.qinit, target, s.qout);
-    for (int i = 0; i < n; ++i) q_out[i] = s.qout(i);
-    (void)rc;  // KDL's own code is not trusted: the result is checked with the same criterion as ours
-    if (s.accept(Rt, pt, q_out)) return now_s() <= deadline;
-    if (now_s() > deadline) return false;
-    for (int i = 0; i < n; ++i) s.qinit(i) = s.rng.uniform(s.m.sample_lower(i), s.m.sample_upper(i));
+  auto restart = [&]() {
+    for (int i = 0; i < n; ++i) s.qcur(i) = s.rng.uniform(s.m.sample_lower(i), s.m.sample_upper(i));
+  };
+  for (int i = 0; i < n; ++i) s.qcur(i) = std::min(s.m.upper[i], std::max(s.m.lower[i], seed[i]));
+  if (s.kind == Kind::NR_JL) {
+    // KDL's ChainIkSolverPos_NR_JL iteration (FK, twist error, pseudo-inverse velocity IK, clamp into the
+    // limits), with the deadline checked every iteration and a random restart when a step stalls.
+    while (now_s() <= deadline) {
+      s.fk->JntToCart(s.qcur, s.f);
+      s.delta = KDL::diff(s.f, target);
+      for (int i = 0; i < n; ++i) q_out[i] = s.qcur(i);
+      if (s.accept(Rt, pt, q_out)) return true;
+      s.vik->CartToJnt(s.qcur, s.delta, s.dq);
+      double moved = 0.0;
+      for (int i = 0; i < n; ++i) {
+        double v = s.qcur(i) + s.dq(i);
+        if (!s.m.continuous[i]) v = std::min(s.m.upper[i], std::max(s.m.lower[i], v));
+        moved = std::max(moved, std::abs(v - s.qcur(i)));
+        s.qcur(i) = v;
+      }
+      if (!(moved > 1e-12)) restart();
+    }
+    return false;
   }
+  // LMA in slices of kLmaSlice iterations.
+  double last_err = INFINITY;
+  while (now_s() <= deadline) {
+    s.lma->CartToJnt(s.qcur, target, s.qout);
+    for (int i = 0; i < n; ++i) q_out[i] = s.qout(i);
+    if (s.accept(Rt, pt, q_out)) return true;  // KDL's own code is not trusted: checked as ours
+    const double err = s.lma->lastDifference;
+    if (!(err < 0.999 * last_err) || s.lma->lastNrOfIter < kLmaSlice) {
+      restart();  // stalled (or converged outside the limits): restart at random
+      last_err = INFINITY;
+    } else {
+      s.qcur = s.qout;
+      last_err = err;
+    }
+  }
+  return false;
 }
 
 }  // namespace telemoma

@@ -33,6 +33,8 @@ void forward(const Model& m, const double* q, Data& d) {
     } else {
       p.noalias() += aw * v;
     }
+    d.frame_R[i] = R;
+    d.frame_p[i] = p;
   }
   p.noalias() += R * m.tip_t;
   d.R = R * m.tip_R;

@@ -4,6 +4,7 @@
 
 #include <Eigen/Dense>
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -44,7 +45,8 @@ struct Model {
   Vec3 tip_t = Vec3::Zero();
   int dof = 0;
   std::vector<std::string> names;  // one per variable
-  Eigen::VectorXd lower, upper, velocity;
+  Eigen::VectorXd lower, upper, velocity;  // lower/upper: the soft limits where the URDF has them
+  Eigen::VectorXd hard_lower, hard_upper;  // the URDF's <limit> (equal to lower/upper without soft limits)
   std::vector<char> continuous;  // 1 where the variable has no position limits
   std::vector<char> has_mimic;   // 1 where some other joint of the chain mimics this variable
 
@@ -55,13 +57,19 @@ struct Model {
   double sample_upper(int i) const;
 };
 
-// Workspace for FK/Jacobian of one chain. Not thread-safe; one per solver/thread.
+using ModelPtr = std::shared_ptr<const Model>;
+
+// Workspace for FK/Jacobian of one chain. Not thread-safe; one per solver/thread. Sized once from the
+// model; forward() and jacobian() never allocate.
 struct Data {
-  std::vector<Vec3> axis_w;  // joint axes in the base frame (per JointModel)
-  std::vector<Vec3> pos_w;   // joint origins in the base frame
+  std::vector<Vec3> axis_w;   // joint axes in the base frame (per JointModel)
+  std::vector<Vec3> pos_w;    // joint origins in the base frame
+  std::vector<Mat3> frame_R;  // frame of each joint's child link (after the joint's motion), base frame
+  std::vector<Vec3> frame_p;
   Mat3 R = Mat3::Identity();
   Vec3 p = Vec3::Zero();
-  explicit Data(const Model& m) : axis_w(m.joints.size()), pos_w(m.joints.size()) {}
+  explicit Data(const Model& m)
+      : axis_w(m.joints.size()), pos_w(m.joints.size()), frame_R(m.joints.size()), frame_p(m.joints.size()) {}
 };
 
 // Small fast random generator (xoshiro256**) for restarts and benchmarks.

@@ -5,6 +5,8 @@
 #include <pybind11/stl.h>
 
 #include <cmath>
+#include <limits>
+#include <map>
 #include <memory>
 #include <mutex>
 #include <optional>
@@ -15,8 +17,10 @@
 #include "global_ik.hpp"
 #include "kdl_solvers.hpp"
 #include "kinematics.hpp"
+#include "collision.hpp"
 #include "tracking_ik.hpp"
 #include "urdf_reader.hpp"
+#include "urdf_tree.hpp"
 
 namespace py = pybind11;
 using namespace telemoma;
@@ -41,13 +45,30 @@ Eigen::VectorXd vec_arg(const py::handle& obj, const std::string& what) {
   return Eigen::Map<const Eigen::VectorXd>(arr.data(), arr.shape(0));
 }
 
+// A numpy float64 vector (or any sequence) of exactly N numbers -> fixed-size vector, no heap copy.
+template <int N>
+Eigen::Matrix<double, N, 1> fixed_arg(const py::handle& obj, const char* what) {
+  if (obj.is_none()) throw std::invalid_argument(std::string(what) + " is required (got None)");
+  auto arr = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(obj);
+  if (!arr || arr.ndim() != 1 || arr.shape(0) != N) {
+    PyErr_Clear();
+    const Eigen::VectorXd v = vec_arg(obj, what);  // raises for non-vectors
+    require_size(v, N, std::string(what) + (N == 4 ? " (x, y, z, w)" : ""));
+    return v.template head<N>();
+  }
+  Eigen::Matrix<double, N, 1> v = Eigen::Map<const Eigen::Matrix<double, N, 1>>(arr.data());
+  require_finite(v, what);
+  return v;
+}
+
 Vec3 vec3_arg(const Eigen::VectorXd& v, const std::string& what) {
   require_size(v, 3, what);
   require_finite(v, what);
   return Vec3(v[0], v[1], v[2]);
 }
 
-Mat3 quat_arg(const Eigen::VectorXd& v, const std::string& what) {
+template <typename V>
+Mat3 quat_arg(const V& v, const std::string& what) {
   require_size(v, 4, what + " (x, y, z, w)");
   require_finite(v, what);
   const double norm = v.norm();
@@ -70,10 +91,18 @@ Eigen::Matrix4d to_matrix(const Mat3& R, const Vec3& p) {
   return T;
 }
 
-// A joint vector for `model`: numbers, the chain's length, finite.
-Eigen::VectorXd joint_arg(const Model& model, const py::object& obj, const char* what) {
-  const Eigen::VectorXd q = vec_arg(obj, what);
-  require_size(q, model.dof, std::string(what) + " (joint vector of " + model.base + " -> " + model.tip + ")");
+// A joint vector for `model`: numbers, the chain's length, finite. Stack storage (no heap) for float64 input.
+VecX joint_arg(const Model& model, const py::handle& obj, const char* what) {
+  py::array_t<double, py::array::c_style | py::array::forcecast> arr;
+  if (!obj.is_none()) arr = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(obj);
+  if (!arr || arr.ndim() != 1 || arr.shape(0) != model.dof) {
+    PyErr_Clear();
+    const Eigen::VectorXd q = vec_arg(obj, what);
+    require_size(q, model.dof, std::string(what) + " (joint vector of " + model.base + " -> " + model.tip + ")");
+    require_finite(q, what);
+    return q;
+  }
+  VecX q = Eigen::Map<const Eigen::VectorXd>(arr.data(), model.dof);
   require_finite(q, what);
   return q;
 }
@@ -81,40 +110,41 @@ Eigen::VectorXd joint_arg(const Model& model, const py::object& obj, const char*
 class PyChain {
  public:
   PyChain(const std::string& urdf, const std::string& base, const std::string& tip, bool virtual_planar_base,
-          double base_range, const py::object& base_velocity) {
+          double base_range, const py::object& base_velocity, bool soft_limits) {
     ChainOptions opt;
+    opt.soft_limits = soft_limits;
     opt.virtual_planar_base = virtual_planar_base;
     opt.base_range = base_range;
     opt.base_velocity = vec3_arg(vec_arg(base_velocity, "base_velocity"), "base_velocity");
-    model_ = std::make_shared<Model>(build_model(urdf, base, tip, opt));
+    model_ = std::make_shared<const Model>(build_model(urdf, base, tip, opt));
     data_.reset(new Data(*model_));
-    ik_.reset(new GlobalIK(*model_, 1));
+    ik_.reset(new GlobalIK(model_, 1));
   }
 
   const Model& model() const { return *model_; }
-  std::shared_ptr<Model> shared_model() const { return model_; }
+  const ModelPtr& shared_model() const { return model_; }
 
-  Eigen::VectorXd q_arg(const py::object& obj, const char* what = "q") const { return joint_arg(*model_, obj, what); }
+  VecX q_arg(const py::object& obj, const char* what = "q") const { return joint_arg(*model_, obj, what); }
 
   py::tuple fk(const py::object& q) {
-    const Eigen::VectorXd qq = q_arg(q);
+    const VecX qq = q_arg(q);
     forward(*model_, qq.data(), *data_);
     return py::make_tuple(Eigen::Vector3d(data_->p), quat_xyzw(data_->R));
   }
   Eigen::Matrix4d fk_matrix(const py::object& q) {
-    const Eigen::VectorXd qq = q_arg(q);
+    const VecX qq = q_arg(q);
     forward(*model_, qq.data(), *data_);
     return to_matrix(data_->R, data_->p);
   }
   Eigen::MatrixXd jac(const py::object& q) {
-    const Eigen::VectorXd qq = q_arg(q);
+    const VecX qq = q_arg(q);
     forward(*model_, qq.data(), *data_);
     Mat6X J(6, model_->dof);
     jacobian(*model_, *data_, J);
     return Eigen::MatrixXd(J);
   }
   Eigen::Matrix4d kdl_fk(const py::object& q) {
-    const Eigen::VectorXd qq = q_arg(q);
+    const VecX qq = q_arg(q);
     if (!kdl_chain_) kdl_chain_.reset(new KDL::Chain(to_kdl_chain(*model_)));
     Mat3 R;
     Vec3 p;
@@ -123,9 +153,9 @@ class PyChain {
   }
   py::tuple ik(const py::object& pos, const py::object& quat, const py::object& seed, double tol,
                double timeout_ms) {
-    const Vec3 p = vec3_arg(vec_arg(pos, "pos"), "pos");
-    const Mat3 R = quat_arg(vec_arg(quat, "quat_xyzw"), "quat_xyzw");
-    const Eigen::VectorXd s = seed.is_none() ? model_->nominal() : q_arg(seed, "seed");
+    const Vec3 p = fixed_arg<3>(pos, "pos");
+    const Mat3 R = quat_arg(fixed_arg<4>(quat, "quat_xyzw"), "quat_xyzw");
+    const VecX s = seed.is_none() ? VecX(model_->nominal()) : q_arg(seed, "seed");
     require(std::isfinite(tol) && tol > 0, "tol must be a finite positive number");
     require(std::isfinite(timeout_ms) && timeout_ms > 0, "timeout_ms must be a finite positive number");
     Eigen::VectorXd q(model_->dof);
@@ -137,6 +167,29 @@ class PyChain {
       ok = ik_->solve(R, p, s.data(), tol, timeout_ms, q.data(), &st);
     }
     last_stats_ = st;
+    return py::make_tuple(q, ok);
+  }
+  py::tuple kdl_ik(const py::object& pos, const py::object& quat, const py::object& seed, const std::string& kind,
+                   double tol, double timeout_ms) {
+    const Vec3 p = fixed_arg<3>(pos, "pos");
+    const Mat3 R = quat_arg(fixed_arg<4>(quat, "quat_xyzw"), "quat_xyzw");
+    const VecX s = seed.is_none() ? VecX(model_->nominal()) : q_arg(seed, "seed");
+    require(std::isfinite(tol) && tol > 0, "tol must be a finite positive number");
+    require(std::isfinite(timeout_ms) && timeout_ms > 0, "timeout_ms must be a finite positive number");
+    require(kind == "nr_jl" || kind == "lma", "kind must be 'nr_jl' or 'lma'");
+    KdlIK::Kind k = kind == "nr_jl" ? KdlIK::Kind::NR_JL : KdlIK::Kind::LMA;
+    std::unique_ptr<KdlIK>& solver = k == KdlIK::Kind::NR_JL ? kdl_nrjl_ : kdl_lma_;
+    if (!solver || kdl_tol_[k == KdlIK::Kind::LMA] != tol) {
+      solver.reset(new KdlIK(model_, k, tol, 7));
+      kdl_tol_[k == KdlIK::Kind::LMA] = tol;
+    }
+    Eigen::VectorXd q(model_->dof);
+    bool ok;
+    {
+      py::gil_scoped_release release;
+      std::lock_guard<std::mutex> lock(ik_mutex_);
+      ok = solver->solve(R, p, s.data(), timeout_ms, q.data());
+    }
     return py::make_tuple(q, ok);
   }
   Eigen::MatrixXd random_configurations(int n, uint64_t seed) const {
@@ -162,19 +215,80 @@ class PyChain {
   }
 
  private:
-  std::shared_ptr<Model> model_;
+  ModelPtr model_;
   std::unique_ptr<Data> data_;
   std::unique_ptr<GlobalIK> ik_;
   std::mutex ik_mutex_;
   std::unique_ptr<KDL::Chain> kdl_chain_;
+  std::unique_ptr<KdlIK> kdl_nrjl_, kdl_lma_;
+  double kdl_tol_[2] = {0, 0};
   GlobalIkStats last_stats_;
+};
+
+class PyTree {
+ public:
+  PyTree(const std::string& urdf, bool soft_limits) : tree_(build_tree(urdf, soft_limits)) {}
+  const TreePtr& tree() const { return tree_; }
+
+ private:
+  TreePtr tree_;
+};
+
+class PySelfCollision {
+ public:
+  PySelfCollision(const PyTree& tree, const PyChain& chain, const std::vector<py::tuple>& shapes,
+                  const std::vector<std::pair<std::string, std::string>>& pairs, double margin, double influence) {
+    CollisionSpec spec;
+    for (const auto& t : shapes) {
+      require(t.size() == 4, "a collision shape is (link, point_a, point_b, radius)");
+      CollisionShape sh;
+      sh.link = t[0].cast<std::string>();
+      sh.a = fixed_arg<3>(t[1], "shape point a");
+      sh.b = fixed_arg<3>(t[2], "shape point b");
+      sh.radius = t[3].cast<double>();
+      spec.shapes.push_back(sh);
+    }
+    spec.pairs = pairs;
+    spec.margin = margin;
+    spec.influence = influence;
+    impl_ = std::make_shared<SelfCollision>(tree.tree(), chain.shared_model(), spec);
+    data_.reset(new Data(chain.model()));
+  }
+  const std::shared_ptr<SelfCollision>& impl() const { return impl_; }
+  std::vector<int> joint_indices(const std::vector<std::string>& names) const {
+    std::vector<int> out;
+    for (const auto& n : names) out.push_back(impl_->tree().joint(n));
+    return out;
+  }
+  void set_positions(const std::map<std::string, double>& values) {
+    for (const auto& kv : values) impl_->set_position(impl_->tree().joint(kv.first), kv.second);
+    impl_->update();
+  }
+  void set_positions_at(const std::vector<int>& idx, const py::object& values) {
+    const Eigen::VectorXd v = vec_arg(values, "values");
+    require_size(v, static_cast<long>(idx.size()), "values");
+    for (size_t i = 0; i < idx.size(); ++i) impl_->set_position(idx[i], v[static_cast<long>(i)]);
+    impl_->update();
+  }
+  py::tuple distance(const py::object& q) {
+    const VecX qq = joint_arg(impl_->chain(), q, "q");
+    forward(impl_->chain(), qq.data(), *data_);
+    int pair = -1;
+    const double d = impl_->min_distance(*data_, &pair);
+    if (pair < 0) return py::make_tuple(d, py::none());
+    return py::make_tuple(d, py::make_tuple(impl_->pair_links(pair).first, impl_->pair_links(pair).second));
+  }
+
+ private:
+  std::shared_ptr<SelfCollision> impl_;
+  std::unique_ptr<Data> data_;
 };
 
 class PyTrackingIK {
  public:
   PyTrackingIK(const PyChain& chain, const py::object& weights, const py::object& posture,
                std::optional<double> damping, double error_damping, double posture_gain, double gain,
-               double max_linear_speed, double max_angular_speed)
+               double max_linear_speed, double max_angular_speed, const py::object& collision)
       : model_(chain.shared_model()) {
     TrackingOptions o;
     if (!weights.is_none()) o.weights = vec_arg(weights, "weights");
@@ -185,41 +299,42 @@ class PyTrackingIK {
     o.gain = gain;
     o.max_linear_speed = max_linear_speed;
     o.max_angular_speed = max_angular_speed;
-    ik_.reset(new TrackingIK(*model_, o));
+    std::shared_ptr<SelfCollision> sc;
+    if (!collision.is_none()) {
+      collision_ = collision;
+      sc = collision.cast<PySelfCollision&>().impl();
+    }
+    ik_.reset(new TrackingIK(model_, o, sc));
   }
-  TrackingResult step(const py::object& q_obj, const py::object& pos_obj, const py::object& quat_obj, double dt) {
-    const Eigen::VectorXd q = joint_arg(*model_, q_obj, "q");
-    const Eigen::VectorXd pos = vec_arg(pos_obj, "target_pos");
-    const Eigen::VectorXd quat = vec_arg(quat_obj, "target_quat_xyzw");
-    const Vec3 p = vec3_arg(pos, "target_pos");
-    const Mat3 R = quat_arg(quat, "target_quat_xyzw");
+  // One tick. `out`: a TrackingResult to fill and return (no allocation); None: a new one.
+  py::object step(const py::object& q_obj, const py::object& pos_obj, const py::object& quat_obj, double dt,
+                  const py::object& out) {
+    const VecX q = joint_arg(*model_, q_obj, "q");
+    const Vec3 p = fixed_arg<3>(pos_obj, "target_pos");
+    const Mat3 R = quat_arg(fixed_arg<4>(quat_obj, "target_quat_xyzw"), "target_quat_xyzw");
     require_positive_dt(dt);
-    TrackingResult r;
-    ik_->step(q.data(), R, p, dt, r);
-    return r;
+    py::object res = out.is_none() ? py::cast(TrackingResult()) : out;
+    ik_->step(q.data(), R, p, dt, res.cast<TrackingResult&>());
+    return res;
   }
-  TrackingResult step_delta(const py::object& q_obj, const py::object& dpos_obj, const py::object& drot_obj,
-                            double dt) {
-    const Eigen::VectorXd q = joint_arg(*model_, q_obj, "q");
-    const Eigen::VectorXd dpos = vec_arg(dpos_obj, "delta_pos");
-    const Eigen::VectorXd drot = vec_arg(drot_obj, "delta_rotvec");
-    const Vec3 d = vec3_arg(dpos, "delta_pos");
-    const Vec3 w = vec3_arg(drot, "delta_rotvec");
+  py::object step_delta(const py::object& q_obj, const py::object& dpos_obj, const py::object& drot_obj, double dt,
+                        const py::object& out) {
+    const VecX q = joint_arg(*model_, q_obj, "q");
+    const Vec3 d = fixed_arg<3>(dpos_obj, "delta_pos");
+    const Vec3 w = fixed_arg<3>(drot_obj, "delta_rotvec");
     require_positive_dt(dt);
-    Data data(*model_);
-    forward(*model_, q.data(), data);
-    const double angle = w.norm();
-    const Mat3 dR = angle > 0 ? Mat3(Eigen::AngleAxisd(angle, w / angle)) : Mat3::Identity();
-    TrackingResult r;
-    ik_->step(q.data(), dR * data.R, data.p + d, dt, r);
-    return r;
+    py::object res = out.is_none() ? py::cast(TrackingResult()) : out;
+    ik_->step_delta(q.data(), d, w, dt, res.cast<TrackingResult&>());
+    return res;
   }
   TrackingIK& impl() { return *ik_; }
   const Model& model() const { return *model_; }
+  py::object collision() const { return collision_; }
 
  private:
-  std::shared_ptr<Model> model_;
+  ModelPtr model_;
   std::unique_ptr<TrackingIK> ik_;
+  py::object collision_ = py::none();
 };
 
 py::dict bench_to_dict(const BenchRun& b) {
@@ -236,13 +351,18 @@ PYBIND11_MODULE(_kinematics, m) {
   m.doc() = "TeleMoMa C++ kinematics core: URDF chains, FK, Jacobians, global and tracking IK, base/torso mapping";
 
   py::class_<PyChain>(m, "Chain", "Serial kinematic chain from a URDF string, base link -> tip link.")
-      .def(py::init<const std::string&, const std::string&, const std::string&, bool, double, const py::object&>(),
+      .def(py::init<const std::string&, const std::string&, const std::string&, bool, double, const py::object&,
+                    bool>(),
            py::arg("urdf_xml"), py::arg("base"), py::arg("tip"), py::kw_only(), py::arg("virtual_planar_base") = false,
-           py::arg("base_range") = 2.0, py::arg("base_velocity") = py::make_tuple(0.3, 0.3, 1.0))
+           py::arg("base_range") = 2.0, py::arg("base_velocity") = py::make_tuple(0.3, 0.3, 1.0),
+           py::arg("soft_limits") = true)
       .def_property_readonly("dof", [](const PyChain& c) { return c.model().dof; })
       .def_property_readonly("joint_names", [](const PyChain& c) { return c.model().names; })
       .def_property_readonly("lower", [](const PyChain& c) { return c.model().lower; })
       .def_property_readonly("upper", [](const PyChain& c) { return c.model().upper; })
+      .def_property_readonly("hard_lower", [](const PyChain& c) { return c.model().hard_lower; },
+                             "the URDF's <limit> lower bounds (lower: soft limits where the URDF has them)")
+      .def_property_readonly("hard_upper", [](const PyChain& c) { return c.model().hard_upper; })
       .def_property_readonly("velocity_limits", [](const PyChain& c) { return c.model().velocity; })
       .def_property_readonly("continuous", [](const PyChain& c) {
         std::vector<bool> v(c.model().continuous.begin(), c.model().continuous.end());
@@ -261,17 +381,24 @@ PYBIND11_MODULE(_kinematics, m) {
       .def("ik", &PyChain::ik, py::arg("pos"), py::arg("quat_xyzw"), py::arg("seed") = py::none(),
            py::arg("tol") = 1e-5, py::arg("timeout_ms") = 5.0,
            "global IK -> (q, ok); seed defaults to mid-limits")
+      .def("kdl_ik", &PyChain::kdl_ik, py::arg("pos"), py::arg("quat_xyzw"), py::arg("seed") = py::none(),
+           py::arg("kind") = "nr_jl", py::arg("tol") = 1e-5, py::arg("timeout_ms") = 5.0,
+           "KDL's NR_JL or LMA IK with one deadline per query (benchmark baseline) -> (q, ok)")
       .def("random_configurations", &PyChain::random_configurations, py::arg("n"), py::arg("seed") = 0)
       .def("last_ik_stats", &PyChain::last_ik_stats)
       .def_property("ik_max_iterations", &PyChain::ik_max_iterations, &PyChain::set_ik_max_iterations,
                     "local iterations of the global IK before a random restart");
 
   py::class_<TrackingResult>(m, "TrackingResult")
+      .def(py::init<>(), "an empty result, to pass as `out=` to TrackingIK.step (reused, no allocation)")
       .def_readonly("q", &TrackingResult::q)
       .def_readonly("dq", &TrackingResult::dq)
       .def_readonly("clamped", &TrackingResult::clamped)
       .def_readonly("pos_error", &TrackingResult::pos_error)
       .def_readonly("rot_error", &TrackingResult::rot_error)
+      .def_readonly("collision", &TrackingResult::collision)
+      .def_readonly("min_distance", &TrackingResult::min_distance)
+      .def_readonly("min_pair", &TrackingResult::min_pair)
       .def_readonly("base_twist", &TrackingResult::base_twist)
       .def("__repr__", [](const TrackingResult& r) {
         return "TrackingResult(clamped=" + std::string(r.clamped ? "True" : "False") +
@@ -280,17 +407,100 @@ PYBIND11_MODULE(_kinematics, m) {
 
   py::class_<PyTrackingIK>(m, "TrackingIK", "Per-tick tracking IK (weighted DLS, limits, posture in the null space).")
       .def(py::init<const PyChain&, const py::object&, const py::object&, std::optional<double>, double, double,
-                    double, double, double>(),
+                    double, double, double, const py::object&>(),
            py::arg("chain"), py::arg("weights") = py::none(), py::arg("posture") = py::none(),
            py::arg("damping") = py::none(), py::kw_only(), py::arg("error_damping") = 0.5,
            py::arg("posture_gain") = 0.5, py::arg("gain") = 1.0, py::arg("max_linear_speed") = 1.0,
-           py::arg("max_angular_speed") = 3.0)
-      .def("step", &PyTrackingIK::step, py::arg("q"), py::arg("target_pos"), py::arg("target_quat_xyzw"), py::arg("dt"))
+           py::arg("max_angular_speed") = 3.0, py::arg("collision") = py::none())
+      .def("step", &PyTrackingIK::step, py::arg("q"), py::arg("target_pos"), py::arg("target_quat_xyzw"), py::arg("dt"),
+           py::arg("out") = py::none(), "one tick -> TrackingResult (`out` is filled and returned when given)")
       .def("step_delta", &PyTrackingIK::step_delta, py::arg("q"), py::arg("delta_pos"), py::arg("delta_rotvec"),
-           py::arg("dt"), "target = FK(q) moved by delta_pos and rotated by delta_rotvec (base frame)")
+           py::arg("dt"), py::arg("out") = py::none(),
+           "target = FK(q) moved by delta_pos and rotated by delta_rotvec (base frame)")
+      .def_property_readonly("collision", &PyTrackingIK::collision, "the SelfCollision model, or None")
       .def_property_readonly("weights", [](PyTrackingIK& t) { return t.impl().options().weights; })
       .def_property_readonly("posture", [](PyTrackingIK& t) { return t.impl().options().posture; })
       .def_property_readonly("damping", [](PyTrackingIK& t) { return t.impl().options().damping; });
+
+  py::class_<TreeJoint>(m, "UrdfJoint", "One joint of a URDF tree (limits: soft limits where present).")
+      .def_readonly("name", &TreeJoint::name)
+      .def_readonly("parent", &TreeJoint::parent)
+      .def_readonly("child", &TreeJoint::child)
+      .def_property_readonly("type", [](const TreeJoint& j) {
+        switch (j.type) {
+          case TreeJointType::Revolute: return std::string("revolute");
+          case TreeJointType::Continuous: return std::string("continuous");
+          case TreeJointType::Prismatic: return std::string("prismatic");
+          default: return std::string("fixed");
+        }
+      }, "revolute, continuous, prismatic or fixed (zero-range revolute, floating and planar read as fixed)")
+      .def_readonly("urdf_type", &TreeJoint::urdf_type)
+      .def_property_readonly("xyz", [](const TreeJoint& j) { return Eigen::Vector3d(j.t); })
+      .def_property_readonly("quat_xyzw", [](const TreeJoint& j) { return quat_xyzw(j.R); })
+      .def_property_readonly("axis", [](const TreeJoint& j) { return Eigen::Vector3d(j.axis); })
+      .def_readonly("lower", &TreeJoint::lower)
+      .def_readonly("upper", &TreeJoint::upper)
+      .def_readonly("hard_lower", &TreeJoint::hard_lower)
+      .def_readonly("hard_upper", &TreeJoint::hard_upper)
+      .def_readonly("has_soft_limits", &TreeJoint::has_soft_limits)
+      .def_readonly("soft_lower", &TreeJoint::soft_lower)
+      .def_readonly("soft_upper", &TreeJoint::soft_upper)
+      .def_readonly("velocity", &TreeJoint::velocity)
+      .def_readonly("effort", &TreeJoint::effort)
+      .def_property_readonly("mimic", [](const TreeJoint& j) -> py::object {
+        if (j.mimic.empty()) return py::none();
+        return py::make_tuple(j.mimic, j.multiplier, j.offset);
+      }, "(master joint, multiplier, offset) or None");
+
+  py::class_<PyTree>(m, "UrdfTree", "Every link and joint of a URDF (urdfdom), with soft limits and collision primitives.")
+      .def(py::init<const std::string&, bool>(), py::arg("urdf_xml"), py::kw_only(), py::arg("soft_limits") = true)
+      .def_property_readonly("robot_name", [](const PyTree& t) { return t.tree()->robot_name; })
+      .def_property_readonly("root", [](const PyTree& t) { return t.tree()->root; })
+      .def_property_readonly("links", [](const PyTree& t) {
+        std::vector<std::string> v;
+        for (const auto& l : t.tree()->links) v.push_back(l.name);
+        return v;
+      })
+      .def_property_readonly("joints", [](const PyTree& t) { return t.tree()->joints; }, "UrdfJoint list (sorted by name)")
+      .def("joint", [](const PyTree& t, const std::string& n) { return t.tree()->joints[t.tree()->joint(n)]; },
+           py::arg("name"))
+      .def("collision", [](const PyTree& t, const std::string& link) {
+        py::list out;
+        for (const auto& p : t.tree()->links[t.tree()->link(link)].collision)
+          out.append(py::make_tuple(p.kind, Eigen::Vector3d(p.t), quat_xyzw(p.R), Eigen::Vector3d(p.size)));
+        return out;
+      }, py::arg("link"), "collision primitives of `link`: (kind, xyz, quat_xyzw, size)")
+      .def("link_poses", [](const PyTree& t, const std::map<std::string, double>& positions) {
+        const TreeModel& tm = *t.tree();
+        std::vector<double> q(tm.joints.size(), std::numeric_limits<double>::quiet_NaN());
+        for (const auto& kv : positions) {
+          require(std::isfinite(kv.second), "position of '" + kv.first + "' is not finite");
+          q[tm.joint(kv.first)] = kv.second;
+        }
+        tm.complete(q);
+        std::vector<Mat3> R;
+        std::vector<Vec3> p;
+        tm.link_poses(q, R, p);
+        py::dict d;
+        for (size_t i = 0; i < tm.links.size(); ++i) d[py::str(tm.links[i].name)] = to_matrix(R[i], p[i]);
+        return d;
+      }, py::arg("positions"), "link -> 4x4 pose in the root frame (unset joints: 0 clamped into the limits)");
+
+  py::class_<PySelfCollision>(m, "SelfCollision",
+                              "Capsules on links, pairs to keep apart: distances for one chain (see TrackingIK collision=).")
+      .def(py::init<const PyTree&, const PyChain&, const std::vector<py::tuple>&,
+                    const std::vector<std::pair<std::string, std::string>>&, double, double>(),
+           py::arg("tree"), py::arg("chain"), py::arg("shapes"), py::arg("pairs"), py::kw_only(),
+           py::arg("margin") = 0.03, py::arg("influence") = 0.05)
+      .def_property_readonly("margin", [](const PySelfCollision& c) { return c.impl()->spec().margin; })
+      .def_property_readonly("num_pairs", [](const PySelfCollision& c) { return c.impl()->num_pairs(); })
+      .def("pair_links", [](const PySelfCollision& c, int i) { return c.impl()->pair_links(i); }, py::arg("index"))
+      .def("joint_indices", &PySelfCollision::joint_indices, py::arg("names"))
+      .def("set_positions", &PySelfCollision::set_positions, py::arg("positions"),
+           "positions of joints outside the chain (the other arm, torso, head, grippers) by name")
+      .def("set_positions_at", &PySelfCollision::set_positions_at, py::arg("indices"), py::arg("values"))
+      .def("distance", &PySelfCollision::distance, py::arg("q"),
+           "nearest checked pair at chain configuration q -> (surface distance m, (link, link)) or (inf, None)");
 
   py::class_<BaseMapper>(m, "BaseMapper", "Holonomic twist -> omni or diff-drive command with limits.")
       .def(py::init([](const std::string& kind, const py::object& max_vel, const py::object& max_acc,
@@ -327,7 +537,7 @@ PYBIND11_MODULE(_kinematics, m) {
           BenchRun r;
           {
             py::gil_scoped_release release;
-            r = bench_global(c.model(), solver, targets, seeds, tol, timeout_ms, rng_seed, c.ik_max_iterations());
+            r = bench_global(c.shared_model(), solver, targets, seeds, tol, timeout_ms, rng_seed, c.ik_max_iterations());
           }
           return bench_to_dict(r);
         }, py::arg("chain"), py::arg("solver"), py::arg("targets"), py::arg("seeds"), py::arg("tol") = 1e-5,

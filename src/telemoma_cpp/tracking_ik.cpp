@@ -1,5 +1,6 @@
 #include "tracking_ik.hpp"
 
+#include <array>
 #include <cmath>
 
 #include "errors.hpp"
@@ -7,14 +8,24 @@
 
 namespace telemoma {
 
-TrackingIK::TrackingIK(const Model& model, const TrackingOptions& options)
-    : m_(model), opt_(options), data_(model) {
-  const int n = m_.dof;
+namespace {
+constexpr int kMaxRows = 6 + kMaxCollisionRows;
+using MatA = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxRows, kMaxRows>;
+using MatJ = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxRows, kMaxDof>;
+using VecR = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxRows, 1>;
+constexpr double kCollisionBuffer = 2e-3;  // m the constraint aims above the margin (linearisation slack)
+}  // namespace
+
+TrackingIK::TrackingIK(ModelPtr model, const TrackingOptions& options, std::shared_ptr<SelfCollision> collision)
+    : m_(std::move(model)), opt_(options), collision_(std::move(collision)), data_(*m_) {
+  require(m_ != nullptr, "TrackingIK needs a model");
+  if (collision_) require(&collision_->chain() == m_.get(), "the collision model was built for another chain");
+  const int n = m_->dof;
   if (opt_.weights.size() == 0) opt_.weights = Eigen::VectorXd::Ones(n);
   require_size(opt_.weights, n, "weights");
   require_finite(opt_.weights, "weights");
   require((opt_.weights.array() > 0).all(), "weights must all be > 0");
-  if (opt_.posture.size() == 0) opt_.posture = m_.nominal();
+  if (opt_.posture.size() == 0) opt_.posture = m_->nominal();
   require_size(opt_.posture, n, "posture");
   require_finite(opt_.posture, "posture");
   auto positive = [](double v, const char* what) {
@@ -29,12 +40,22 @@ TrackingIK::TrackingIK(const Model& model, const TrackingOptions& options)
   winv_ = opt_.weights.cwiseInverse();
 }
 
+void TrackingIK::step_delta(const double* q, const Vec3& dp, const Vec3& dw, double dt, TrackingResult& out) {
+  forward(*m_, q, data_);
+  const double angle = dw.norm();
+  const Mat3 dR = angle > 0 ? Mat3(Eigen::AngleAxisd(angle, dw / angle)) : Mat3::Identity();
+  const Mat3 Rt = dR * data_.R;
+  const Vec3 pt = data_.p + dp;
+  step(q, Rt, pt, dt, out);
+}
+
 void TrackingIK::step(const double* q_in, const Mat3& Rt, const Vec3& pt, double dt, TrackingResult& out) {
-  const int n = m_.dof;
+  const Model& m = *m_;
+  const int n = m.dof;
   Eigen::Map<const Eigen::VectorXd> q(q_in, n);
-  forward(m_, q_in, data_);
+  forward(m, q_in, data_);
   Mat6X J(6, n);
-  jacobian(m_, data_, J);
+  jacobian(m, data_, J);
   const Vec6 e = pose_error(Rt, pt, data_.R, data_.p);
 
   // Requested correction this tick, limited in Cartesian speed.
@@ -54,11 +75,11 @@ void TrackingIK::step(const double* q_in, const Mat3& Rt, const Vec3& pt, double
   // Box for dq: velocity limits and position limits (a joint outside its limits may only move back).
   VecX lo(n), hi(n);
   for (int i = 0; i < n; ++i) {
-    const double vmax = std::isfinite(m_.velocity[i]) ? m_.velocity[i] * dt : INFINITY;
-    lo[i] = std::max(-vmax, m_.lower[i] - q[i]);
-    hi[i] = std::min(vmax, m_.upper[i] - q[i]);
+    const double vmax = std::isfinite(m.velocity[i]) ? m.velocity[i] * dt : INFINITY;
+    lo[i] = std::max(-vmax, m.lower[i] - q[i]);
+    hi[i] = std::min(vmax, m.upper[i] - q[i]);
     if (lo[i] > hi[i]) {
-      if (q[i] > m_.upper[i]) hi[i] = lo[i];
+      if (q[i] > m.upper[i]) hi[i] = lo[i];
       else lo[i] = hi[i];
     }
   }
@@ -66,7 +87,7 @@ void TrackingIK::step(const double* q_in, const Mat3& Rt, const Vec3& pt, double
   const double lambda2 = opt_.damping + opt_.error_damping * dx.squaredNorm();
   VecX posture_step(n);
   for (int i = 0; i < n; ++i) posture_step[i] = opt_.posture_gain * dt * (opt_.posture[i] - q[i]);
-  if (m_.virtual_base) posture_step.head<3>().setZero();  // the base has no preferred pose
+  if (m.virtual_base) posture_step.head<3>().setZero();  // the base has no preferred pose
 
   // Velocity scaling: if the unconstrained weighted solution would exceed a joint velocity limit, the
   // whole correction is scaled down (direction and joint distribution kept) instead of recruiting the
@@ -78,8 +99,8 @@ void TrackingIK::step(const double* q_in, const Mat3& Rt, const Vec3& pt, double
     const VecX dq0 = JW0.transpose() * A0.ldlt().solve(dx);
     double scale = 1.0;
     for (int i = 0; i < n; ++i) {
-      if (!std::isfinite(m_.velocity[i])) continue;
-      scale = std::max(scale, std::abs(dq0[i]) / (m_.velocity[i] * dt));
+      if (!std::isfinite(m.velocity[i])) continue;
+      scale = std::max(scale, std::abs(dq0[i]) / (m.velocity[i] * dt));
     }
     if (scale > 1.0 + 1e-9) {
       dx /= scale;
@@ -87,19 +108,52 @@ void TrackingIK::step(const double* q_in, const Mat3& Rt, const Vec3& pt, double
     }
   }
 
+  // Self-collision: pairs nearer than margin + influence become candidate constraints
+  //   d_i + grad_i . dq >= margin (+ buffer),
+  // taken into the solve (as hard rows) only when the step would violate them: the arm slides along.
+  int ncand = 0;
+  std::array<double, kMaxCollisionRows * 2> target{};
+  if (collision_) {
+    const CollisionSpec& cs = collision_->spec();
+    ncand = collision_->rows(data_, cs.margin + cs.influence, rows_, kMaxCollisionRows * 2, nullptr, nullptr);
+    const double push_max = 0.5 * opt_.max_linear_speed * dt;  // how fast a pair inside the margin is pushed out
+    for (int c = 0; c < ncand; ++c)
+      target[c] = std::min(cs.margin + kCollisionBuffer - rows_[c].distance, push_max);
+  }
+  std::array<int, kMaxCollisionRows> active{};
+  std::array<char, kMaxCollisionRows * 2> is_active{};
+  int k = 0;
+
   // Weighted damped least squares; joints that would leave the box are saturated one at a time and the
-  // remaining joints re-solve the rest of the task (saturation in the null space).
-  VecX dq(n), dq_sat = VecX::Zero(n), wf(n);
-  std::vector<char> free_(n, 1);
-  for (int round = 0; round <= n; ++round) {
+  // remaining joints re-solve the rest of the task (saturation in the null space); violated collision
+  // constraints join the stacked task as (almost undamped) rows above the EE task.
+  VecX dq(n), dq_sat = VecX::Zero(n), wf(n), z(n), wp(n);
+  std::array<char, kMaxDof> free_;
+  for (int i = 0; i < n; ++i) free_[i] = 1;
+  MatJ Ja(6, n);
+  VecR t(6), r(6), y(6);
+  MatA A(6, 6), B(6, 6);
+  MatJ JW(6, n), JP(6, n);
+  Eigen::LDLT<MatA> ldlt(kMaxRows);
+  for (int round = 0; round <= n + kMaxCollisionRows; ++round) {
+    const int rows = k + 6;
+    Ja.resize(rows, n);
+    t.resize(rows);
+    for (int c = 0; c < k; ++c) {
+      Ja.row(c) = rows_[active[c]].grad.head(n).transpose();
+      t[c] = target[active[c]];
+    }
+    Ja.bottomRows(6) = J;
+    t.tail<6>() = dx;
     for (int i = 0; i < n; ++i) wf[i] = free_[i] ? winv_[i] : 0.0;
-    const Vec6 r = dx - J * dq_sat;
-    const Mat6X JW = J * wf.asDiagonal();
-    Mat6 A = JW * J.transpose();
-    A.diagonal().array() += lambda2;
+    r.noalias() = t - Ja * dq_sat;
+    JW.noalias() = Ja * wf.asDiagonal();
+    A.resize(rows, rows);
+    A.noalias() = JW * Ja.transpose();
+    for (int c = 0; c < k; ++c) A(c, c) += 1e-9;
+    A.diagonal().tail<6>().array() += lambda2;
     // Only primary joints (weight <= 1, i.e. not the base or a heavily weighted torso) take part in the
     // posture task, so that the posture never makes the base/torso move.
-    VecX z(n), wp(n);
     for (int i = 0; i < n; ++i) {
       const bool primary = free_[i] && opt_.weights[i] <= 1.0;
       z[i] = primary ? posture_step[i] : 0.0;
@@ -107,28 +161,48 @@ void TrackingIK::step(const double* q_in, const Mat3& Rt, const Vec3& pt, double
     }
     // Task: damped (robust near singularities). Posture: projected with an almost undamped projector
     // so that it does not leak into the task (no steady-state EE error from the posture pull).
-    const Vec6 y = A.ldlt().solve(r);
-    dq = dq_sat + JW.transpose() * y;
+    ldlt.compute(A);
+    y.noalias() = ldlt.solve(r);
+    dq.noalias() = dq_sat + JW.transpose() * y;
     if (opt_.posture_gain > 0) {
-      const Mat6X JP = J * wp.asDiagonal();
-      Mat6 B = JP * J.transpose();
+      JP.noalias() = Ja * wp.asDiagonal();
+      B.resize(rows, rows);
+      B.noalias() = JP * Ja.transpose();
       B.diagonal().array() += 1e-10;
-      dq += z - JP.transpose() * B.ldlt().solve(J * z);
+      ldlt.compute(B);
+      y.noalias() = Ja * z;
+      r.noalias() = ldlt.solve(y);
+      dq.noalias() += z - JP.transpose() * r;
     }
     int worst = -1;
     double worst_excess = 0.0;
     for (int i = 0; i < n; ++i) {
       if (!free_[i]) continue;
       const double ex = dq[i] > hi[i] ? dq[i] - hi[i] : (dq[i] < lo[i] ? lo[i] - dq[i] : 0.0);
-      const double scale = std::isfinite(m_.velocity[i]) ? m_.velocity[i] * dt : 1.0;
+      const double scale = std::isfinite(m.velocity[i]) ? m.velocity[i] * dt : 1.0;
       if (ex / scale > worst_excess) {
         worst_excess = ex / scale;
         worst = i;
       }
     }
-    if (worst < 0) break;
-    dq_sat[worst] = dq[worst] > hi[worst] ? hi[worst] : lo[worst];
-    free_[worst] = 0;
+    if (worst >= 0) {
+      dq_sat[worst] = dq[worst] > hi[worst] ? hi[worst] : lo[worst];
+      free_[worst] = 0;
+      continue;
+    }
+    int violated = -1;
+    double worst_v = 1e-9;
+    for (int c = 0; c < ncand && k < kMaxCollisionRows; ++c) {
+      if (is_active[c]) continue;
+      const double v = target[c] - rows_[c].grad.head(n).dot(dq);
+      if (v > worst_v) {
+        worst_v = v;
+        violated = c;
+      }
+    }
+    if (violated < 0) break;
+    is_active[violated] = 1;
+    active[k++] = violated;
   }
   for (int i = 0; i < n; ++i) dq[i] = std::min(hi[i], std::max(lo[i], dq[i]));
 
@@ -147,13 +221,17 @@ void TrackingIK::step(const double* q_in, const Mat3& Rt, const Vec3& pt, double
     out.dq.setZero();
     clamped = true;
   }
-  forward(m_, out.q.data(), data_);
+  forward(m, out.q.data(), data_);
   const Vec6 e_after = pose_error(Rt, pt, data_.R, data_.p);
   out.pos_error = e_after.head<3>().norm();
   out.rot_error = e_after.tail<3>().norm();
-  out.clamped = clamped;
+  out.collision = k > 0;
+  out.clamped = clamped || k > 0;
+  out.min_distance = INFINITY;
+  out.min_pair = -1;
+  if (collision_) out.min_distance = collision_->min_distance(data_, &out.min_pair);
   out.base_twist.setZero();
-  if (m_.virtual_base) {
+  if (m.virtual_base) {
     const double yaw = q[2], c = std::cos(yaw), s = std::sin(yaw);
     const double vx = out.dq[0] / dt, vy = out.dq[1] / dt;
     out.base_twist = Vec3(c * vx + s * vy, -s * vx + c * vy, out.dq[2] / dt);

@@ -1,8 +1,12 @@
 // Per-tick tracking IK for teleoperation: weighted damped least squares with joint position and
-// velocity limits (saturation in the null space), a posture task in the null space and a Cartesian
-// step limit. One call = one control tick.
+// velocity limits (saturation in the null space), self-collision distance constraints (optional), a
+// posture task in the null space and a Cartesian step limit. One call = one control tick; a call
+// allocates nothing.
 #pragma once
 
+#include <memory>
+
+#include "collision.hpp"
 #include "model.hpp"
 
 namespace telemoma {
@@ -22,27 +26,36 @@ struct TrackingOptions {
 struct TrackingResult {
   Eigen::VectorXd q;         // next joint positions
   Eigen::VectorXd dq;        // q - q_in
-  bool clamped = false;      // the step could not realise the requested correction (limits, reach)
+  bool clamped = false;      // the step could not realise the requested correction (limits, reach, collision)
+  bool collision = false;    // a self-collision constraint held the step back
   double pos_error = 0.0;    // m, after the step
   double rot_error = 0.0;    // rad, after the step
+  double min_distance = INFINITY;  // m, nearest checked pair after the step (inf without a collision model)
+  int min_pair = -1;               // index of that pair in the collision model
   Vec3 base_twist = Vec3::Zero();  // virtual-base chains: (vx, vy, wz) in base_footprint, else zeros
 };
 
 class TrackingIK {
  public:
-  TrackingIK(const Model& model, const TrackingOptions& options);
+  TrackingIK(ModelPtr model, const TrackingOptions& options, std::shared_ptr<SelfCollision> collision = nullptr);
 
   // q: current joints; (Rt, pt): target tip pose in the chain base frame; dt: tick length (s).
   void step(const double* q, const Mat3& Rt, const Vec3& pt, double dt, TrackingResult& out);
+  // Target = FK(q) moved by dp and rotated by the rotation vector dw (base frame).
+  void step_delta(const double* q, const Vec3& dp, const Vec3& dw, double dt, TrackingResult& out);
 
   const TrackingOptions& options() const { return opt_; }
-  const Model& model() const { return m_; }
+  const Model& model() const { return *m_; }
+  const ModelPtr& model_ptr() const { return m_; }
+  SelfCollision* collision() const { return collision_.get(); }
 
  private:
-  const Model& m_;
+  ModelPtr m_;
   TrackingOptions opt_;
+  std::shared_ptr<SelfCollision> collision_;
   Data data_;
   Eigen::VectorXd winv_;
+  CollisionRow rows_[kMaxCollisionRows * 2];
 };
 
 }  // namespace telemoma

@@ -56,8 +56,7 @@ std::string known_links_hint(const urdf::ModelInterface& model) {
 
 }  // namespace
 
-Model build_model(const std::string& urdf_xml, const std::string& base, const std::string& tip,
-                  const ChainOptions& options) {
+urdf::ModelInterfaceSharedPtr parse_urdf(const std::string& urdf_xml) {
   require(!urdf_xml.empty(), "URDF text is empty");
   urdf::ModelInterfaceSharedPtr urdf_model;
   CollectingOutputHandler handler;
@@ -71,6 +70,23 @@ Model build_model(const std::string& urdf_xml, const std::string& base, const st
   console_bridge::restorePreviousOutputHandler();
   require(urdf_model != nullptr,
           "malformed URDF: " + (handler.errors.empty() ? std::string("urdfdom could not parse it") : handler.errors));
+  return urdf_model;
+}
+
+void joint_position_limits(const urdf::Joint& j, bool soft, double& lower, double& upper) {
+  lower = j.limits->lower;
+  upper = j.limits->upper;
+  // A <safety_controller> without soft limits parses as soft_lower = soft_upper = 0: not a range.
+  if (soft && j.safety && j.safety->soft_lower_limit < j.safety->soft_upper_limit) {
+    lower = std::max(lower, j.safety->soft_lower_limit);
+    upper = std::min(upper, j.safety->soft_upper_limit);
+    if (lower > upper) lower = upper = std::min(std::max(0.5 * (lower + upper), j.limits->lower), j.limits->upper);
+  }
+}
+
+Model build_model(const std::string& urdf_xml, const std::string& base, const std::string& tip,
+                  const ChainOptions& options) {
+  urdf::ModelInterfaceSharedPtr urdf_model = parse_urdf(urdf_xml);
   const urdf::ModelInterface& um = *urdf_model;
   require(um.getLink(base) != nullptr, "unknown base link '" + base + "'" + known_links_hint(um));
   require(um.getLink(tip) != nullptr, "unknown tip link '" + tip + "'" + known_links_hint(um));
@@ -96,12 +112,14 @@ Model build_model(const std::string& urdf_xml, const std::string& base, const st
   m.virtual_base = options.virtual_planar_base;
 
   std::vector<std::string> names;
-  std::vector<double> lower, upper, vel;
+  std::vector<double> lower, upper, vel, hard_lower, hard_upper;
   std::vector<char> cont;
-  auto add_var = [&](const std::string& n, double lo, double hi, double v, bool c) {
+  auto add_var = [&](const std::string& n, double lo, double hi, double v, bool c, double hlo, double hhi) {
     names.push_back(n);
     lower.push_back(lo);
     upper.push_back(hi);
+    hard_lower.push_back(hlo);
+    hard_upper.push_back(hhi);
     vel.push_back(v);
     cont.push_back(c ? 1 : 0);
     return static_cast<int>(names.size()) - 1;
@@ -119,8 +137,9 @@ Model build_model(const std::string& urdf_xml, const std::string& base, const st
       jm.child = std::string(vn[i]) + "_link";
       jm.type = i < 2 ? JointType::Prismatic : JointType::Revolute;
       jm.axis = i == 0 ? Vec3::UnitX() : (i == 1 ? Vec3::UnitY() : Vec3::UnitZ());
-      jm.var = i < 2 ? add_var(vn[i], -options.base_range, options.base_range, options.base_velocity[i], false)
-                     : add_var(vn[i], -inf, inf, options.base_velocity[i], true);
+      jm.var = i < 2 ? add_var(vn[i], -options.base_range, options.base_range, options.base_velocity[i], false,
+                               -options.base_range, options.base_range)
+                     : add_var(vn[i], -inf, inf, options.base_velocity[i], true, -inf, inf);
       m.joints.push_back(jm);
     }
   }
@@ -151,12 +170,14 @@ Model build_model(const std::string& urdf_xml, const std::string& base, const st
                                 is_moving(*on_path[j.mimic->joint_name]);
     if (mimic_in_chain) continue;
     const bool c = j.type == urdf::Joint::CONTINUOUS;
-    double lo = -inf, hi = inf, v = inf;
+    double lo = -inf, hi = inf, v = inf, hlo = -inf, hhi = inf;
     if (j.limits) {
       v = j.limits->velocity > 0 ? j.limits->velocity : inf;
       if (!c) {
-        lo = j.limits->lower;
-        hi = j.limits->upper;
+        require(j.limits->lower <= j.limits->upper, "joint '" + j.name + "' has lower limit above upper limit");
+        hlo = j.limits->lower;
+        hhi = j.limits->upper;
+        joint_position_limits(j, options.soft_limits, lo, hi);
       }
     } else if (!c) {
       throw std::invalid_argument("joint '" + j.name + "' (" +
@@ -164,7 +185,7 @@ Model build_model(const std::string& urdf_xml, const std::string& base, const st
                                   ") has no <limit> element");
     }
     require(lo <= hi, "joint '" + j.name + "' has lower limit above upper limit");
-    var_of[j.name] = add_var(j.name, lo, hi, v, c);
+    var_of[j.name] = add_var(j.name, lo, hi, v, c, hlo, hhi);
   }
   require(static_cast<int>(names.size()) <= kMaxDof,
           "chain " + base + " -> " + tip + " has " + std::to_string(names.size()) + " joint variables; at most " +
@@ -229,6 +250,8 @@ Model build_model(const std::string& urdf_xml, const std::string& base, const st
   m.lower = Eigen::Map<Eigen::VectorXd>(lower.data(), m.dof);
   m.upper = Eigen::Map<Eigen::VectorXd>(upper.data(), m.dof);
   m.velocity = Eigen::Map<Eigen::VectorXd>(vel.data(), m.dof);
+  m.hard_lower = Eigen::Map<Eigen::VectorXd>(hard_lower.data(), m.dof);
+  m.hard_upper = Eigen::Map<Eigen::VectorXd>(hard_upper.data(), m.dof);
   m.continuous = cont;
   m.has_mimic.assign(m.dof, 0);
   for (const auto& jm : m.joints)

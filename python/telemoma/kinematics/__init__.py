@@ -5,14 +5,21 @@ module re-exports its classes and adds the robot descriptions and the chain tabl
 
 Main names (see the C++ docstrings for all options):
 
-- ``Chain(urdf_xml, base, tip, *, virtual_planar_base=False, base_range=2.0, base_velocity=(0.3, 0.3, 1.0))``
-  with ``dof``, ``joint_names``, ``lower``, ``upper`` (``-inf``/``inf`` for continuous joints; use
+- ``Chain(urdf_xml, base, tip, *, virtual_planar_base=False, base_range=2.0, base_velocity=(0.3, 0.3, 1.0),
+  soft_limits=True)`` with ``dof``, ``joint_names``, ``lower``, ``upper`` (the ``<safety_controller>`` soft
+  limits where the URDF has them, as the robot's controllers enforce them; ``hard_lower``/``hard_upper``
+  are ``<limit>``; ``-inf``/``inf`` for continuous joints; use
   ``continuous`` / ``nominal``), ``velocity_limits``, ``fk(q) -> (pos, quat_xyzw)``, ``fk_matrix(q)``,
   ``jacobian(q) -> (6, dof)``, ``ik(pos, quat_xyzw, seed=None, tol=1e-5, timeout_ms=5.0) -> (q, ok)``.
 - ``TrackingIK(chain, weights=None, posture=None, damping=None, *, error_damping, posture_gain, gain,
-  max_linear_speed, max_angular_speed)`` with ``step(q, target_pos, target_quat_xyzw, dt)`` and
-  ``step_delta(q, delta_pos, delta_rotvec, dt)`` -> ``TrackingResult`` (``q``, ``dq``, ``clamped``,
-  ``pos_error``, ``rot_error``, ``base_twist``).
+  max_linear_speed, max_angular_speed, collision=None)`` with ``step(q, target_pos, target_quat_xyzw, dt,
+  out=None)`` and ``step_delta(q, delta_pos, delta_rotvec, dt, out=None)`` -> ``TrackingResult`` (``q``,
+  ``dq``, ``clamped``, ``collision``, ``pos_error``, ``rot_error``, ``min_distance``, ``base_twist``); pass
+  a ``TrackingResult()`` as ``out`` to reuse it (no allocation per tick).
+  ``collision``: a ``SelfCollision`` (see ``telemoma.kinematics.collision.collision_for``): every checked
+  pair stays at least its margin apart; the arm slides along the obstacle (``collision`` / ``clamped``).
+- ``UrdfTree(urdf_xml, *, soft_limits=True)``: every link and joint (``joints``, ``joint(name)``,
+  ``links``, ``collision(link)``, ``link_poses(positions)``) -- the project's one URDF reader.
   Joints with weight > 1 (base, torso: see ``default_weights``) move only when the primary joints
   cannot do the task and take no part in the posture task. On virtual-base chains the base velocity
   limits apply per axis in the chain frame; re-anchor the base joints to 0 each tick to get them in the
@@ -36,9 +43,12 @@ from urllib.parse import urlparse
 from telemoma._kinematics import (  # noqa: F401  (re-exported API)
     BaseMapper,
     Chain,
+    SelfCollision,
     TorsoMapper,
     TrackingIK,
     TrackingResult,
+    UrdfJoint,
+    UrdfTree,
     bench_global,
     bench_tracking,
 )
@@ -50,9 +60,12 @@ __all__ = [
     "URDF_FILES",
     "BaseMapper",
     "Chain",
+    "SelfCollision",
     "TorsoMapper",
     "TrackingIK",
     "TrackingResult",
+    "UrdfJoint",
+    "UrdfTree",
     "bundled_urdf",
     "chain_for",
     "default_weights",

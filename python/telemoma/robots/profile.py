@@ -75,7 +75,8 @@ def _positive(y: LoadedYaml, keys: Tuple[str, ...]) -> float:
     return float(v)
 
 
-_TOP = {"name", "arms", "base", "torso", "head", "limits", "timeouts", "interface"}
+_TOP = {"name", "arms", "base", "torso", "head", "limits", "timeouts", "interface", "collision"}
+# `collision` is validated by telemoma.kinematics.collision (the IK and the simulator read it)
 
 
 def load_profile(robot: str, path: Optional[str] = None) -> RobotProfile:

@@ -1,5 +1,7 @@
 """Joint position/velocity limits read from a URDF string (for parts without a kinematic chain:
-torso, head, grippers). The chains' own limits come from telemoma.kinematics."""
+torso, head, grippers). Read by the project's one URDF reader (telemoma.kinematics.UrdfTree, urdfdom);
+position limits are the soft limits (<safety_controller>) where the URDF has them, as the robot's
+controllers enforce them. The chains' own limits come from telemoma.kinematics.Chain."""
 
 import math
 import xml.etree.ElementTree as ET
@@ -19,23 +21,27 @@ class JointLimit:
 
 def joint_limits(urdf_xml: str, names: Sequence[str]) -> Dict[str, JointLimit]:
     """Limits of `names`; RobotError naming the joint when one is absent or has no limits."""
+    from ..kinematics import UrdfTree
+
     try:
-        root = ET.fromstring(urdf_xml)
+        ET.fromstring(urdf_xml)
     except ET.ParseError as exc:
         raise RobotError(f"robot description is not valid XML: {exc}") from exc
-    joints = {j.get("name"): j for j in root.iter("joint")}
+    try:
+        tree = UrdfTree(urdf_xml)
+    except ValueError as exc:
+        raise RobotError(f"robot description: {exc}") from exc
     out: Dict[str, JointLimit] = {}
     for n in names:
-        j = joints.get(n)
-        if j is None:
-            raise RobotError(f"robot description has no joint {n!r}")
-        lim = j.find("limit")
-        if j.get("type") == "continuous":
+        try:
+            j = tree.joint(n)
+        except ValueError:
+            raise RobotError(f"robot description has no joint {n!r}") from None
+        if j.urdf_type == "continuous":
             lo, hi = -math.inf, math.inf
-        elif lim is None:
-            raise RobotError(f"joint {n!r} has no <limit> in the robot description")
+        elif j.urdf_type in ("revolute", "prismatic"):
+            lo, hi = (j.lower, j.upper) if j.type != "fixed" else (j.hard_lower, j.hard_upper)
         else:
-            lo, hi = float(lim.get("lower", "0")), float(lim.get("upper", "0"))
-        vel = float(lim.get("velocity", "inf")) if lim is not None else math.inf
-        out[n] = JointLimit(n, lo, hi, vel)
+            raise RobotError(f"joint {n!r} has no <limit> in the robot description")
+        out[n] = JointLimit(n, lo, hi, j.velocity)
     return out

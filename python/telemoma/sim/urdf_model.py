@@ -1,16 +1,19 @@
-"""The joint tree of a URDF, read with xml.etree: what the simulator needs for limits, mimics and tf.
+"""The joint tree of a URDF: what the simulator needs for limits, mimics and tf.
 
-Deliberately independent of the C++ kinematics so the simulator runs where the extension is not built.
+Read by the project's one URDF reader (urdfdom, in the C++ extension: telemoma.kinematics.UrdfTree), so
+the simulator, the robot interface and the IK see the same joints and limits. `lower`/`upper` are the
+soft limits (<safety_controller>) where the URDF has them, as the real controllers enforce them.
 """
 
 import math
+import re
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from typing import Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 
-from telemoma.frames import quat_from_rotvec, quat_multiply, quat_normalize
+from telemoma.frames import quat_from_rotvec, quat_multiply
 
 MOVABLE = ("revolute", "continuous", "prismatic")
 
@@ -28,10 +31,12 @@ class Joint:
     xyz: Tuple[float, float, float]
     quat: Tuple[float, float, float, float]  # origin rotation (x, y, z, w)
     axis: Tuple[float, float, float]
-    lower: float
+    lower: float  # soft limits where the URDF has them, else <limit>
     upper: float
     velocity: float  # m/s or rad/s; inf when the URDF gives none
     mimic: Optional[Tuple[str, float, float]] = None  # (joint, multiplier, offset)
+    hard_lower: float = -math.inf  # <limit>
+    hard_upper: float = math.inf
 
     @property
     def movable(self) -> bool:
@@ -65,26 +70,6 @@ def _rotate(q: Sequence[float], v: Sequence[float]) -> Tuple[float, float, float
             v[2] + 2 * (w * cz + x * cy - y * cx))
 
 
-def quat_from_rpy(r: float, p: float, y: float) -> Tuple[float, float, float, float]:
-    """URDF rpy (fixed-axis roll, pitch, yaw) as a quaternion: R = Rz(y) Ry(p) Rx(r)."""
-    qx = quat_from_rotvec((r, 0.0, 0.0))
-    qy = quat_from_rotvec((0.0, p, 0.0))
-    qz = quat_from_rotvec((0.0, 0.0, y))
-    return tuple(quat_multiply(quat_multiply(qz, qy), qx))  # type: ignore[return-value]
-
-
-def _floats(text: Optional[str], n: int, default: Sequence[float], what: str) -> Tuple[float, ...]:
-    if text is None:
-        return tuple(default)
-    try:
-        vals = tuple(float(v) for v in text.split())
-    except ValueError:
-        raise UrdfError(f"{what}: not numbers: {text!r}") from None
-    if len(vals) != n or not all(math.isfinite(v) for v in vals):
-        raise UrdfError(f"{what}: expected {n} finite numbers, got {text!r}")
-    return vals
-
-
 @dataclass
 class UrdfModel:
     name: str
@@ -94,33 +79,27 @@ class UrdfModel:
 
     @classmethod
     def from_string(cls, xml: str) -> "UrdfModel":
-        try:
+        from telemoma.kinematics import UrdfTree
+
+        try:  # XML-level problems get XML-level messages; the content is urdfdom's
             robot = ET.fromstring(xml)
         except ET.ParseError as exc:
             raise UrdfError(f"URDF is not valid XML: {exc}") from None
         if robot.tag != "robot":
             raise UrdfError(f"URDF root element is <{robot.tag}>, expected <robot>")
-        links = [ln.get("name") for ln in robot.findall("link")]
+        try:
+            tree = UrdfTree(xml)
+        except ValueError as exc:
+            raise UrdfError(str(exc)) from None
+        # urdfdom keeps joints in a map: restore the document order (joint_states, tf follow it)
+        order = {n: k for k, n in enumerate(re.findall(r'<joint\s[^>]*?name\s*=\s*["\']([^"\']+)', xml))}
         joints: Dict[str, Joint] = {}
-        for el in robot.findall("joint"):
-            j = _read_joint(el)
-            if j.name in joints:
-                raise UrdfError(f"joint {j.name!r} is defined twice")
-            joints[j.name] = j
+        for tj in sorted(tree.joints, key=lambda j: order.get(j.name, len(order))):
+            joints[tj.name] = _joint(tj)
         children: Dict[str, List[str]] = {}
-        child_links = set()
         for j in joints.values():
             children.setdefault(j.parent, []).append(j.name)
-            if j.child in child_links:
-                raise UrdfError(f"link {j.child!r} has two parent joints")
-            child_links.add(j.child)
-        roots = [ln for ln in links if ln not in child_links]
-        if len(roots) != 1:
-            raise UrdfError(f"URDF must have exactly one root link, found {roots}")
-        for j in joints.values():
-            if j.mimic and j.mimic[0] not in joints:
-                raise UrdfError(f"joint {j.name!r} mimics unknown joint {j.mimic[0]!r}")
-        return cls(robot.get("name", ""), roots[0], joints, children)
+        return cls(tree.robot_name, tree.root, joints, children)
 
     @classmethod
     def from_file(cls, path: str) -> "UrdfModel":
@@ -150,36 +129,18 @@ class UrdfModel:
         return out
 
 
-def _read_joint(el: ET.Element) -> Joint:
-    name = el.get("name")
-    jtype = el.get("type")
-    if not name or jtype not in MOVABLE + ("fixed", "floating", "planar"):
-        raise UrdfError(f"joint {name!r}: unsupported or missing type {jtype!r}")
-    parent, child = el.find("parent"), el.find("child")
-    if parent is None or child is None or not parent.get("link") or not child.get("link"):
-        raise UrdfError(f"joint {name!r}: needs <parent link=...> and <child link=...>")
-    origin = el.find("origin")
-    xyz = _floats(origin.get("xyz") if origin is not None else None, 3, (0, 0, 0), f"joint {name} origin xyz")
-    rpy = _floats(origin.get("rpy") if origin is not None else None, 3, (0, 0, 0), f"joint {name} origin rpy")
-    axis_el = el.find("axis")
-    axis = _floats(axis_el.get("xyz") if axis_el is not None else None, 3, (1, 0, 0), f"joint {name} axis")
-    if jtype in MOVABLE:
-        axis = tuple(quat_normalize(tuple(axis) + (0.0,))[:3])  # unit axis
-    lower, upper, vel = -math.inf, math.inf, math.inf
-    lim = el.find("limit")
-    if lim is not None:
-        vel = float(lim.get("velocity", "inf"))
-        if jtype in ("revolute", "prismatic"):
-            lower, upper = float(lim.get("lower", "0")), float(lim.get("upper", "0"))
-    elif jtype in ("revolute", "prismatic"):
-        raise UrdfError(f"joint {name!r}: {jtype} joint without <limit>")
-    if jtype == "revolute" and lower == upper:
-        jtype = "fixed"  # e.g. HSR's wrist_ft_sensor_frame_joint: a frame, not a joint
-    if jtype in ("floating", "planar"):
-        jtype = "fixed"  # not driven by the simulator; its origin is used as is
-    mimic = None
-    mel = el.find("mimic")
-    if mel is not None and jtype in MOVABLE:
-        mimic = (mel.get("joint", ""), float(mel.get("multiplier", "1")), float(mel.get("offset", "0")))
-    return Joint(name, jtype, parent.get("link", ""), child.get("link", ""), xyz,  # type: ignore[arg-type]
-                 quat_from_rpy(*rpy), axis, lower, upper, vel, mimic)  # type: ignore[arg-type]
+def _joint(tj: "object") -> Joint:
+    """A Joint from the C++ reader's UrdfJoint."""
+    jtype = tj.type  # type: ignore[attr-defined]
+    lower, upper = float(tj.lower), float(tj.upper)  # type: ignore[attr-defined]
+    if jtype == "fixed" and tj.urdf_type in ("revolute", "prismatic"):  # type: ignore[attr-defined]
+        lower, upper = float(tj.hard_lower), float(tj.hard_upper)  # type: ignore[attr-defined]
+    elif jtype in ("fixed", "continuous"):
+        lower, upper = -math.inf, math.inf
+    xyz = tuple(float(v) for v in tj.xyz)  # type: ignore[attr-defined]
+    quat = tuple(float(v) for v in tj.quat_xyzw)  # type: ignore[attr-defined]
+    axis = tuple(float(v) for v in tj.axis)  # type: ignore[attr-defined]
+    mimic = tj.mimic  # type: ignore[attr-defined]
+    return Joint(tj.name, jtype, tj.parent, tj.child, xyz, quat, axis,  # type: ignore[arg-type, attr-defined]
+                 lower, upper, float(tj.velocity), tuple(mimic) if mimic else None,  # type: ignore[attr-defined]
+                 float(tj.hard_lower), float(tj.hard_upper))  # type: ignore[attr-defined]
