@@ -208,6 +208,11 @@ double SelfCollision::min_distance(const Data& data, int* min_pair) const {
   return d;
 }
 
+double SelfCollision::closest_points(const Data& data, int i, Vec3& c1, Vec3& c2) const {
+  require(i >= 0 && i < static_cast<int>(pairs_.size()), "pair index out of range");
+  return pair_distance(pairs_[i], data, c1, c2);
+}
+
 std::pair<std::string, std::string> SelfCollision::pair_links(int i) const {
   require(i >= 0 && i < static_cast<int>(pairs_.size()), "pair index out of range");
   return {spec_.shapes[bodies_[pairs_[i].b1].shape].link, spec_.shapes[bodies_[pairs_[i].b2].shape].link};
@@ -216,6 +221,51 @@ std::pair<std::string, std::string> SelfCollision::pair_links(int i) const {
 int SelfCollision::anchor_of_pair_body(int i, int which) const {
   require(i >= 0 && i < static_cast<int>(pairs_.size()), "pair index out of range");
   return bodies_[which == 0 ? pairs_[i].b1 : pairs_[i].b2].anchor;
+}
+
+TreeCollision::TreeCollision(TreePtr tree, const CollisionSpec& spec) : tree_(std::move(tree)), spec_(spec) {
+  require(tree_ != nullptr, "TreeCollision needs a tree");
+  for (const auto& sh : spec_.shapes) {
+    require(sh.a.allFinite() && sh.b.allFinite() && std::isfinite(sh.radius) && sh.radius >= 0,
+            "collision shape of link '" + sh.link + "' must have finite points and a radius >= 0");
+    link_of_shape_.push_back(tree_->link(sh.link));
+  }
+  for (const auto& pr : spec_.pairs) {
+    const int l1 = tree_->link(pr.first), l2 = tree_->link(pr.second);
+    for (size_t i = 0; i < link_of_shape_.size(); ++i)
+      for (size_t j = 0; j < link_of_shape_.size(); ++j)
+        if (i != j && link_of_shape_[i] == l1 && link_of_shape_[j] == l2)
+          pairs_.push_back({static_cast<int>(i), static_cast<int>(j)});
+  }
+}
+
+double TreeCollision::min_distance(const std::vector<double>& q, int* min_pair) {
+  require(q.size() == tree_->joints.size(), "one position per URDF joint expected");
+  q_ = q;
+  tree_->complete(q_);
+  tree_->link_poses(q_, R_, p_);
+  double dmin = std::numeric_limits<double>::infinity();
+  int pmin = -1;
+  for (size_t k = 0; k < pairs_.size(); ++k) {
+    const CollisionShape& s1 = spec_.shapes[pairs_[k].first];
+    const CollisionShape& s2 = spec_.shapes[pairs_[k].second];
+    const int l1 = link_of_shape_[pairs_[k].first], l2 = link_of_shape_[pairs_[k].second];
+    Vec3 c1, c2;
+    closest_segment_points(p_[l1] + R_[l1] * s1.a, p_[l1] + R_[l1] * s1.b, p_[l2] + R_[l2] * s2.a,
+                           p_[l2] + R_[l2] * s2.b, c1, c2);
+    const double d = (c1 - c2).norm() - s1.radius - s2.radius;
+    if (d < dmin) {
+      dmin = d;
+      pmin = static_cast<int>(k);
+    }
+  }
+  if (min_pair) *min_pair = pmin;
+  return dmin;
+}
+
+std::pair<std::string, std::string> TreeCollision::pair_links(int i) const {
+  require(i >= 0 && i < static_cast<int>(pairs_.size()), "pair index out of range");
+  return {spec_.shapes[pairs_[i].first].link, spec_.shapes[pairs_[i].second].link};
 }
 
 }  // namespace telemoma

@@ -49,6 +49,8 @@ class SelfCollision {
   // most max_rows); returns their number. min_distance/min_pair: the nearest of all checked pairs.
   int rows(const Data& data, double below, CollisionRow* out, int max_rows, double* min_distance, int* min_pair) const;
   double min_distance(const Data& data, int* min_pair) const;
+  // Closest points (chain base frame) of pair i; returns the surface distance.
+  double closest_points(const Data& data, int i, Vec3& c1, Vec3& c2) const;
 
   const CollisionSpec& spec() const { return spec_; }
   const TreeModel& tree() const { return *tree_; }
@@ -82,6 +84,27 @@ class SelfCollision {
   std::vector<Vec3> link_p_;
   std::vector<int> anchor_link_;  // tree link of each chain joint's child (-1 for virtual joints)
   int root_link_ = -1;            // tree link of the chain base
+};
+
+// The same shapes and pairs for the whole robot at given joint positions (the simulator's safe_command
+// check): no chain, every checked pair.
+class TreeCollision {
+ public:
+  TreeCollision(TreePtr tree, const CollisionSpec& spec);
+  // q: one position per tree joint (NaN: 0 clamped into the limits); mimics are resolved here.
+  double min_distance(const std::vector<double>& q, int* min_pair);
+  std::pair<std::string, std::string> pair_links(int i) const;
+  const TreeModel& tree() const { return *tree_; }
+  int num_pairs() const { return static_cast<int>(pairs_.size()); }
+
+ private:
+  TreePtr tree_;
+  CollisionSpec spec_;
+  std::vector<int> link_of_shape_;
+  std::vector<std::pair<int, int>> pairs_;  // shape indices
+  std::vector<double> q_;
+  std::vector<Mat3> R_;
+  std::vector<Vec3> p_;
 };
 
 }  // namespace telemoma

@@ -49,7 +49,9 @@ Eigen::VectorXd vec_arg(const py::handle& obj, const std::string& what) {
 template <int N>
 Eigen::Matrix<double, N, 1> fixed_arg(const py::handle& obj, const char* what) {
   if (obj.is_none()) throw std::invalid_argument(std::string(what) + " is required (got None)");
-  auto arr = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(obj);
+  using Arr = py::array_t<double, py::array::c_style | py::array::forcecast>;
+  // a float64 C-contiguous array is used in place (ensure() would wrap it in a new array: heap allocations)
+  Arr arr = Arr::check_(obj) ? py::reinterpret_borrow<Arr>(obj) : Arr::ensure(obj);
   if (!arr || arr.ndim() != 1 || arr.shape(0) != N) {
     PyErr_Clear();
     const Eigen::VectorXd v = vec_arg(obj, what);  // raises for non-vectors
@@ -93,8 +95,9 @@ Eigen::Matrix4d to_matrix(const Mat3& R, const Vec3& p) {
 
 // A joint vector for `model`: numbers, the chain's length, finite. Stack storage (no heap) for float64 input.
 VecX joint_arg(const Model& model, const py::handle& obj, const char* what) {
-  py::array_t<double, py::array::c_style | py::array::forcecast> arr;
-  if (!obj.is_none()) arr = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(obj);
+  using Arr = py::array_t<double, py::array::c_style | py::array::forcecast>;
+  Arr arr;
+  if (!obj.is_none()) arr = Arr::check_(obj) ? py::reinterpret_borrow<Arr>(obj) : Arr::ensure(obj);
   if (!arr || arr.ndim() != 1 || arr.shape(0) != model.dof) {
     PyErr_Clear();
     const Eigen::VectorXd q = vec_arg(obj, what);
@@ -234,24 +237,50 @@ class PyTree {
   TreePtr tree_;
 };
 
+CollisionSpec spec_arg(const std::vector<py::tuple>& shapes, const std::vector<std::pair<std::string, std::string>>& pairs,
+                       double margin, double influence) {
+  CollisionSpec spec;
+  for (const auto& t : shapes) {
+    require(t.size() == 4, "a collision shape is (link, point_a, point_b, radius)");
+    CollisionShape sh;
+    sh.link = t[0].cast<std::string>();
+    sh.a = fixed_arg<3>(t[1], "shape point a");
+    sh.b = fixed_arg<3>(t[2], "shape point b");
+    sh.radius = t[3].cast<double>();
+    spec.shapes.push_back(sh);
+  }
+  spec.pairs = pairs;
+  spec.margin = margin;
+  spec.influence = influence;
+  return spec;
+}
+
+class PyTreeCollision {
+ public:
+  PyTreeCollision(const PyTree& tree, const std::vector<py::tuple>& shapes,
+                  const std::vector<std::pair<std::string, std::string>>& pairs)
+      : impl_(tree.tree(), spec_arg(shapes, pairs, 0.0, 1.0)) {}
+  py::tuple check(const py::object& values) {
+    const Eigen::VectorXd v = vec_arg(values, "positions");
+    require_size(v, static_cast<long>(impl_.tree().joints.size()), "positions (one per UrdfTree.joints entry)");
+    buf_.assign(v.data(), v.data() + v.size());
+    int pair = -1;
+    const double d = impl_.min_distance(buf_, &pair);
+    if (pair < 0) return py::make_tuple(d, py::none());
+    return py::make_tuple(d, py::make_tuple(impl_.pair_links(pair).first, impl_.pair_links(pair).second));
+  }
+  int num_pairs() const { return impl_.num_pairs(); }
+
+ private:
+  TreeCollision impl_;
+  std::vector<double> buf_;
+};
+
 class PySelfCollision {
  public:
   PySelfCollision(const PyTree& tree, const PyChain& chain, const std::vector<py::tuple>& shapes,
                   const std::vector<std::pair<std::string, std::string>>& pairs, double margin, double influence) {
-    CollisionSpec spec;
-    for (const auto& t : shapes) {
-      require(t.size() == 4, "a collision shape is (link, point_a, point_b, radius)");
-      CollisionShape sh;
-      sh.link = t[0].cast<std::string>();
-      sh.a = fixed_arg<3>(t[1], "shape point a");
-      sh.b = fixed_arg<3>(t[2], "shape point b");
-      sh.radius = t[3].cast<double>();
-      spec.shapes.push_back(sh);
-    }
-    spec.pairs = pairs;
-    spec.margin = margin;
-    spec.influence = influence;
-    impl_ = std::make_shared<SelfCollision>(tree.tree(), chain.shared_model(), spec);
+    impl_ = std::make_shared<SelfCollision>(tree.tree(), chain.shared_model(), spec_arg(shapes, pairs, margin, influence));
     data_.reset(new Data(chain.model()));
   }
   const std::shared_ptr<SelfCollision>& impl() const { return impl_; }
@@ -278,6 +307,17 @@ class PySelfCollision {
     if (pair < 0) return py::make_tuple(d, py::none());
     return py::make_tuple(d, py::make_tuple(impl_->pair_links(pair).first, impl_->pair_links(pair).second));
   }
+  py::tuple closest(const py::object& q) {
+    const VecX qq = joint_arg(impl_->chain(), q, "q");
+    forward(impl_->chain(), qq.data(), *data_);
+    int pair = -1;
+    impl_->min_distance(*data_, &pair);
+    require(pair >= 0, "no checked pair");
+    Vec3 c1, c2;
+    const double d = impl_->closest_points(*data_, pair, c1, c2);
+    return py::make_tuple(d, py::make_tuple(impl_->pair_links(pair).first, impl_->pair_links(pair).second),
+                          Eigen::Vector3d(c1), Eigen::Vector3d(c2));
+  }
 
  private:
   std::shared_ptr<SelfCollision> impl_;
@@ -288,7 +328,8 @@ class PyTrackingIK {
  public:
   PyTrackingIK(const PyChain& chain, const py::object& weights, const py::object& posture,
                std::optional<double> damping, double error_damping, double posture_gain, double gain,
-               double max_linear_speed, double max_angular_speed, const py::object& collision)
+               double max_linear_speed, double max_angular_speed, const py::object& collision,
+               double collision_damping)
       : model_(chain.shared_model()) {
     TrackingOptions o;
     if (!weights.is_none()) o.weights = vec_arg(weights, "weights");
@@ -299,6 +340,7 @@ class PyTrackingIK {
     o.gain = gain;
     o.max_linear_speed = max_linear_speed;
     o.max_angular_speed = max_angular_speed;
+    o.collision_damping = collision_damping;
     std::shared_ptr<SelfCollision> sc;
     if (!collision.is_none()) {
       collision_ = collision;
@@ -407,11 +449,11 @@ PYBIND11_MODULE(_kinematics, m) {
 
   py::class_<PyTrackingIK>(m, "TrackingIK", "Per-tick tracking IK (weighted DLS, limits, posture in the null space).")
       .def(py::init<const PyChain&, const py::object&, const py::object&, std::optional<double>, double, double,
-                    double, double, double, const py::object&>(),
+                    double, double, double, const py::object&, double>(),
            py::arg("chain"), py::arg("weights") = py::none(), py::arg("posture") = py::none(),
            py::arg("damping") = py::none(), py::kw_only(), py::arg("error_damping") = 0.5,
            py::arg("posture_gain") = 0.5, py::arg("gain") = 1.0, py::arg("max_linear_speed") = 1.0,
-           py::arg("max_angular_speed") = 3.0, py::arg("collision") = py::none())
+           py::arg("max_angular_speed") = 3.0, py::arg("collision") = py::none(), py::arg("collision_damping") = 1e-3)
       .def("step", &PyTrackingIK::step, py::arg("q"), py::arg("target_pos"), py::arg("target_quat_xyzw"), py::arg("dt"),
            py::arg("out") = py::none(), "one tick -> TrackingResult (`out` is filled and returned when given)")
       .def("step_delta", &PyTrackingIK::step_delta, py::arg("q"), py::arg("delta_pos"), py::arg("delta_rotvec"),
@@ -500,7 +542,16 @@ PYBIND11_MODULE(_kinematics, m) {
            "positions of joints outside the chain (the other arm, torso, head, grippers) by name")
       .def("set_positions_at", &PySelfCollision::set_positions_at, py::arg("indices"), py::arg("values"))
       .def("distance", &PySelfCollision::distance, py::arg("q"),
-           "nearest checked pair at chain configuration q -> (surface distance m, (link, link)) or (inf, None)");
+           "nearest checked pair at chain configuration q -> (surface distance m, (link, link)) or (inf, None)")
+      .def("closest", &PySelfCollision::closest, py::arg("q"),
+           "nearest checked pair -> (distance, (link, link), point on the first, point on the second), chain base frame");
+
+  py::class_<PyTreeCollision>(m, "TreeCollision", "The collision shapes and pairs for the whole robot (no chain).")
+      .def(py::init<const PyTree&, const std::vector<py::tuple>&, const std::vector<std::pair<std::string, std::string>>&>(),
+           py::arg("tree"), py::arg("shapes"), py::arg("pairs"))
+      .def_property_readonly("num_pairs", &PyTreeCollision::num_pairs)
+      .def("check", &PyTreeCollision::check, py::arg("positions"),
+           "positions: one per UrdfTree.joints entry (NaN: 0 clamped into the limits) -> (distance, (link, link))");
 
   py::class_<BaseMapper>(m, "BaseMapper", "Holonomic twist -> omni or diff-drive command with limits.")
       .def(py::init([](const std::string& kind, const py::object& max_vel, const py::object& max_acc,
@@ -542,6 +593,17 @@ PYBIND11_MODULE(_kinematics, m) {
           return bench_to_dict(r);
         }, py::arg("chain"), py::arg("solver"), py::arg("targets"), py::arg("seeds"), py::arg("tol") = 1e-5,
         py::arg("timeout_ms") = 5.0, py::arg("rng_seed") = 1);
+  m.def("_tracking_steps", [](PyTrackingIK& t, const py::object& q_obj, const py::object& pos, const py::object& quat,
+                              double dt, int n, TrackingResult& out) {
+          // n ticks from the same q into `out`, GIL released: lets a test count heap allocations per tick
+          const VecX q = joint_arg(t.model(), q_obj, "q");
+          const Vec3 p = fixed_arg<3>(pos, "target_pos");
+          const Mat3 R = quat_arg(fixed_arg<4>(quat, "target_quat_xyzw"), "target_quat_xyzw");
+          require_positive_dt(dt);
+          py::gil_scoped_release release;
+          for (int i = 0; i < n; ++i) t.impl().step(q.data(), R, p, dt, out);
+        }, py::arg("tracker"), py::arg("q"), py::arg("target_pos"), py::arg("target_quat_xyzw"), py::arg("dt"),
+        py::arg("n"), py::arg("out"));
   m.def("bench_tracking", [](PyTrackingIK& t, const Eigen::MatrixXd& targets, const Eigen::MatrixXd& seeds, double dt,
                              int max_ticks, double pos_tol, double rot_tol) {
           TrackingBench r;

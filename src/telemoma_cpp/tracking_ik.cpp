@@ -37,6 +37,7 @@ TrackingIK::TrackingIK(ModelPtr model, const TrackingOptions& options, std::shar
   require(std::isfinite(opt_.error_damping) && opt_.error_damping >= 0, "error_damping must be >= 0");
   require(std::isfinite(opt_.posture_gain) && opt_.posture_gain >= 0, "posture_gain must be >= 0");
   require(std::isfinite(opt_.gain) && opt_.gain > 0 && opt_.gain <= 1, "gain must be in (0, 1]");
+  require(std::isfinite(opt_.collision_damping) && opt_.collision_damping >= 0, "collision_damping must be >= 0");
   winv_ = opt_.weights.cwiseInverse();
 }
 
@@ -151,7 +152,9 @@ void TrackingIK::step(const double* q_in, const Mat3& Rt, const Vec3& pt, double
     A.resize(rows, rows);
     A.noalias() = JW * Ja.transpose();
     for (int c = 0; c < k; ++c) A(c, c) += 1e-9;
-    A.diagonal().tail<6>().array() += lambda2;
+    // With a constraint active the stacked task is nearly square: more damping keeps the joints from
+    // large, alternating motions that try to realise every component at once.
+    A.diagonal().tail<6>().array() += k > 0 ? lambda2 + opt_.collision_damping : lambda2;
     // Only primary joints (weight <= 1, i.e. not the base or a heavily weighted torso) take part in the
     // posture task, so that the posture never makes the base/torso move.
     for (int i = 0; i < n; ++i) {
@@ -205,6 +208,21 @@ void TrackingIK::step(const double* q_in, const Mat3& Rt, const Vec3& pt, double
     active[k++] = violated;
   }
   for (int i = 0; i < n; ++i) dq[i] = std::min(hi[i], std::max(lo[i], dq[i]));
+
+  // Safety net: saturation after a constraint was taken may leave a pair approaching past its margin;
+  // then the whole step is shortened until no checked pair does (to first order).
+  if (ncand > 0) {
+    double s = 1.0;
+    for (int c = 0; c < ncand; ++c) {
+      const double rate = rows_[c].grad.head(n).dot(dq);
+      const double allowed = std::min(target[c], 0.0);  // a pair inside the margin may not go deeper
+      if (rate < 0 && allowed - rate > 1e-6) s = std::min(s, std::max(0.0, allowed / rate));  // 1 um slack
+    }
+    if (s < 1.0) {
+      dq *= s;
+      ++k;  // reported as held back by a collision
+    }
+  }
 
   // Did the step realise the requested correction (to first order)?
   const double residual = (J * dq - dx).norm();

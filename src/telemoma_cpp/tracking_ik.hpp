@@ -21,6 +21,7 @@ struct TrackingOptions {
   double gain = 1.0;             // fraction of the remaining error corrected per tick (0, 1]
   double max_linear_speed = 1.0;   // m/s, EE speed limit of the commanded correction
   double max_angular_speed = 3.0;  // rad/s
+  double collision_damping = 1e-3;  // extra squared task damping while a collision constraint is active
 };
 
 struct TrackingResult {

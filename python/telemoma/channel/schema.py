@@ -301,3 +301,6 @@ class Observation:
     head: Optional[Tuple[float, float]] = None
     joints: Dict[str, float] = field(default_factory=dict)
     images: Dict[str, np.ndarray] = field(default_factory=dict)
+    # part -> why the robot could not follow its last command: "collision" (held at the self-collision
+    # margin, sliding along), "limit" (joint/speed limits, reach)
+    clamped: Dict[str, str] = field(default_factory=dict)

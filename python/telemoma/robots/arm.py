@@ -12,12 +12,17 @@ behind (a blocked or stopped controller must not accumulate a distant command).
 For chains with a virtual planar base (HSR whole-body), the first three variables are the base
 (x, y, yaw) relative to the current base frame: they restart from zero every tick, their step
 becomes `base_twist`, and the target is moved into the base frame the step predicts.
+
+With a self-collision model on the IK (`TrackingIK(..., collision=...)`), `environment()` gives the
+positions of the joints outside the chain (the other arm, torso, head) each tick, and `clamped` says why
+the last step could not follow the target: "collision" (a pair held at its margin: the arm slides
+along the obstacle), "limit" (joint or speed limits, reach) or "" (it followed).
 """
 
 import logging
 import math
 from dataclasses import dataclass
-from typing import Any, Optional
+from typing import Any, Callable, Dict, Optional
 
 import numpy as np
 
@@ -38,11 +43,17 @@ class ArmSettings:
 
 
 class ArmTracker:
-    def __init__(self, side: str, chain: Any, ik: Any, settings: ArmSettings) -> None:
+    def __init__(self, side: str, chain: Any, ik: Any, settings: ArmSettings,
+                 environment: Optional[Callable[[], Optional[Dict[str, float]]]] = None) -> None:
         self.side = side
         self.chain = chain
         self.ik = ik
         self.s = settings
+        self.collision = getattr(ik, "collision", None)  # the IK's SelfCollision, or None
+        self.environment = environment
+        self.clamped = ""  # why the last step did not follow the target: "", "limit", "collision"
+        self.collision_ticks = 0
+        self._res: Any = None  # reused TrackingResult (no allocation per tick)
         self.virtual = bool(getattr(chain, "virtual_planar_base", False))
         self.lower = np.asarray(chain.lower, dtype=float)
         self.upper = np.asarray(chain.upper, dtype=float)
@@ -108,8 +119,9 @@ class ArmTracker:
         if self.virtual:
             q_in = q_in.copy()
             q_in[:3] = 0.0
-        res = self.ik.step(q_in, self.target_pos, self.target_quat, dt)
+        res = self._ik_step(q_in, dt)
         q_new = np.array(res.q, dtype=float)  # a writable copy (the result's array is read-only)
+        self._note_clamp(res)
         if res.pos_error > self.s.max_lead_m or res.rot_error > self.s.max_lead_rad:
             self._pull_back(q_new)
         if self.virtual:
@@ -118,6 +130,32 @@ class ArmTracker:
         if mode == "hold" and res.pos_error < self.s.settle_m and res.rot_error < self.s.settle_rad:
             self.active = False
         return q_new
+
+    def _ik_step(self, q_in: np.ndarray, dt: float) -> Any:
+        if self.collision is not None and self.environment is not None:
+            env = self.environment()
+            if env:
+                self.collision.set_positions(env)
+        if self._res is None:
+            from ..kinematics import TrackingResult
+
+            self._res = TrackingResult()
+        try:
+            return self.ik.step(q_in, self.target_pos, self.target_quat, dt, out=self._res)
+        except TypeError:  # an IK without `out=` (tests, other solvers)
+            return self.ik.step(q_in, self.target_pos, self.target_quat, dt)
+
+    def _note_clamp(self, res: Any) -> None:
+        if getattr(res, "collision", False):
+            self.clamped = "collision"
+            self.collision_ticks += 1
+            pair = ""
+            if self.collision is not None and getattr(res, "min_pair", -1) >= 0:
+                pair = " ({} - {})".format(*self.collision.pair_links(res.min_pair))
+            self._warn_once("collision", "%s arm: held back to keep clear of a self-collision%s; sliding along it",
+                            self.side, pair)
+        else:
+            self.clamped = "limit" if res.clamped else ""
 
     def _joints(self, joints: np.ndarray) -> Optional[np.ndarray]:
         n = self.chain.dof - (3 if self.virtual else 0)

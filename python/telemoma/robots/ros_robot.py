@@ -24,6 +24,7 @@ import numpy as np
 
 from ..channel.schema import Action, ArmAction, ArmState, Observation, now
 from .arm import ArmSettings, ArmTracker
+from .arm_collision import arm_collisions
 from .base import RobotError, RobotInterface
 from .options import Spec, resolve
 from .profile import RobotProfile
@@ -295,11 +296,13 @@ class RosRobot(RobotInterface):
         from ..kinematics import TrackingIK
 
         settings = ArmSettings(max_lead_m=self.opt["max_lead_m"], max_lead_rad=self.opt["max_lead_rad"])
+        collisions = arm_collisions(self.profile.name, self.arms, self.urdf, self.joints)
         for a in self.arms.values():
             q0 = self._arm_q(a)
             assert q0 is not None
-            ik = TrackingIK(a.chain, a.weights, q0)  # posture: the configuration the robot started in
-            a.tracker = ArmTracker(a.side, a.chain, ik, settings)
+            sc, env = collisions.get(a.side, (None, None))
+            ik = TrackingIK(a.chain, a.weights, q0, collision=sc)  # posture: the configuration the robot started in
+            a.tracker = ArmTracker(a.side, a.chain, ik, settings, environment=env)
 
     def stop(self) -> None:
         if self._stopped:
@@ -362,6 +365,7 @@ class RosRobot(RobotInterface):
     def _observe_joints(self) -> Optional[Observation]:
         assert self.joints is not None
         arms: Dict[str, ArmState] = {}
+        clamped: Dict[str, str] = {}
         for side, a in self.arms.items():
             q = self._arm_q(a)
             if q is None:
@@ -371,12 +375,14 @@ class RosRobot(RobotInterface):
             opening = 1.0 if g is None else g.opening(self.joints.positions(g.state_joints))
             arms[side] = ArmState(np.asarray(pos), np.asarray(quat), opening, frame=a.chain.base)
             tr = a.tracker
+            if tr is not None and tr.clamped:
+                clamped[f"{side}_arm"] = tr.clamped
             if tr is not None and tr.active and tr.target_pos is not None:
                 err = self.ee_errors.setdefault(side, [])
                 err.append(float(np.linalg.norm(tr.target_pos - np.asarray(pos))))
                 if len(err) > 100000:
                     del err[:50000]
-        obs = Observation(stamp=now(), arms=arms)
+        obs = Observation(stamp=now(), arms=arms, clamped=clamped)
         if self.torso is not None:
             t = self.joints.positions((self.torso.joint,))
             obs.torso = None if t is None else float(t[0])

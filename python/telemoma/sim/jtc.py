@@ -4,8 +4,10 @@
 Behaviour as the real controller: a trajectory runs over its time_from_start and replaces the running
 one from its start time; a new goal or a topic command preempts the active goal; cancelling stops the
 joints where they are; results carry the real error codes. The simulated joints follow the desired
-state no faster than their URDF velocity limits. Bad commands are refused with a log line and change
-nothing.
+state no faster than their URDF velocity limits (position limits: the soft limits where the URDF has
+them). Bad commands are refused with a log line and change nothing. A trajectory on a `safe_command`
+topic is checked for self-collision point by point (sim/collision_check.py) and stopped before the first
+point that would collide, as PAL's safe_command does.
 """
 
 import math
@@ -62,6 +64,7 @@ class JointTrajectoryController:
         self._services: List[rospy.Service] = []
         self.state_pub: Optional[rospy.Publisher] = None
         self.exposed: List[str] = []  # "kind name type" lines for the start-up log
+        self.collision_stops = 0  # safe_command trajectories stopped by the self-collision check
 
     # ---- set-up ---------------------------------------------------------------------------------
     def start(self) -> None:
@@ -135,8 +138,24 @@ class JointTrajectoryController:
             except tj.TrajectoryRejected as exc:
                 rospy.logwarn_throttle(1.0, f"{self.name}: rejected trajectory on {topic}: {exc}")
                 return
+            if topic.endswith("safe_command"):
+                traj = self._safe(traj, topic)
             self._preempt_goal(f"preempted by a trajectory on {topic}")
             self._take(traj)
+
+    def _safe(self, traj: tj.Trajectory, topic: str) -> tj.Trajectory:
+        """`traj` stopped before its first point that would collide (lock held)."""
+        check = getattr(self.ctx, "collision", None)
+        if check is None:
+            return traj
+        hit = check.first_collision(self.ctx.store.all_positions(), self.joints, traj.q[1:])
+        if hit is None:
+            return traj
+        k, d, pair = hit
+        self.collision_stops += 1
+        rospy.logwarn_throttle(1.0, f"{self.name}: {topic}: point {k} would collide ({pair[0]} - {pair[1]} "
+                                    f"{d * 100:.1f} cm); stopped before it")
+        return tj.truncate(traj, k)
 
     def _on_goal(self, gh) -> None:
         goal = gh.get_goal()

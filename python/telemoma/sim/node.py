@@ -18,6 +18,7 @@ from .jtc import JointTrajectoryController
 from .muxes import CmdVelMux, TwistMux
 from .runtime import SimContext
 from .tf_publisher import TfPublisher
+from .collision_check import make_check
 from .urdf_model import UrdfModel
 
 
@@ -42,6 +43,7 @@ class SimNode:
         self.model = UrdfModel.from_string(urdf_xml)
         self.store = JointStore(self.model, cfg.initial_positions)
         self.ctx = SimContext(self.store, 1.0 / cfg.rate_hz)
+        self.ctx.collision = make_check(urdf_xml, cfg.robot)
         self.want_camera = camera
         self.set_description = set_description
         self.controllers = [JointTrajectoryController(c, self.ctx) for c in cfg.controllers]

@@ -21,6 +21,7 @@ class SimContext:
     def __init__(self, store: JointStore, tick_s: float = 0.01) -> None:
         self.store = store
         self.tick_s = tick_s  # the node's integration period
+        self.collision: Optional[object] = None  # safe_command check (sim/collision_check.py), or None
         self.lock = threading.RLock()
         self._deferred: Deque[Callable[[], None]] = deque()
         self._servers: List[object] = []

@@ -149,6 +149,20 @@ class Trajectory:
         return q, dq / h
 
 
+def truncate(traj: Trajectory, keep: int) -> Trajectory:
+    """`traj` up to (not including) its point `keep` (0 = the first point after the anchor): it ends
+    at rest on the last point kept, or holds its anchor when nothing is kept."""
+    if keep <= 0:
+        return hold(traj.start, traj.q[0])
+    times = [float(t - traj.start) for t in traj.t[1:keep + 1]]
+    vel = None
+    if traj.v is not None:
+        vel = traj.v[1:keep + 1].copy()
+        vel[-1] = 0.0  # stop there
+    return Trajectory(traj.start, traj.q[0], traj.v[0] if traj.v is not None else np.zeros_like(traj.q[0]),
+                      times, traj.q[1:keep + 1], vel, traj.previous)
+
+
 def hold(now: float, pos: np.ndarray) -> Trajectory:
     """A trajectory that keeps `pos` (what a stopped or cancelled controller does)."""
     z = np.zeros_like(pos)
