@@ -1,6 +1,7 @@
 """The per-tick IK allocates nothing (issue 9): a malloc-counting shim (LD_PRELOAD) around a subprocess
 that runs tracking-IK ticks -- with and without self-collision constraints -- inside C++ with the GIL
-released, and through the Python binding with a reused result (`out=`)."""
+released (none allowed), and through the Python binding with a reused result (`out=`: only pybind11's
+own two argument vectors per call)."""
 
 import os
 import shutil
@@ -29,7 +30,9 @@ void* calloc(size_t a, size_t b) {
   }
   ++count; return real_calloc(a, b);
 }
-void* realloc(void* p, size_t n) { if (!real_realloc) real_realloc = dlsym(RTLD_NEXT, "realloc"); ++count; return real_realloc(p, n); }
+void* realloc(void* p, size_t n) {
+  if (!real_realloc) real_realloc = dlsym(RTLD_NEXT, "realloc"); ++count; return real_realloc(p, n);
+}
 int posix_memalign(void** p, size_t a, size_t n) {
   if (!real_memalign) real_memalign = dlsym(RTLD_NEXT, "posix_memalign"); ++count; return real_memalign(p, a, n);
 }
@@ -44,7 +47,8 @@ CHILD = textwrap.dedent("""
     count = ctypes.CDLL(None).kin_malloc_count
     count.restype = ctypes.c_long
     out = {}
-    for label, robot, name, coll in (("tiago_left", "tiago", "left", False), ("tiago_left_collision", "tiago", "left", True),
+    for label, robot, name, coll in (("tiago_left", "tiago", "left", False),
+                                     ("tiago_left_collision", "tiago", "left", True),
                                      ("hsr_whole_body_collision", "hsr", "whole_body", True)):
         chain = kin.chain_for(robot, name)
         sc = collision_for(robot, chain) if coll else None
@@ -81,6 +85,6 @@ def test_tracking_ticks_do_not_allocate(tmp_path):
     counts = json.loads(r.stdout.strip().splitlines()[-1])
     for label, c in counts.items():
         assert c["cpp_ticks"] == 0, f"{label}: {c['cpp_ticks']} heap allocations in 1000 C++ ticks"
-        # through the binding: numpy float64 inputs and a reused result; Python's own small-object
-        # allocator does not call malloc per call
-        assert c["binding_ticks"] <= 10, f"{label}: {c['binding_ticks']} heap allocations in 1000 binding calls"
+        # through the binding (numpy float64 inputs, a reused result): only pybind11's dispatcher, which
+        # puts the call's arguments into two std::vectors (main's binding made 17 per call)
+        assert c["binding_ticks"] <= 2050, f"{label}: {c['binding_ticks']} heap allocations in 1000 binding calls"

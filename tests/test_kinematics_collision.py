@@ -1,10 +1,11 @@
 """Self-collision avoidance in the tracking IK (C++ SelfCollision) and its profile configuration.
 
 Scripted hand streams drive Tiago's left hand straight at the right hand, the torso and the base, and
-HSR's hand at its base: without the collision model the tracked arm comes closer than the margin (the
-scenario breaks the margin, for Tiago it goes into the obstacle); with it the nearest checked pair never comes closer than the margin, the
-hand keeps tracking the target in the directions the obstacle leaves free (within 5 mm), and the step
-reports `collision`.
+HSR's hand at its base: without the collision model the tracked arm comes closer than the margin (for
+Tiago it goes into the obstacle); with it the nearest checked pair never comes closer than the margin,
+the hand keeps tracking the target in the directions the obstacle leaves free (within 5 mm), and the
+step reports `collision`. The start configurations are fixed scenarios (found by sampling); on other
+configurations the free-direction error can be larger where several pairs hold the arm at once.
 """
 
 import math
@@ -146,7 +147,8 @@ def test_profiles_declare_pairs_and_the_default_margin():
 
 @pytest.mark.parametrize("bad,message", [
     ("margin: -1", r"collision.margin: expected a number >= 0"),
-    ("shapes: {base_link: [{sphere: [0, 0], radius: 0.1}]}", r"collision.shapes.base_link.0.sphere: expected \[x, y, z\]"),
+    ("shapes: {base_link: [{sphere: [0, 0], radius: 0.1}]}",
+     r"collision.shapes.base_link.0.sphere: expected \[x, y, z\]"),
     ("shapes: {base_link: [{cube: 1, radius: 0.1}]}", r"expected exactly one of sphere, capsule, to"),
     ("pairs: [[nolink, base_link]]\n  shapes: {base_link: [{sphere: [0, 0, 0], radius: 0.1}]}",
      r"'nolink' is neither a group nor a link with shapes"),
@@ -156,7 +158,8 @@ def test_collision_config_errors_name_file_and_line(tmp_path, bad, message):
     path = tmp_path / "robot.yaml"
     path.write_text("name: x\ncollision:\n  " + bad + "\n")
     y = load_yaml(str(path))
-    with pytest.raises(ConfigError, match=r"robot.yaml:\d+: " + message if "collision." in message else message):
+    pattern = r"robot.yaml:\d+: " + message if "collision." in message else message
+    with pytest.raises(ConfigError, match=pattern):
         parse_collision(y, y.data["collision"])
 
 

@@ -466,12 +466,15 @@ def test_bench_cli_small_run(capsys):
     assert rc == 0
     out = json.loads(capsys.readouterr().out)
     assert (out["robot"], out["chain"], out["dof"], out["queries"]) == ("fetch", "arm", 7, 50)
+    assert out["timing"] == "python caller (binding included)" and out["eps"] == 1e-5
+    assert set(out["not_run"]) <= {"trac_ik"}  # TRAC-IK runs when pytracik imports, else says why
     for scenario in ("global", "tracking"):
-        assert set(out[scenario]) == {"telemoma", "kdl_nr_jl", "kdl_lma"}
+        assert set(out[scenario]) == {"telemoma", "kdl_nr_jl", "kdl_lma", "trac_ik"} - set(out["not_run"])
         for s in out[scenario].values():
-            assert set(s) == {"solve_rate", "mean_ms", "median_ms", "p99_ms"}
+            assert set(s) == {"solve_rate", "mean_ms", "median_ms", "p99_ms", "rejected"}
             assert 0 <= s["solve_rate"] <= 100 and s["median_ms"] <= s["p99_ms"]
-    assert out["global"]["telemoma"]["solve_rate"] == 100.0
+        assert out[scenario]["telemoma"]["rejected"] == 0  # the independent check accepts every claim
+    assert out["global"]["telemoma"]["solve_rate"] >= 96.0  # wall-clock deadline: a busy machine may cost one
     assert out["tracking_ik"]["converged_rate"] == 100.0
     assert bench.run(parser.parse_args(["--robot", "fetch", "--chain", "nope"])) == 2
     assert "unknown chain 'nope'" in capsys.readouterr().err

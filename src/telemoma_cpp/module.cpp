@@ -59,7 +59,7 @@ Eigen::Matrix<double, N, 1> fixed_arg(const py::handle& obj, const char* what) {
     return v.template head<N>();
   }
   Eigen::Matrix<double, N, 1> v = Eigen::Map<const Eigen::Matrix<double, N, 1>>(arr.data());
-  require_finite(v, what);
+  if (!v.allFinite()) require_finite(v, what);
   return v;
 }
 
@@ -69,13 +69,15 @@ Vec3 vec3_arg(const Eigen::VectorXd& v, const std::string& what) {
   return Vec3(v[0], v[1], v[2]);
 }
 
+// Messages are built only on failure: the per-tick path allocates no strings.
 template <typename V>
-Mat3 quat_arg(const V& v, const std::string& what) {
-  require_size(v, 4, what + " (x, y, z, w)");
-  require_finite(v, what);
+Mat3 quat_arg(const V& v, const char* what) {
+  if (v.size() != 4) require_size(v, 4, std::string(what) + " (x, y, z, w)");
+  if (!v.allFinite()) require_finite(v, what);
   const double norm = v.norm();
-  require(std::abs(norm - 1.0) <= 1e-2,
-          what + " must be a unit quaternion (x, y, z, w); its norm is " + std::to_string(norm));
+  if (!(std::abs(norm - 1.0) <= 1e-2))
+    throw std::invalid_argument(std::string(what) + " must be a unit quaternion (x, y, z, w); its norm is " +
+                                std::to_string(norm));
   return Eigen::Quaterniond(v[3], v[0], v[1], v[2]).normalized().toRotationMatrix();
 }
 
@@ -106,7 +108,7 @@ VecX joint_arg(const Model& model, const py::handle& obj, const char* what) {
     return q;
   }
   VecX q = Eigen::Map<const Eigen::VectorXd>(arr.data(), model.dof);
-  require_finite(q, what);
+  if (!q.allFinite()) require_finite(q, what);
   return q;
 }
 

@@ -14,6 +14,116 @@ using MatA = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxRows, 
 using MatJ = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxRows, kMaxDof>;
 using VecR = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxRows, 1>;
 constexpr double kCollisionBuffer = 2e-3;  // m the constraint aims above the margin (linearisation slack)
+// Inputs of the stacked solve (collision rows above the EE task; none on the fixed-size fast path).
+struct StackInput {
+  const Model& m;
+  const Mat6X& J;
+  const Vec6& dx;
+  const VecX& lo;
+  const VecX& hi;
+  const VecX& posture_step;
+  const Eigen::VectorXd& winv;
+  const Eigen::VectorXd& weights;
+  double lambda2, collision_damping, posture_gain, dt;
+  const CollisionRow* rows;
+  const double* target;
+  int ncand;
+};
+
+// Returns the number of collision constraints taken (k); dq: the step before the final clamp.
+template <typename MA, typename MJ, typename VR>
+int solve_stack(const StackInput& in, VecX& dq) {
+  const int n = in.m.dof;
+  std::array<int, kMaxCollisionRows> active{};
+  std::array<char, kMaxCollisionRows * 2> is_active{};
+  int k = 0;
+
+  // Weighted damped least squares; joints that would leave the box are saturated one at a time and the
+  // remaining joints re-solve the rest of the task (saturation in the null space); violated collision
+  // constraints join the stacked task as (almost undamped) rows above the EE task.
+  VecX dq_sat = VecX::Zero(n), wf(n), z(n), wp(n);
+  dq.resize(n);
+  std::array<char, kMaxDof> free_;
+  for (int i = 0; i < n; ++i) free_[i] = 1;
+  MJ Ja(6, n);
+  VR t(6), r(6), y(6);
+  MA A(6, 6), B(6, 6);
+  MJ JW(6, n), JP(6, n);
+  Eigen::LDLT<MA> ldlt;
+  for (int round = 0; round <= n + kMaxCollisionRows; ++round) {
+    const int rows = k + 6;
+    Ja.resize(rows, n);
+    t.resize(rows);
+    for (int c = 0; c < k; ++c) {
+      Ja.row(c) = in.rows[active[c]].grad.head(n).transpose();
+      t[c] = in.target[active[c]];
+    }
+    Ja.bottomRows(6) = in.J;
+    t.template tail<6>() = in.dx;
+    for (int i = 0; i < n; ++i) wf[i] = free_[i] ? in.winv[i] : 0.0;
+    r.noalias() = t - Ja * dq_sat;
+    JW.noalias() = Ja * wf.asDiagonal();
+    A.resize(rows, rows);
+    A.noalias() = JW * Ja.transpose();
+    for (int c = 0; c < k; ++c) A(c, c) += 1e-9;
+    // With a constraint active the stacked task is nearly square: more damping keeps the joints from
+    // large, alternating motions that try to realise every component at once.
+    A.diagonal().template tail<6>().array() += k > 0 ? in.lambda2 + in.collision_damping : in.lambda2;
+    // Only primary joints (weight <= 1, i.e. not the base or a heavily weighted torso) take part in the
+    // posture task, so that the posture never makes the base/torso move.
+    for (int i = 0; i < n; ++i) {
+      const bool primary = free_[i] && in.weights[i] <= 1.0;
+      z[i] = primary ? in.posture_step[i] : 0.0;
+      wp[i] = primary ? in.winv[i] : 0.0;
+    }
+    // Task: damped (robust near singularities). Posture: projected with an almost undamped projector
+    // so that it does not leak into the task (no steady-state EE error from the posture pull).
+    ldlt.compute(A);
+    y.noalias() = ldlt.solve(r);
+    dq.noalias() = dq_sat + JW.transpose() * y;
+    if (in.posture_gain > 0) {
+      JP.noalias() = Ja * wp.asDiagonal();
+      B.resize(rows, rows);
+      B.noalias() = JP * Ja.transpose();
+      B.diagonal().array() += 1e-10;
+      ldlt.compute(B);
+      y.noalias() = Ja * z;
+      r.noalias() = ldlt.solve(y);
+      dq.noalias() += z - JP.transpose() * r;
+    }
+    int worst = -1;
+    double worst_excess = 0.0;
+    for (int i = 0; i < n; ++i) {
+      if (!free_[i]) continue;
+      const double ex = dq[i] > in.hi[i] ? dq[i] - in.hi[i] : (dq[i] < in.lo[i] ? in.lo[i] - dq[i] : 0.0);
+      const double scale = std::isfinite(in.m.velocity[i]) ? in.m.velocity[i] * in.dt : 1.0;
+      if (ex / scale > worst_excess) {
+        worst_excess = ex / scale;
+        worst = i;
+      }
+    }
+    if (worst >= 0) {
+      dq_sat[worst] = dq[worst] > in.hi[worst] ? in.hi[worst] : in.lo[worst];
+      free_[worst] = 0;
+      continue;
+    }
+    int violated = -1;
+    double worst_v = 1e-9;
+    for (int c = 0; c < in.ncand && k < kMaxCollisionRows; ++c) {
+      if (is_active[c]) continue;
+      const double v = in.target[c] - in.rows[c].grad.head(n).dot(dq);
+      if (v > worst_v) {
+        worst_v = v;
+        violated = c;
+      }
+    }
+    if (violated < 0) break;
+    is_active[violated] = 1;
+    active[k++] = violated;
+  }
+  return k;
+}
+
 }  // namespace
 
 TrackingIK::TrackingIK(ModelPtr model, const TrackingOptions& options, std::shared_ptr<SelfCollision> collision)
@@ -121,92 +231,11 @@ void TrackingIK::step(const double* q_in, const Mat3& Rt, const Vec3& pt, double
     for (int c = 0; c < ncand; ++c)
       target[c] = std::min(cs.margin + kCollisionBuffer - rows_[c].distance, push_max);
   }
-  std::array<int, kMaxCollisionRows> active{};
-  std::array<char, kMaxCollisionRows * 2> is_active{};
-  int k = 0;
-
-  // Weighted damped least squares; joints that would leave the box are saturated one at a time and the
-  // remaining joints re-solve the rest of the task (saturation in the null space); violated collision
-  // constraints join the stacked task as (almost undamped) rows above the EE task.
-  VecX dq(n), dq_sat = VecX::Zero(n), wf(n), z(n), wp(n);
-  std::array<char, kMaxDof> free_;
-  for (int i = 0; i < n; ++i) free_[i] = 1;
-  MatJ Ja(6, n);
-  VecR t(6), r(6), y(6);
-  MatA A(6, 6), B(6, 6);
-  MatJ JW(6, n), JP(6, n);
-  Eigen::LDLT<MatA> ldlt(kMaxRows);
-  for (int round = 0; round <= n + kMaxCollisionRows; ++round) {
-    const int rows = k + 6;
-    Ja.resize(rows, n);
-    t.resize(rows);
-    for (int c = 0; c < k; ++c) {
-      Ja.row(c) = rows_[active[c]].grad.head(n).transpose();
-      t[c] = target[active[c]];
-    }
-    Ja.bottomRows(6) = J;
-    t.tail<6>() = dx;
-    for (int i = 0; i < n; ++i) wf[i] = free_[i] ? winv_[i] : 0.0;
-    r.noalias() = t - Ja * dq_sat;
-    JW.noalias() = Ja * wf.asDiagonal();
-    A.resize(rows, rows);
-    A.noalias() = JW * Ja.transpose();
-    for (int c = 0; c < k; ++c) A(c, c) += 1e-9;
-    // With a constraint active the stacked task is nearly square: more damping keeps the joints from
-    // large, alternating motions that try to realise every component at once.
-    A.diagonal().tail<6>().array() += k > 0 ? lambda2 + opt_.collision_damping : lambda2;
-    // Only primary joints (weight <= 1, i.e. not the base or a heavily weighted torso) take part in the
-    // posture task, so that the posture never makes the base/torso move.
-    for (int i = 0; i < n; ++i) {
-      const bool primary = free_[i] && opt_.weights[i] <= 1.0;
-      z[i] = primary ? posture_step[i] : 0.0;
-      wp[i] = primary ? winv_[i] : 0.0;
-    }
-    // Task: damped (robust near singularities). Posture: projected with an almost undamped projector
-    // so that it does not leak into the task (no steady-state EE error from the posture pull).
-    ldlt.compute(A);
-    y.noalias() = ldlt.solve(r);
-    dq.noalias() = dq_sat + JW.transpose() * y;
-    if (opt_.posture_gain > 0) {
-      JP.noalias() = Ja * wp.asDiagonal();
-      B.resize(rows, rows);
-      B.noalias() = JP * Ja.transpose();
-      B.diagonal().array() += 1e-10;
-      ldlt.compute(B);
-      y.noalias() = Ja * z;
-      r.noalias() = ldlt.solve(y);
-      dq.noalias() += z - JP.transpose() * r;
-    }
-    int worst = -1;
-    double worst_excess = 0.0;
-    for (int i = 0; i < n; ++i) {
-      if (!free_[i]) continue;
-      const double ex = dq[i] > hi[i] ? dq[i] - hi[i] : (dq[i] < lo[i] ? lo[i] - dq[i] : 0.0);
-      const double scale = std::isfinite(m.velocity[i]) ? m.velocity[i] * dt : 1.0;
-      if (ex / scale > worst_excess) {
-        worst_excess = ex / scale;
-        worst = i;
-      }
-    }
-    if (worst >= 0) {
-      dq_sat[worst] = dq[worst] > hi[worst] ? hi[worst] : lo[worst];
-      free_[worst] = 0;
-      continue;
-    }
-    int violated = -1;
-    double worst_v = 1e-9;
-    for (int c = 0; c < ncand && k < kMaxCollisionRows; ++c) {
-      if (is_active[c]) continue;
-      const double v = target[c] - rows_[c].grad.head(n).dot(dq);
-      if (v > worst_v) {
-        worst_v = v;
-        violated = c;
-      }
-    }
-    if (violated < 0) break;
-    is_active[violated] = 1;
-    active[k++] = violated;
-  }
+  VecX dq(n);
+  const StackInput in{m, J, dx, lo, hi, posture_step, winv_, opt_.weights, lambda2, opt_.collision_damping,
+                      opt_.posture_gain, dt, rows_, target.data(), ncand};
+  // No pair near: the fixed-size 6-row solve (as fast as without a collision model).
+  int k = ncand == 0 ? solve_stack<Mat6, Mat6X, Vec6>(in, dq) : solve_stack<MatA, MatJ, VecR>(in, dq);
   for (int i = 0; i < n; ++i) dq[i] = std::min(hi[i], std::max(lo[i], dq[i]));
 
   // Safety net: saturation after a constraint was taken may leave a pair approaching past its margin;

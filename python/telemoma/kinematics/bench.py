@@ -116,7 +116,8 @@ class Checker:
 def _quat_xyzw(R: np.ndarray) -> np.ndarray:
     w = math.sqrt(max(0.0, 1.0 + R[0, 0] + R[1, 1] + R[2, 2])) / 2.0
     if w > 1e-6:
-        return np.array([(R[2, 1] - R[1, 2]) / (4 * w), (R[0, 2] - R[2, 0]) / (4 * w), (R[1, 0] - R[0, 1]) / (4 * w), w])
+        return np.array([(R[2, 1] - R[1, 2]) / (4 * w), (R[0, 2] - R[2, 0]) / (4 * w),
+                         (R[1, 0] - R[0, 1]) / (4 * w), w])
     k = int(np.argmax(np.diag(R)))
     i, j = (k + 1) % 3, (k + 2) % 3
     s = math.sqrt(max(0.0, 1.0 + R[k, k] - R[i, i] - R[j, j])) * 2.0

@@ -57,7 +57,8 @@ def _vec(y: LoadedYaml, v: Any, keys: Sequence[Any]) -> Vec3:
 
 
 def _number(y: LoadedYaml, v: Any, keys: Sequence[Any], lo: float, strict: bool) -> float:
-    ok = isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) and (v > lo if strict else v >= lo)
+    ok = isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) and \
+        (v > lo if strict else v >= lo)
     if not ok:
         raise y.error(f"collision.{'.'.join(map(str, keys))}: expected a number {'>' if strict else '>='} {lo}, "
                       f"got {v!r}", "collision", *keys)
@@ -67,7 +68,8 @@ def _number(y: LoadedYaml, v: Any, keys: Sequence[Any], lo: float, strict: bool)
 def _shape(y: LoadedYaml, link: str, k: int, d: Any) -> ShapeSpec:
     keys = ("shapes", link, k)
     if not isinstance(d, dict):
-        raise y.error(f"collision.shapes.{link}[{k}]: expected a mapping with sphere, capsule or to", "collision", *keys)
+        raise y.error(f"collision.shapes.{link}[{k}]: expected a mapping with sphere, capsule or to",
+                      "collision", *keys)
     kinds = [key for key in ("sphere", "capsule", "to") if key in d]
     unknown = set(d) - {"sphere", "capsule", "to", "radius"}
     if unknown or len(kinds) != 1 or "radius" not in d:

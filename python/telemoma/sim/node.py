@@ -11,6 +11,7 @@ from sensor_msgs.msg import JointState
 from telemoma.paths import project_root
 
 from .base_controller import BaseController
+from .collision_check import make_check
 from .config import SimConfig
 from .gripper_action import GripperActionController
 from .joints import JointStore
@@ -18,7 +19,6 @@ from .jtc import JointTrajectoryController
 from .muxes import CmdVelMux, TwistMux
 from .runtime import SimContext
 from .tf_publisher import TfPublisher
-from .collision_check import make_check
 from .urdf_model import UrdfModel
 
 
