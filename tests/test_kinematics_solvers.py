@@ -35,7 +35,9 @@ def test_global_ik_solves_random_reachable_targets(robot, name):
     solved = 0
     for q_true in configs:
         pos, quat = chain.fk(q_true)
-        q, ok = chain.ik(pos, quat)
+        # a generous deadline: this checks what the solver solves, not its speed (a busy machine
+        # preempts a 5 ms call); speed is `telemoma bench ik`'s job
+        q, ok = chain.ik(pos, quat, timeout_ms=200.0)
         assert q.shape == (chain.dof,) and np.all(np.isfinite(q))
         assert within_limits(chain, q)
         if ok:
@@ -79,7 +81,7 @@ def test_global_ik_wraps_continuous_joints():
     chain = kin.chain_for("fetch", "arm")
     cont = np.array(chain.continuous)
     for q_true in chain.random_configurations(50, 8):
-        q, ok = chain.ik(*chain.fk(q_true))
+        q, ok = chain.ik(*chain.fk(q_true), timeout_ms=200.0)
         assert ok and np.all(np.abs(q[cont]) <= math.pi)
 
 
