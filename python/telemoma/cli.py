@@ -19,11 +19,11 @@ COMMANDS: List[Tuple[str, str, str]] = [
 
 # telemoma bench <what>
 BENCHES: List[Tuple[str, str, str]] = [
-    ("channel", "telemoma.channel.bench", "per-tick consolidation cost and loop jitter"),
+    ("channel", "telemoma.bench.channel", "per-tick consolidation cost and loop jitter"),
     ("ik", "telemoma.kinematics.bench", "global and tracking IK against KDL's solvers"),
     ("loop", "telemoma.robots.bench", "device-to-command latency against the simulator"),
-    ("vision", "telemoma.devices.vision.bench", "vision pipeline frame rate, jitter and lag"),
-    ("vr", "telemoma.devices.web.bench", "phone/Quest WebSocket latency and VR parser cost"),
+    ("vision", "telemoma.bench.vision", "vision pipeline frame rate, jitter and lag"),
+    ("vr", "telemoma.bench.web", "phone/Quest WebSocket latency and VR parser cost"),
 ]
 
 

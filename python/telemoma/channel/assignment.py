@@ -19,8 +19,8 @@ from dataclasses import dataclass, field
 from typing import Any, Dict, List, Optional, Tuple
 
 from ..config import ConfigError, LoadedYaml, load_yaml
-from ..devices.registry import DEVICE_TYPES
 from ..paths import configs_dir
+from .devicetypes import CAPABILITIES as DEVICE_TYPES
 from .schema import PARTS
 
 

@@ -24,8 +24,8 @@ from typing import Callable, Dict, Optional, Set, Tuple
 import numpy as np
 
 from ..frames import quat_from_rotvec, quat_multiply, rotvec_from_quat
-from ..robots.profile import RobotProfile
 from .assignment import Assignment
+from .profile import RobotProfile
 from .schema import (
     SIDES,
     Action,

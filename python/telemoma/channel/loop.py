@@ -8,9 +8,9 @@ from typing import Callable, Dict, List, Optional
 
 import numpy as np
 
-from ..channel.schema import Action
-from ..robots.base import RobotInterface
 from .consolidate import Channel
+from .robot import RobotInterface
+from .schema import Action
 
 log = logging.getLogger("telemoma.loop")
 

@@ -13,13 +13,15 @@ from typing import Dict, Optional, Sequence, Tuple, Union
 
 import numpy as np
 
+from ..errors import TelemomaError
+
 ARM_PARTS = ("left_arm", "right_arm")
 GRIPPER_PARTS = ("left_gripper", "right_gripper")
 PARTS = ARM_PARTS + GRIPPER_PARTS + ("base", "torso", "head")
 SIDES = ("left", "right")
 
 
-class InvalidCommand(ValueError):
+class InvalidCommand(TelemomaError, ValueError):
     """A command or observation value that must not reach a robot."""
 
 

@@ -10,10 +10,12 @@ from typing import Any, Dict, Optional, Tuple
 
 import yaml
 
+from ..errors import TelemomaError
+
 Path = Tuple[Any, ...]
 
 
-class ConfigError(ValueError):
+class ConfigError(TelemomaError, ValueError):
     """A configuration problem; the message starts with `file:line:` where known."""
 
 

@@ -14,13 +14,15 @@ import logging
 from dataclasses import dataclass
 from typing import Any, Callable, ClassVar, Dict, FrozenSet, Mapping, Optional, Sequence
 
+from telemoma.errors import TelemomaError
+
 from ..channel.schema import Observation, Sample
 
 Emit = Callable[[Sample], None]
 ObservationGetter = Callable[[], Optional[Observation]]
 
 
-class DeviceError(RuntimeError):
+class DeviceError(TelemomaError, RuntimeError):
     """A device that cannot start or run; the message says what to do about it."""
 
 

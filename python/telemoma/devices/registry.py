@@ -1,17 +1,28 @@
-"""Device types known to configurations.
+"""Device implementations, registered against the channel's device-capability table.
 
-Kept as static data so a configuration can be validated (`telemoma teleop --check`) without
-importing heavy device code (MediaPipe, OpenVR). A device module registers under its `kind`.
+The channel owns which device types exist and which parts each may drive
+(channel/devicetypes.py); this table says which module implements each, imported only when a
+device is built, so a configuration can be validated without importing heavy device code
+(MediaPipe, OpenVR).
 """
 
 import importlib
 from dataclasses import dataclass
-from typing import Dict, FrozenSet, Type
+from typing import Any, Dict, FrozenSet, Tuple, Type
 
-from ..channel.schema import ARM_PARTS, GRIPPER_PARTS
+from ..channel.devicetypes import CAPABILITIES
 
-_ARMS_HANDS = frozenset(ARM_PARTS + GRIPPER_PARTS)
-_WHOLE_BODY = _ARMS_HANDS | {"base", "torso"}
+# kind -> (python module relative to telemoma.devices, class)
+IMPLEMENTATIONS: Dict[str, Tuple[str, str]] = {
+    "vr": ("vr", "OpenVRDevice"),
+    "quest_web": ("quest_web", "QuestWebDevice"),
+    "vision": ("vision.device", "VisionDevice"),
+    "keyboard": ("keyboard", "KeyboardDevice"),
+    "spacemouse": ("spacemouse", "SpaceMouseDevice"),
+    "phone": ("phone", "PhoneDevice"),
+    "can": ("can_safety", "CanSafetyDevice"),
+    "scripted": ("scripted", "ScriptedDevice"),
+}
 
 
 @dataclass(frozen=True)
@@ -24,26 +35,10 @@ class DeviceType:
 
 
 DEVICE_TYPES: Dict[str, DeviceType] = {
-    t.kind: t
-    for t in (
-        DeviceType("vr", "vr", "OpenVRDevice", _WHOLE_BODY,
-                   "HTC Vive / Meta Quest controllers through SteamVR (OpenVR)"),
-        DeviceType("quest_web", "quest_web", "QuestWebDevice", _WHOLE_BODY,
-                   "Meta Quest controllers through WebXR in the Quest's browser"),
-        DeviceType("vision", "vision.device", "VisionDevice", _WHOLE_BODY,
-                   "one RGB-D camera watching the operator (MediaPipe holistic)"),
-        DeviceType("keyboard", "keyboard", "KeyboardDevice", _WHOLE_BODY | {"head"},
-                   "terminal keyboard (works over SSH)"),
-        DeviceType("spacemouse", "spacemouse", "SpaceMouseDevice", _WHOLE_BODY,
-                   "3Dconnexion SpaceMouse, mode switching between parts"),
-        DeviceType("phone", "phone", "PhoneDevice", _ARMS_HANDS,
-                   "a mobile phone's browser (WebXR / device orientation) over a secure WebSocket"),
-        DeviceType("can", "can_safety", "CanSafetyDevice", frozenset(),
-                   "CAN-bus e-stop box / deadman pedal (python-can)"),
-        DeviceType("scripted", "scripted", "ScriptedDevice", _WHOLE_BODY | {"head"},
-                   "a scripted motion profile (tests, demos, benchmarks)"),
-    )
+    kind: DeviceType(kind, mod, cls, CAPABILITIES[kind].drives, CAPABILITIES[kind].summary)
+    for kind, (mod, cls) in IMPLEMENTATIONS.items()
 }
+assert set(DEVICE_TYPES) == set(CAPABILITIES), "every device capability needs an implementation"
 
 
 def device_type(kind: str) -> DeviceType:
@@ -53,7 +48,7 @@ def device_type(kind: str) -> DeviceType:
         raise KeyError(f"unknown device type {kind!r}; known: {', '.join(sorted(DEVICE_TYPES))}") from None
 
 
-def device_class(kind: str) -> Type:
+def device_class(kind: str) -> Type[Any]:
     t = device_type(kind)
     mod = importlib.import_module(f"telemoma.devices.{t.module}")
     return getattr(mod, t.cls)

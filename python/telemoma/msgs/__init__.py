@@ -14,6 +14,8 @@ import sys
 from types import ModuleType
 from typing import Dict, List, Optional
 
+from telemoma.errors import TelemomaError
+
 HERE = os.path.dirname(os.path.abspath(__file__))
 DEFINITIONS_DIR = os.path.join(HERE, "definitions")
 GENERATED_DIR = os.path.join(HERE, "_generated")
@@ -22,7 +24,7 @@ GENERATED_DIR = os.path.join(HERE, "_generated")
 PACKAGES: List[str] = ["control_msgs", "topic_tools"]
 
 
-class MessagesNotGenerated(ImportError):
+class MessagesNotGenerated(TelemomaError, ImportError):
     """The generated classes are missing: `make setup` (or `python -m telemoma.msgs.generate`) fixes it."""
 
 

@@ -20,13 +20,14 @@ import tempfile
 from dataclasses import dataclass, field
 from typing import Dict, List, Optional, Sequence
 
+from telemoma.errors import TelemomaError
 from telemoma.msgs import DEFINITIONS_DIR, GENERATED_DIR, PACKAGES, installed_elsewhere, package_root
 
 PTH_NAME = "telemoma_msgs.pth"
 _SEPARATOR = "=" * 80
 
 
-class GenerationError(RuntimeError):
+class GenerationError(TelemomaError, RuntimeError):
     pass
 
 

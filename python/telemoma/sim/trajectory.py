@@ -12,6 +12,8 @@ from typing import List, Optional, Sequence, Tuple
 
 import numpy as np
 
+from telemoma.errors import TelemomaError
+
 # FollowJointTrajectoryResult error codes (control_msgs).
 SUCCESSFUL = 0
 INVALID_GOAL = -1
@@ -26,7 +28,7 @@ LIMIT_MARGIN = 1e-3  # commands this close outside a limit are clamped, not reje
 STALE_AFTER = 0.05
 
 
-class TrajectoryRejected(ValueError):
+class TrajectoryRejected(TelemomaError, ValueError):
     def __init__(self, code: int, message: str) -> None:
         super().__init__(message)
         self.code = code

@@ -10,12 +10,13 @@ from typing import Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 
+from telemoma.errors import TelemomaError
 from telemoma.frames import quat_from_rotvec, quat_multiply, quat_normalize
 
 MOVABLE = ("revolute", "continuous", "prismatic")
 
 
-class UrdfError(ValueError):
+class UrdfError(TelemomaError, ValueError):
     pass
 
 

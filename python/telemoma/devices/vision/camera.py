@@ -12,8 +12,10 @@ from typing import Any, Mapping, Optional
 
 import numpy as np
 
+from telemoma.errors import TelemomaError
 
-class CameraError(RuntimeError):
+
+class CameraError(TelemomaError, RuntimeError):
     """A camera that cannot be opened or read; the message names the source and what to check."""
 
 

@@ -18,6 +18,8 @@ from typing import Any, Dict, Tuple
 
 import numpy as np
 
+from telemoma.errors import TelemomaError
+
 from .landmarks import N_HAND, N_POSE, HandPoints, Keypoints
 
 KEYPOINTS_TOPIC = "keypoints"
@@ -29,7 +31,7 @@ MAX_ABS_M = 20.0
 _IDS = {"pose": 0, "left_hand": 1, "right_hand": 2}
 
 
-class RawMessageError(ValueError):
+class RawMessageError(TelemomaError, ValueError):
     """A keypoint message that does not follow the documented layout."""
 
 

@@ -6,12 +6,14 @@ from typing import Any, Optional
 
 import numpy as np
 
+from telemoma.errors import TelemomaError
+
 from .landmarks import N_HAND, N_POSE, HandPoints, Keypoints
 
 log = logging.getLogger("telemoma.vision.tracker")
 
 
-class TrackerError(RuntimeError):
+class TrackerError(TelemomaError, RuntimeError):
     """MediaPipe is missing or cannot run."""
 
 

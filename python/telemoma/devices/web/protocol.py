@@ -14,6 +14,8 @@ from typing import Any, Dict, List, Optional, Tuple, Union
 
 import numpy as np
 
+from telemoma.errors import TelemomaError
+
 VERSION = 1
 MAX_MESSAGE_BYTES = 8192
 MAX_POSITION_M = 100.0
@@ -27,7 +29,7 @@ PHONE_BUTTONS = ("engage", "gripper", "align")
 HAND_POINTS = ("thumb", "index", "middle")
 
 
-class ProtocolError(ValueError):
+class ProtocolError(TelemomaError, ValueError):
     """A message that breaks the protocol; the text is safe to send back to the client."""
 
 

@@ -10,15 +10,15 @@ import sys
 import time
 from typing import Any, Dict, List
 
-from .schema import Action
+from ..channel.schema import Action
 
 
 def measure(rate_hz: float, duration: float, feed_hz: float) -> Dict[str, Any]:
+    from ..channel.consolidate import Channel
+    from ..channel.loop import ControlLoop, percentile_summary
     from ..devices.scripted import ScriptedDevice
     from ..robots.dry_run import DryRunRobot
     from ..robots.profile import load_profile
-    from .consolidate import Channel
-    from .loop import ControlLoop, percentile_summary
 
     profile = load_profile("tiago")
     channel = Channel(profile, None, rate_hz)

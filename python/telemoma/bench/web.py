@@ -1,7 +1,7 @@
 """Phone / Quest / VR input latency: WebSocket message -> channel sample over local TLS, and the VR
 raw-stream parser's cost per message. Prints JSON.
 
-    python -m telemoma.devices.web.bench [--messages 300] [--json]
+    python -m telemoma.bench.web [--messages 300] [--json]
 """
 
 import argparse
@@ -15,7 +15,7 @@ from typing import Any, Dict, List
 
 import numpy as np
 
-from ...channel.loop import percentile_summary
+from ..channel.loop import percentile_summary
 
 
 def _ctx() -> ssl.SSLContext:
@@ -29,8 +29,8 @@ def _ws_latency(kind: str, n: int, cert_dir: str) -> Dict[str, Any]:
     """Send n messages one at a time; time from send() until the device hands the arm sample over."""
     from websockets.sync.client import connect
 
-    from ..phone import PhoneDevice
-    from ..quest_web import QuestWebDevice
+    from ..devices.phone import PhoneDevice
+    from ..devices.quest_web import QuestWebDevice
 
     got = threading.Event()
 
@@ -72,8 +72,8 @@ def _ws_latency(kind: str, n: int, cert_dir: str) -> Dict[str, Any]:
 
 
 def _vr_parse_cost(n_rounds: int) -> Dict[str, Any]:
-    from ..vr import OpenVRDevice
-    from ..vr_mapping import joy_msg, pose_msg
+    from ..devices.vr import OpenVRDevice
+    from ..devices.vr_mapping import joy_msg, pose_msg
 
     dev = OpenVRDevice("vr", ["left_arm", "right_arm", "left_gripper", "right_gripper", "base", "torso"], {},
                        lambda s: None)

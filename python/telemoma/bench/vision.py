@@ -33,7 +33,7 @@ def make_frames(n: int, rng: np.random.Generator) -> List[Tuple[np.ndarray, np.n
     import cv2
     import skimage.data
 
-    from .filesource import letterbox
+    from ..devices.vision.filesource import letterbox
 
     base = letterbox(skimage.data.astronaut(), 640, 480)
     out = []
@@ -51,14 +51,14 @@ def make_frames(n: int, rng: np.random.Generator) -> List[Tuple[np.ndarray, np.n
 
 
 def _fps(frames: List[Tuple[np.ndarray, np.ndarray]]) -> Dict[str, Any]:
-    from ...channel.consolidate import Channel
-    from ...channel.schema import PARTS, now
-    from ...robots.profile import load_profile
-    from .camera import Frame, Intrinsics
-    from .device import VisionDevice
-    from .pipeline import FramePipeline
-    from .rawmsg import KEYPOINTS_TOPIC, encode
-    from .tracker import HolisticTracker
+    from ..channel.consolidate import Channel
+    from ..channel.schema import PARTS, now
+    from ..devices.vision.camera import Frame, Intrinsics
+    from ..devices.vision.device import VisionDevice
+    from ..devices.vision.pipeline import FramePipeline
+    from ..devices.vision.rawmsg import KEYPOINTS_TOPIC, encode
+    from ..devices.vision.tracker import HolisticTracker
+    from ..robots.profile import load_profile
 
     intr = Intrinsics.from_fov(640, 480)
     channel = Channel(load_profile("tiago"))
@@ -97,11 +97,11 @@ def _fps(frames: List[Tuple[np.ndarray, np.ndarray]]) -> Dict[str, Any]:
 def _commanded(noise_m: float, filtered: bool, moving: bool, rng: np.random.Generator, fps: float = 30.0,
                seconds: float = 10.0, backlash: Optional[bool] = None) -> Tuple[np.ndarray, np.ndarray]:
     """Times and commanded right-EE z (still: 3-D positions) of a synthetic operator."""
-    from ...channel.schema import ArmCommand
-    from .body import body_state
-    from .mapping import BodyMapper
-    from .params import FilterParams, MappingParams, ReferenceParams
-    from .synthetic import HandPose, OperatorPose, Scene, still_noise
+    from ..channel.schema import ArmCommand
+    from ..devices.vision.body import body_state
+    from ..devices.vision.mapping import BodyMapper
+    from ..devices.vision.params import FilterParams, MappingParams, ReferenceParams
+    from ..devices.vision.synthetic import HandPose, OperatorPose, Scene, still_noise
 
     scene = Scene()
     fp = FilterParams() if filtered else FilterParams(enabled=False)
