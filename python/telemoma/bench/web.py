@@ -73,7 +73,7 @@ def _ws_latency(kind: str, n: int, cert_dir: str) -> Dict[str, Any]:
 
 def _vr_parse_cost(n_rounds: int) -> Dict[str, Any]:
     from ..devices.vr import OpenVRDevice
-    from ..devices.vr_mapping import joy_msg, pose_msg
+    from ..devices.vr_msgs import joy_msg, pose_msg
 
     dev = OpenVRDevice("vr", ["left_arm", "right_arm", "left_gripper", "right_gripper", "base", "torso"], {},
                        lambda s: None)

@@ -378,6 +378,11 @@ def _construct(cls: type, values: Dict[str, Any], path: Path) -> Any:
         raise ParamError(f"{dotted(path)}: {exc}" if path else str(exc), path) from exc
 
 
+def make(cls: type, values: Mapping[str, Any], path: Path = ()) -> Any:
+    """A dataclass from the validated values of its fields (other keys are ignored)."""
+    return _construct(cls, dict(values), path)
+
+
 def build(cls: type, values: Optional[Mapping[str, Any]], path: Path = ()) -> Any:
     """`cls(**values)`, validated against the schema its fields declare."""
     return _construct(cls, schema_of(cls).validate(values, path), path)

@@ -12,11 +12,12 @@ sources call `handle_raw` too, so a live session and its recording go through th
 import abc
 import logging
 from dataclasses import dataclass
-from typing import Any, Callable, ClassVar, Dict, FrozenSet, Mapping, Optional, Sequence
+from typing import Any, Callable, ClassVar, Dict, FrozenSet, Mapping, Optional, Sequence, Tuple
 
 from telemoma.errors import TelemomaError
 
 from ..channel.schema import Observation, Sample
+from ..config.params import ParamError, Schema, choice, flag, number, text
 
 Emit = Callable[[Sample], None]
 ObservationGetter = Callable[[], Optional[Observation]]
@@ -24,6 +25,25 @@ ObservationGetter = Callable[[], Optional[Observation]]
 
 class DeviceError(TelemomaError, RuntimeError):
     """A device that cannot start or run; the message says what to do about it."""
+
+
+class DeviceParamError(DeviceError, ParamError):
+    """A device parameter that is unknown, of the wrong type or out of range. `keys` is its path in
+    the device's config entry (("params", "gain")), so the caller can add the file:line."""
+
+    def __init__(self, message: str, keys: Tuple[Any, ...] = ()) -> None:
+        DeviceError.__init__(self, message)
+        self.keys = tuple(keys)
+
+
+# Params every device accepts for replaying a recording instead of reading its hardware (replay.py).
+REPLAY_PARAMS = Schema(
+    choice("source", "live", ("live", "bag"), help="live hardware, or a recorded raw stream"),
+    text("bag", "", help="source: bag - the recording (a ROS 1 bag)"),
+    text("topic_prefix", "", help="source: bag - namespace of the raw topics (default /telemoma/raw/<type>)"),
+    number("rate", 1.0, above=0.0, hi=100.0, help="source: bag - playback speed (1 = as recorded)"),
+    flag("loop", False, help="source: bag - start again at the end"),
+)
 
 
 @dataclass
@@ -39,6 +59,7 @@ class Device(abc.ABC):
     kind: ClassVar[str] = ""
     drives: ClassVar[FrozenSet[str]] = frozenset()  # parts this device can drive
     RAW_TOPICS: ClassVar[Dict[str, str]] = {}  # relative topic -> ROS type, e.g. {"joy": "sensor_msgs/Joy"}
+    PARAMS: ClassVar[Schema] = REPLAY_PARAMS  # every parameter the device takes (`telemoma devices --params`)
 
     def __init__(
         self,
@@ -54,6 +75,14 @@ class Device(abc.ABC):
         self._emit = emit
         self._observation = observation or (lambda: None)
         self.log = logging.getLogger(f"telemoma.device.{name}")
+
+    def read_params(self, schema: Optional[Schema] = None) -> Dict[str, Any]:
+        """The device's params validated against its declared schema (defaults filled in), or a
+        DeviceParamError naming the key: unknown and misspelt keys, NaN and out-of-range are errors."""
+        try:
+            return (schema or self.PARAMS).validate(self.params, ("params",))
+        except ParamError as exc:
+            raise DeviceParamError(f"device {self.name}: {exc}", exc.keys) from exc
 
     def emit(self, sample: Sample) -> None:
         """Send one sample to the channel, but only for parts this device was assigned."""

@@ -5,7 +5,7 @@ The teleop node serves https://<robot-pc>:<port>/phone (devices/web); the page s
 and its on-screen buttons (hold-to-move "engage", gripper toggle, align) over a WebSocket. One
 PhoneDevice per arm; devices with the same port share one server, and each phone page picks its arm
 (or takes the first free one). The relative motion per frame is mapped like a VR controller
-(vr_mapping.ArmTracker): moves only while engage is held, re-anchors on every engage, gains, and the
+(hand_tracker.HandTracker): moves only while engage is held, re-anchors on every engage, gains, and the
 phone's heading when it connects (or when "align" is pressed) is the robot's forward.
 
 Raw stream (for recordings, topics under /telemoma/raw/phone/): `pose` geometry_msgs/PoseStamped
@@ -19,7 +19,7 @@ position = tracking lost) and `joy` sensor_msgs/Joy with buttons = [engage, grip
       cert_dir: ""            # default ~/.cache/telemoma/web
       silence_ms: 300         # no message for this long disengages the arm
       max_rate_hz: 100        # per-connection message rate limit (burst: 20)
-      gain: 1.0               # and rot_gain, pose_timeout, max_jump_m, max_jump_rad (vr_mapping)
+      gain: 1.0               # and rot_gain, pose_timeout, max_jump_m, max_jump_rad (vr_params)
 """
 
 import math
@@ -30,31 +30,24 @@ from typing import Any, Optional
 import numpy as np
 
 from ..channel.schema import SIDES, GripperCommand
-from .base import Device, DeviceError, Probe
-from .vr_mapping import (
-    REPLAY_PARAMS,
-    ArmMappingParams,
-    ArmTracker,
-    AxisAlignment,
-    ParamReader,
-    finite_pose,
-    heading_of,
-    joy_msg,
-    load_raw_message_types,
-    pose_msg,
-    pose_of_msg,
-)
+from .base import REPLAY_PARAMS, Device, DeviceError, Probe
+from .hand_tracker import AxisAlignment, HandTracker, finite_pose, heading_of
+from .vr_msgs import joy_msg, load_raw_message_types, pose_msg, pose_of_msg
+from .vr_params import ARM_MAPPING, arm_mapping
+from .web.params import WEB_PARAMS, configure_endpoint, server_settings
 from .web.protocol import Message, PhonePose
-from .web.server import Endpoint, ServerSettings, WebServer, configure_endpoint, probe_web
+from .web.server import Endpoint, WebServer, probe_web
 
 FRAME_6DOF, FRAME_ORIENTATION = "phone_world", "phone_orientation"
 BTN_ENGAGE, BTN_GRIPPER, BTN_ALIGN = range(3)
+PARAMS = WEB_PARAMS + ARM_MAPPING + REPLAY_PARAMS
 
 
 class PhoneDevice(Device, Endpoint):
     kind = "phone"
     role = "phone"
     RAW_TOPICS = {"pose": "geometry_msgs/PoseStamped", "joy": "sensor_msgs/Joy"}
+    PARAMS = PARAMS
 
     def __init__(self, *args: Any, **kwargs: Any) -> None:
         super().__init__(*args, **kwargs)
@@ -63,12 +56,11 @@ class PhoneDevice(Device, Endpoint):
             raise DeviceError(f"device {self.name}: a phone drives one arm, but it is assigned "
                               f"{', '.join(sorted(self.parts))}; add one phone device per arm")
         self.side = sides[0] if sides else "right"
-        r = ParamReader(self.name, self.params, REPLAY_PARAMS)
-        self.arm_params = ArmMappingParams.read(r)
-        self.server_settings = ServerSettings.read(r)
-        configure_endpoint(self, r)
-        r.finish()
-        self.tracker = ArmTracker(self.side, self.name, self.arm_params, self.log)
+        p = self.read_params()
+        self.arm_params = arm_mapping(p)
+        self.server_settings = server_settings(p)
+        configure_endpoint(self, p)
+        self.tracker = HandTracker(self.side, self.name, self.arm_params, self.log)
         self.align = AxisAlignment()
         self.aligned = False
         self.buttons = [0, 0, 0]

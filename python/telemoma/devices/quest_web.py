@@ -3,7 +3,7 @@
 Open https://<robot-pc>:<port>/quest in the Quest's browser and press "Enter VR". The page streams the
 headset pose and both controllers' grip poses with their xr-standard gamepad state (or, with hand
 tracking, the wrist pose and finger tips) over the same WebSocket server as the phone. Each frame is
-turned into the VR raw stream (vr_mapping.VR_RAW_TOPICS, recorded under /telemoma/raw/quest_web/) and
+turned into the VR raw stream (vr_msgs.VR_RAW_TOPICS, recorded under /telemoma/raw/quest_web/) and
 parsed exactly like OpenVR's, so the mapping (grip = deadman, trigger = gripper, sticks = base/torso,
 menu = re-align) is the same:
 
@@ -13,7 +13,7 @@ menu = re-align) is the same:
 - hands: grip = thumb-middle pinch, trigger = thumb-index pinch, no sticks.
 
     params: port, host, token, cert_dir, silence_ms, max_rate_hz, burst (as the phone) + every key of
-    vr_mapping.VRMappingParams (gain, gripper_mode, base_max_vel, torso_speed, ...)
+    vr_params.VRMappingParams (gain, gripper_mode, base_max_vel, torso_speed, ...)
 """
 
 import math
@@ -24,23 +24,17 @@ from typing import Any, List, Optional, Tuple
 import numpy as np
 
 from ..channel.schema import ARM_PARTS, GRIPPER_PARTS, SIDES, BaseCommand
-from .base import Device, Probe
-from .vr_mapping import (
-    REPLAY_PARAMS,
-    VR_RAW_TOPICS,
-    ParamReader,
-    VRMapper,
-    VRMappingParams,
-    VRStream,
-    joy_msg,
-    load_raw_message_types,
-    pose_msg,
-)
+from .base import REPLAY_PARAMS, Device, Probe
+from .vr_mapping import VRMapper, VRStream
+from .vr_msgs import VR_RAW_TOPICS, joy_msg, load_raw_message_types, pose_msg
+from .vr_params import VR_MAPPING, vr_mapping
+from .web.params import WEB_PARAMS, configure_endpoint, server_settings
 from .web.protocol import Message, XRFrame, XRInput, hand_pinch
-from .web.server import Endpoint, ServerSettings, WebServer, configure_endpoint, probe_web
+from .web.server import Endpoint, WebServer, probe_web
 
 _NAN_POS = np.full(3, math.nan)
 _NO_ROT = np.array([0.0, 0.0, 0.0, 1.0])
+PARAMS = WEB_PARAMS + VR_MAPPING + REPLAY_PARAMS
 
 
 def _at(values: Tuple[float, ...], i: int) -> float:
@@ -71,14 +65,14 @@ class QuestWebDevice(Device, Endpoint):
     role = "quest"
     drives = frozenset(ARM_PARTS + GRIPPER_PARTS + ("base", "torso"))
     RAW_TOPICS = dict(VR_RAW_TOPICS)
+    PARAMS = PARAMS
 
     def __init__(self, *args: Any, **kwargs: Any) -> None:
         super().__init__(*args, **kwargs)
-        r = ParamReader(self.name, self.params, REPLAY_PARAMS)
-        self.mapping = VRMappingParams.read(r)
-        self.server_settings = ServerSettings.read(r)
-        configure_endpoint(self, r)
-        r.finish()
+        p = self.read_params()
+        self.mapping = vr_mapping(p)
+        self.server_settings = server_settings(p)
+        configure_endpoint(self, p)
         self.side = None
         self.mapper = VRMapper(self.name, self.mapping, self.emit, self.log)
         self.stream = VRStream(self.mapper, self.log)

@@ -9,66 +9,59 @@
       gripper_period: 4       # s for one open/close cycle (0 = keep open)
 """
 
-import threading
 import time
-from typing import Any, List, Optional
+from typing import Any
 
 import numpy as np
 
 from ..channel.schema import ArmCommand, BaseCommand, GripperCommand, TorsoCommand, now
-from .base import Device, DeviceError
+from ..config.params import Schema, number, vector
+from .base import REPLAY_PARAMS, Device
+from .worker import Worker
 
-
-def _vec(params: Any, key: str, n: int, default: List[float]) -> np.ndarray:
-    v = params.get(key, default)
-    try:
-        arr = np.asarray(v, dtype=float)
-    except (TypeError, ValueError):
-        arr = np.zeros(0)
-    if arr.shape != (n,) or not np.all(np.isfinite(arr)):
-        raise DeviceError(f"scripted device: {key} must be {n} finite numbers, got {v!r}")
-    return arr
+PARAMS = Schema(
+    number("rate_hz", 50.0, 1.0, 1000.0, help="samples per second"),
+    number("duration", 1e9, above=0.0, help="s of motion; then the device goes silent"),
+    vector("arm_velocity", [0.0] * 6, 6, -1.0, 1.0, help="EE twist per arm while engaged (m/s, rad/s)"),
+    vector("base_twist", [0.0] * 3, 3, -5.0, 5.0, help="vx, vy (m/s), wz (rad/s)"),
+    number("torso_velocity", 0.0, -0.5, 0.5, help="m/s"),
+    number("gripper_period", 0.0, 0.0, 3600.0, help="s for one open/close cycle (0 = keep open)"),
+) + REPLAY_PARAMS
 
 
 class ScriptedDevice(Device):
     kind = "scripted"
+    PARAMS = PARAMS
 
     def __init__(self, *args: Any, **kwargs: Any) -> None:
         super().__init__(*args, **kwargs)
-        p = self.params
-        self.rate = float(p.get("rate_hz", 50.0))
-        if not 1.0 <= self.rate <= 1000.0:
-            raise DeviceError(f"scripted device: rate_hz must be in [1, 1000], got {self.rate}")
-        self.duration = float(p.get("duration", 1e9))
-        self.arm_vel = _vec(p, "arm_velocity", 6, [0.0] * 6)
-        self.base_twist = _vec(p, "base_twist", 3, [0.0] * 3)
-        self.torso_vel = float(p.get("torso_velocity", 0.0))
-        self.gripper_period = float(p.get("gripper_period", 0.0))
-        self._stop = threading.Event()
-        self._thread: Optional[threading.Thread] = None
+        p = self.read_params()
+        self.rate = p["rate_hz"]
+        self.duration = p["duration"]
+        self.arm_vel = np.array(p["arm_velocity"])
+        self.base_twist = np.array(p["base_twist"])
+        self.torso_vel = p["torso_velocity"]
+        self.gripper_period = p["gripper_period"]
+        self.worker = Worker(f"scripted-{self.name}", self.log)
         self.sent = 0
 
     def start(self) -> None:
-        self._stop.clear()
-        self._thread = threading.Thread(target=self._run, name=f"scripted-{self.name}", daemon=True)
-        self._thread.start()
+        self.worker.start(self._run)
 
     def stop(self) -> None:
-        self._stop.set()
-        if self._thread is not None:
-            self._thread.join(timeout=1.0)
+        self.worker.stop()
 
     def _run(self) -> None:
         t0 = time.monotonic()
         dt = 1.0 / self.rate
         k = 0
-        while not self._stop.is_set():
+        while not self.worker.stopping:
             t = time.monotonic() - t0
             if t > self.duration:
                 return
             self.step(t, dt, first=(k == 0))
             k += 1
-            self._stop.wait(max(0.0, t0 + k * dt - time.monotonic()))
+            self.worker.wait(t0 + k * dt - time.monotonic())
 
     def step(self, t: float, dt: float, first: bool = False) -> None:
         stamp = now()

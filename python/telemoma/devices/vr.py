@@ -7,7 +7,9 @@ stream messages (vr_mapping.VR_RAW_TOPICS), which go through the same parser as 
       rate_hz: 90             # polling rate (SteamVR's own tracking rate is 90 Hz for Vive/Quest)
       layout: auto            # auto | vive (trackpad) | quest (joystick + analog grip)
       application: background # background: needs SteamVR running; other: lets OpenVR start SteamVR
-      gain: 1.0               # + every key of vr_mapping.VRMappingParams (gripper_mode, base_max_vel, ...)
+      gain: 1.0               # + every key of vr_params.VRMappingParams (gripper_mode, base_max_vel, ...)
+
+(`telemoma devices --params vr` lists them all.)
 """
 
 import math
@@ -19,19 +21,13 @@ from typing import Any, Dict, List, Optional, Tuple
 import numpy as np
 
 from ..channel.schema import ARM_PARTS, GRIPPER_PARTS, now
+from ..config.params import Schema, choice, number
 from ..frames import quat_from_matrix
-from .base import Device, DeviceError, Probe
-from .vr_mapping import (
-    REPLAY_PARAMS,
-    VR_RAW_TOPICS,
-    ParamReader,
-    VRMapper,
-    VRMappingParams,
-    VRStream,
-    joy_msg,
-    load_raw_message_types,
-    pose_msg,
-)
+from .base import REPLAY_PARAMS, Device, DeviceError, Probe
+from .vr_mapping import VRMapper, VRStream
+from .vr_msgs import VR_RAW_TOPICS, joy_msg, load_raw_message_types, pose_msg
+from .vr_params import VR_MAPPING, vr_mapping
+from .worker import Worker
 
 # What to do about each OpenVR init error (the rest get a generic hint with the error's name).
 _INIT_HINTS: Dict[str, str] = {
@@ -142,24 +138,31 @@ def layout_for_model(model: str) -> ControllerLayout:
 
 
 # ------------------------------------------------------------------------------------ device
+PARAMS = Schema(
+    number("rate_hz", 90.0, 1.0, 1000.0, help="polling rate (SteamVR tracks at 90 Hz)"),
+    choice("layout", "auto", ("auto", "vive", "quest"), help="controller layout: vive (trackpad) or quest (stick)"),
+    choice("application", "background", ("background", "other"),
+           help="background: needs SteamVR running; other: lets OpenVR start SteamVR"),
+) + VR_MAPPING + REPLAY_PARAMS
+
+
 class OpenVRDevice(Device):
     kind = "vr"
     drives = frozenset(ARM_PARTS + GRIPPER_PARTS + ("base", "torso"))
     RAW_TOPICS = dict(VR_RAW_TOPICS)
+    PARAMS = PARAMS
 
     def __init__(self, *args: Any, **kwargs: Any) -> None:
         super().__init__(*args, **kwargs)
-        r = ParamReader(self.name, self.params, REPLAY_PARAMS)
-        self.mapping = VRMappingParams.read(r)
-        self.rate_hz = r.number("rate_hz", 90.0, 1.0, 1000.0)
-        self.layout_name = r.choice("layout", "auto", ("auto", "vive", "quest"))
-        self.application = r.choice("application", "background", ("background", "other"))
-        r.finish()
+        p = self.read_params()
+        self.mapping = vr_mapping(p)
+        self.rate_hz = p["rate_hz"]
+        self.layout_name = p["layout"]
+        self.application = p["application"]
         self.mapper = VRMapper(self.name, self.mapping, self.emit, self.log)
         self.stream = VRStream(self.mapper, self.log)
         self._lock = threading.Lock()
-        self._stop = threading.Event()
-        self._thread: Optional[threading.Thread] = None
+        self.worker = Worker(f"openvr-{self.name}", self.log)
         self._openvr: Any = None
         self._system: Any = None
         self.polls = 0
@@ -185,16 +188,11 @@ class OpenVRDevice(Device):
         self._system = _init_openvr(openvr, self.application)
         load_raw_message_types()
         self._openvr = openvr
-        self._stop.clear()
-        self._thread = threading.Thread(target=self._run, name=f"openvr-{self.name}", daemon=True)
-        self._thread.start()
+        self.worker.start(lambda: self.worker.every(self.rate_hz, self._poll))
         self.log.info("OpenVR polling both controllers at %.0f Hz (layout %s)", self.rate_hz, self.layout_name)
 
     def stop(self) -> None:
-        self._stop.set()
-        if self._thread is not None:
-            self._thread.join(timeout=2.0)
-            self._thread = None
+        self.worker.stop()
         if self._openvr is not None:
             self._openvr.shutdown()
             self._openvr = self._system = None
@@ -210,19 +208,8 @@ class OpenVRDevice(Device):
             model = ""
         return layout_for_model(model)
 
-    def _run(self) -> None:
-        period = 1.0 / self.rate_hz
-        next_t = time.monotonic()
-        while not self._stop.is_set():
-            try:
-                self.poll_once()
-            except Exception:  # a runtime hiccup must not end the session; the channel holds the arms
-                self.log.exception("OpenVR poll failed")
-            next_t += period
-            delay = next_t - time.monotonic()
-            if delay < -period:
-                next_t = time.monotonic()
-            self._stop.wait(max(0.0, delay))
+    def _poll(self) -> None:
+        self.poll_once()  # a runtime hiccup is logged by the worker; the channel holds the arms meanwhile
 
     def poll_once(self) -> None:
         ov, system = self._openvr, self._system

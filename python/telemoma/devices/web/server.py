@@ -96,22 +96,6 @@ class ServerSettings:
     cert_dir: str = ""  # "" = ~/.cache/telemoma/web
     token: str = ""  # "" = no token required
 
-    @classmethod
-    def read(cls, r: Any) -> "ServerSettings":
-        """From a device's params (a vr_mapping.ParamReader)."""
-        token = r.text("token", "") or ""
-        if token and (len(token) < 8 or len(token) > 256 or not token.isprintable() or " " in token):
-            raise DeviceError(f"device {r.device}: params.token must be 8-256 printable characters without spaces")
-        return cls(host=r.text("host", cls.host) or cls.host, port=int(r.number("port", cls.port, 0, 65535)),
-                   cert_dir=r.text("cert_dir", "") or "", token=token)
-
-
-def configure_endpoint(endpoint: Endpoint, r: Any) -> None:
-    """An endpoint's connection supervision from its device's params."""
-    endpoint.silence_s = r.number("silence_ms", 300.0, 50.0, 10000.0) / 1000.0
-    endpoint.rate_hz = r.number("max_rate_hz", 100.0, 1.0, 1000.0)
-    endpoint.burst = r.number("burst", 20.0, 1.0, 1000.0)
-
 
 class _Claim:
     def __init__(self, peer: str) -> None:
