@@ -236,7 +236,8 @@ def items(name: str, default: Sequence[Any], allowed: Sequence[Any] = (), *, hel
 
 
 def section(name: str, schema: "Schema", *, help: str = "", cls: Optional[type] = None) -> Param:
-    default = None if cls is None else _construct(cls, schema.validate({}, ()), ())
+    values = schema.validate({}, ())
+    default = values if cls is None else _construct(cls, values, ())
     return Param(name, default, help, "section", schema=schema, cls=cls)
 
 
@@ -292,7 +293,10 @@ class Schema:
             raise ParamError(unknown_message(path, unknown, list(self.params)), path + (unknown[0],))
         out: Dict[str, Any] = {}
         for name, p in self.params.items():
-            out[name] = p.convert(values[name], path + (name,)) if name in values else p.default
+            if name in values:
+                out[name] = p.convert(values[name], path + (name,))
+            else:  # a fresh copy of a mutable default
+                out[name] = dict(p.default) if isinstance(p.default, dict) else p.default
         for r in self.rules:
             if not r.ok(out):
                 raise ParamError(f"{dotted(path + (r.key,))}: {r.message}", path + (r.key,))
@@ -318,7 +322,7 @@ def unknown_message(path: Path, unknown: Sequence[Any], known: Sequence[str]) ->
     if not path or path == ("params",):
         return f"unknown params {names} (unknown parameter {k!r}{hint}); allowed: {allowed}"
     leaf = next((str(p) for p in reversed(path) if not isinstance(p, int)), "params")
-    return f"{dotted(path)}: unknown key {k!r} (unknown {leaf} {names}{hint}); allowed: {allowed}"
+    return f"{dotted(path)}: unknown key {k!r} (an unknown setting: unknown {leaf} {names}{hint}); allowed: {allowed}"
 
 
 # -------------------------------------------------------------------------------- dataclasses

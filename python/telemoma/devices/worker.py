@@ -23,6 +23,7 @@ class Worker:
         self.log = log
         self._stop = threading.Event()
         self._thread: Optional[threading.Thread] = None
+        self._lock = threading.Lock()
 
     @property
     def running(self) -> bool:
@@ -34,18 +35,18 @@ class Worker:
 
     def start(self, target: Callable[[], None]) -> None:
         """Run `target` in the thread (a no-op while one runs); an exception in it is logged."""
-        if self.running:
-            return
-        self._stop.clear()
-
         def main() -> None:
             try:
                 target()
             except Exception:  # the thread ends, the session does not; the channel's staleness holds
                 self.log.exception("%s: thread failed", self.name)
 
-        self._thread = threading.Thread(target=main, name=self.name, daemon=True)
-        self._thread.start()
+        with self._lock:
+            if self.running:
+                return
+            self._stop.clear()
+            self._thread = threading.Thread(target=main, name=self.name, daemon=True)
+            self._thread.start()
 
     def stop(self) -> None:
         """Ask the thread to end and wait for it (not when called from the thread itself)."""
