@@ -33,151 +33,40 @@ mode is decoded and exposed in `state`.
 Raw stream: `frames` (std_msgs/String), one frame per message in candump form `101#0103`.
 """
 
-import math
 import os
 import threading
 from dataclasses import dataclass, field
-from typing import Any, Callable, Dict, List, Optional, Tuple
+from typing import Any, Dict, List, Optional, Tuple
 
 from ..channel.schema import SafetySignal, now
-from ..config import ConfigError, load_yaml
-from ..paths import configs_dir
-from .base import Device, DeviceError, Probe
+from ..config.params import Schema, anything, choice, flag, integer, number, text
+from .base import REPLAY_PARAMS, Device, DeviceError, DeviceParamError, Probe
+from .can_layout import (  # noqa: F401 - the layout API is part of this device's
+    CHECKSUMS,
+    SIGNALS,
+    BitField,
+    FrameSpec,
+    checksum,
+    format_frame,
+    layout_path,
+    load_layout,
+    parse_frame_text,
+    parse_frames,
+)
+from .worker import Retry, Worker
 
-SIGNALS = ("estop", "reset", "deadman", "left_engage", "right_engage", "mode")
-CHECKSUMS = ("xor8", "sum8")
-
-
-@dataclass(frozen=True)
-class BitField:
-    byte: int
-    bit: int = 0
-    length: int = 1
-    active_low: bool = False
-
-    def read(self, data: bytes) -> int:
-        v = (data[self.byte] >> self.bit) & ((1 << self.length) - 1)
-        return (v ^ 1) if (self.active_low and self.length == 1) else v
-
-
-@dataclass(frozen=True)
-class FrameSpec:
-    name: str
-    id: int
-    dlc: int
-    extended: bool
-    timeout: Optional[float]
-    signals: Dict[str, BitField]
-    counter: Optional[BitField] = None
-    checksum: Optional[Tuple[int, str]] = None  # (byte, kind)
-
-
-# ---------------------------------------------------------------------------------- layout
-
-
-def _int(where: str, v: Any, lo: int, hi: int) -> int:
-    if isinstance(v, bool) or not isinstance(v, int) or not lo <= v <= hi:
-        raise ConfigError(f"{where}: expected an integer in [{lo}, {hi}], got {v!r}")
-    return v
-
-
-def _field(where: str, d: Any, dlc: int) -> BitField:
-    if not isinstance(d, dict):
-        raise ConfigError(f"{where}: expected a mapping {{byte, bit, length, active_low}}, got {d!r}")
-    for k in d:
-        if k not in ("byte", "bit", "length", "active_low"):
-            raise ConfigError(f"{where}: unknown key {k!r}; allowed: byte, bit, length, active_low")
-    byte = _int(f"{where}.byte", d.get("byte"), 0, dlc - 1)
-    bit = _int(f"{where}.bit", d.get("bit", 0), 0, 7)
-    length = _int(f"{where}.length", d.get("length", 1), 1, 8 - bit)
-    low = d.get("active_low", False)
-    if not isinstance(low, bool):
-        raise ConfigError(f"{where}.active_low: expected true or false, got {low!r}")
-    return BitField(byte, bit, length, low)
-
-
-def parse_frames(frames: Any, where: str, where_frame: Optional[Callable[[int], str]] = None) -> List[FrameSpec]:
-    """Validate a frame layout (a list of frame mappings); errors name the field (and file:line)."""
-    if not isinstance(frames, list) or not frames:
-        raise ConfigError(f"{where}: frames: expected a non-empty list of frame layouts")
-    out: List[FrameSpec] = []
-    ids: Dict[Tuple[int, bool], str] = {}
-    allowed = ("name", "id", "dlc", "extended", "timeout", "signals", "counter", "checksum")
-    for i, f in enumerate(frames):
-        w = f"{where_frame(i) if where_frame else where}: frames[{i}]"
-        if not isinstance(f, dict):
-            raise ConfigError(f"{w}: expected a mapping")
-        for k in f:
-            if k not in allowed:
-                raise ConfigError(f"{w}: unknown key {k!r}; allowed: {', '.join(allowed)}")
-        name = str(f.get("name", f"frame{i}"))
-        ext = f.get("extended", False)
-        if not isinstance(ext, bool):
-            raise ConfigError(f"{w}.extended: expected true or false")
-        fid = _int(f"{w}.id", f.get("id"), 0, 0x1FFFFFFF if ext else 0x7FF)
-        if (fid, ext) in ids:
-            raise ConfigError(f"{w}.id: 0x{fid:X} is already used by frame {ids[(fid, ext)]!r}")
-        ids[(fid, ext)] = name
-        dlc = _int(f"{w}.dlc", f.get("dlc"), 1, 8)
-        timeout = f.get("timeout")
-        if timeout is not None and (isinstance(timeout, bool) or not isinstance(timeout, (int, float))
-                                    or not math.isfinite(timeout) or not 0.005 <= timeout <= 10.0):
-            raise ConfigError(f"{w}.timeout: expected seconds in [0.005, 10], got {timeout!r}")
-        sigs = f.get("signals", {})
-        if not isinstance(sigs, dict) or not sigs:
-            raise ConfigError(f"{w}.signals: expected a non-empty mapping of signal -> bit field")
-        signals: Dict[str, BitField] = {}
-        for s, d in sigs.items():
-            if s not in SIGNALS:
-                raise ConfigError(f"{w}.signals: unknown signal {s!r}; known: {', '.join(SIGNALS)}")
-            signals[s] = _field(f"{w}.signals.{s}", d, dlc)
-            if s != "mode" and signals[s].length != 1:
-                raise ConfigError(f"{w}.signals.{s}: a boolean signal has length 1")
-        counter = _field(f"{w}.counter", f["counter"], dlc) if "counter" in f else None
-        checksum = None
-        if "checksum" in f:
-            c = f["checksum"]
-            if not isinstance(c, dict) or c.get("kind") not in CHECKSUMS:
-                raise ConfigError(f"{w}.checksum: expected {{byte: N, kind: {' | '.join(CHECKSUMS)}}}, got {c!r}")
-            checksum = (_int(f"{w}.checksum.byte", c.get("byte"), 0, dlc - 1), str(c["kind"]))
-        out.append(FrameSpec(name, fid, dlc, ext, None if timeout is None else float(timeout), signals,
-                             counter, checksum))
-    return out
-
-
-def layout_path(name: str) -> str:
-    """A layout given by path, or by file name in configs/devices/ (like can_safety_layout.yaml)."""
-    if os.path.isabs(name) or os.path.exists(name):
-        return name
-    cand = os.path.join(configs_dir(), "devices", name if name.endswith(".yaml") else name + ".yaml")
-    return cand if os.path.exists(cand) else name
-
-
-def checksum(data: bytes, skip: int, kind: str) -> int:
-    """xor8 / sum8 of all bytes but the checksum byte itself."""
-    acc = 0
-    for i, b in enumerate(data):
-        if i != skip:
-            acc = (acc ^ b) if kind == "xor8" else (acc + b) & 0xFF
-    return acc
-
-
-# ---------------------------------------------------------------------------------- frames
-
-
-def format_frame(fid: int, data: bytes, extended: bool = False) -> str:
-    """candump form: 3 hex digits for standard ids, 8 for extended."""
-    return (f"{fid:08X}" if extended else f"{fid:03X}") + "#" + data.hex().upper()
-
-
-def parse_frame_text(text: str) -> Tuple[int, bool, bytes]:
-    """(id, extended, data) from `101#0103`; ValueError on anything else."""
-    if not isinstance(text, str) or len(text) > 64 or text.count("#") != 1:
-        raise ValueError(f"not a frame in candump form: {text!r}")
-    ids, _, hexdata = text.partition("#")
-    if len(ids) not in (3, 8) or len(hexdata) % 2 or len(hexdata) > 16:
-        raise ValueError(f"not a frame in candump form: {text!r}")
-    return int(ids, 16), len(ids) == 8, bytes.fromhex(hexdata)
+PARAMS = Schema(
+    text("interface", "socketcan", help="any python-can interface (virtual in tests)"),
+    text("channel", "can0", help="the bus"),
+    integer("bitrate", None, 1000, 10_000_000, optional=True, help="for interfaces that set it"),
+    flag("deadman", False, help="motion needs this device's deadman signal held"),
+    choice("on_malformed", "ignore", ("ignore", "estop"), help="wrong DLC / checksum / counter: ignore or e-stop"),
+    choice("on_unknown_id", "ignore", ("ignore", "log", "estop"), help="frames with other ids"),
+    number("rate_hz", 50.0, 5.0, 1000.0, help="supervision and signal rate"),
+    number("reconnect_s", 1.0, 0.05, 60.0, help="s between attempts to reopen a failed bus"),
+    text("layout", None, check=load_layout, help="the frame layout in its own file (path or name in configs/devices/)"),
+    anything("frames", None, check=lambda v: parse_frames(v, ""), help="or the frame layout inline"),
+) + REPLAY_PARAMS
 
 
 @dataclass
@@ -190,40 +79,35 @@ class _FrameState:
 class CanSafetyDevice(Device):
     kind = "can"
     RAW_TOPICS = {"frames": "std_msgs/String"}
+    PARAMS = PARAMS
 
     def __init__(self, *args: Any, **kwargs: Any) -> None:
         super().__init__(*args, **kwargs)
-        p = self.params
+        p = self.read_params()
         where = f"can device {self.name}"
-        try:
-            if "layout" in p:
-                y = load_yaml(layout_path(str(p["layout"])))
-                frames = y.data.get("frames") if isinstance(y.data, dict) else None
-                self.frames = parse_frames(frames, y.where("frames"), lambda i: y.where("frames", i))
-            else:
-                self.frames = parse_frames(p.get("frames"), where)
-        except ConfigError as exc:
-            raise DeviceError(str(exc)) from exc
+        if p["layout"] is not None and p["frames"] is not None:
+            raise DeviceParamError(f"device {self.name}: params: give layout or frames, not both", ("params", "frames"))
+        frames = p["layout"] if p["layout"] is not None else p["frames"]
+        if frames is None:
+            raise DeviceParamError(f"device {self.name}: params.frames: a frame layout is needed (frames or layout)",
+                                   ("params",))
+        self.frames: List[FrameSpec] = frames
         self.by_id: Dict[Tuple[int, bool], FrameSpec] = {(f.id, f.extended): f for f in self.frames}
-        self.interface = str(p.get("interface", "socketcan"))
-        self.channel = str(p.get("channel", "can0"))
-        self.bitrate = p.get("bitrate")
-        self.require_deadman = bool(p.get("deadman", False))
-        self.on_malformed = str(p.get("on_malformed", "ignore"))
-        self.on_unknown_id = str(p.get("on_unknown_id", "ignore"))
-        if self.on_malformed not in ("ignore", "estop"):
-            raise DeviceError(f"{where}: on_malformed must be ignore or estop, got {self.on_malformed!r}")
-        if self.on_unknown_id not in ("ignore", "log", "estop"):
-            raise DeviceError(f"{where}: on_unknown_id must be ignore, log or estop, got {self.on_unknown_id!r}")
-        self.rate = float(p.get("rate_hz", 50.0))
-        if not 5.0 <= self.rate <= 1000.0:
-            raise DeviceError(f"{where}: rate_hz must be in [5, 1000], got {self.rate}")
-        self.reconnect_s = float(p.get("reconnect_s", 1.0))
+        self.interface = p["interface"]
+        self.channel = p["channel"]
+        self.bitrate = p["bitrate"]
+        self.require_deadman = p["deadman"]
+        self.on_malformed = p["on_malformed"]
+        self.on_unknown_id = p["on_unknown_id"]
+        self.rate = p["rate_hz"]
+        self.reconnect_s = p["reconnect_s"]
         has = {s for f in self.frames for s in f.signals}
         if self.require_deadman and "deadman" not in has:
-            raise DeviceError(f"{where}: deadman: true needs a frame with a 'deadman' signal")
+            raise DeviceParamError(f"{where}: deadman: true needs a frame with a 'deadman' signal",
+                                   ("params", "deadman"))
         if "estop" not in has and not any(f.timeout for f in self.frames):
-            raise DeviceError(f"{where}: no 'estop' signal and no supervised frame (timeout): nothing to do")
+            raise DeviceParamError(f"{where}: no 'estop' signal and no supervised frame (timeout): nothing to do",
+                                   ("params",))
         self._fs: Dict[str, _FrameState] = {f.name: _FrameState() for f in self.frames}
         self._lock = threading.Lock()
         self._started_at: Optional[float] = None
@@ -233,8 +117,7 @@ class CanSafetyDevice(Device):
         self._fault_estop = False  # a malformed frame under on_malformed: estop, until the next good frame
         self._silent: List[str] = []
         self._logged_ids: set = set()
-        self._stop = threading.Event()
-        self._thread: Optional[threading.Thread] = None
+        self.worker = Worker(f"can-{self.name}", self.log)
         self.counts = {"frames": 0, "malformed": 0, "unknown": 0, "latched": 0}
         self.last_signal: Optional[SafetySignal] = None
 
@@ -391,9 +274,8 @@ class CanSafetyDevice(Device):
         self._bus = self._open_bus()
         self._bus_ok = self._live = True
         self._started_at = now()
-        self._stop.clear()
-        self._thread = threading.Thread(target=self._run, name=f"can-{self.name}", daemon=True)
-        self._thread.start()
+        self.worker.reset()
+        self.worker.start(self._run)
         self.log.info("can %s: supervising %s on %s/%s", self.name, ", ".join(f.name for f in self.frames),
                       self.interface, self.channel)
 
@@ -402,19 +284,18 @@ class CanSafetyDevice(Device):
 
         period = 1.0 / self.rate
         next_sup = now()
-        next_retry = 0.0
-        while not self._stop.is_set():
+        retry = Retry(self.reconnect_s)
+        while not self.worker.stopping:
             t = now()
             if not self._bus_ok:
-                if t >= next_retry:
-                    next_retry = t + self.reconnect_s
+                if retry.due(t):
                     try:
                         self._bus = self._open_bus()
                         self._bus_ok = True
                         self.log.warning("can %s: bus reopened; reset the e-stop to move", self.name)
                     except DeviceError as exc:
                         self.log.debug("%s", exc)
-                self._stop.wait(min(period, max(0.0, next_retry - now())))
+                self.worker.wait(min(period, retry.wait_s(now())))
             else:
                 try:
                     msg = self._bus.recv(timeout=max(0.0, min(period, next_sup - t)))
@@ -422,6 +303,7 @@ class CanSafetyDevice(Device):
                     self.log.error("can %s: bus failed (%s): e-stop latched; retrying every %.1f s",
                                    self.name, exc, self.reconnect_s)
                     self._close_bus()
+                    retry = Retry(self.reconnect_s)  # the first reopen attempt is right away
                     msg = None
                 if msg is not None:
                     self._receive(msg)
@@ -454,19 +336,11 @@ class CanSafetyDevice(Device):
 
     def _ensure_ticker(self) -> None:
         """Replay: supervise at rate_hz between recorded frames, so a silent recording latches."""
-        if self._thread is None and not self._stop.is_set():
-            self._thread = threading.Thread(target=self._tick, name=f"can-sup-{self.name}", daemon=True)
-            self._thread.start()
-
-    def _tick(self) -> None:
-        while not self._stop.wait(1.0 / self.rate):
-            self.supervise()
+        if not self.worker.running and not self.worker.stopping:
+            self.worker.start(lambda: self.worker.every(self.rate, self.supervise))
 
     def stop(self) -> None:
-        self._stop.set()
-        if self._thread is not None and self._thread is not threading.current_thread():
-            self._thread.join(timeout=2.0)
-        self._thread = None
+        self.worker.stop()
         self._close_bus()
 
     @classmethod

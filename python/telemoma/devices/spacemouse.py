@@ -29,7 +29,6 @@ Raw streams: `state` (sensor_msgs/Joy: axes x, y, z, roll, pitch, yaw in [-1, 1]
 """
 
 import glob
-import math
 import os
 import threading
 from dataclasses import dataclass
@@ -38,11 +37,15 @@ from typing import Any, Dict, List, Optional, Sequence, Tuple
 import numpy as np
 
 from ..channel.schema import ArmCommand, BaseCommand, GripperCommand, TorsoCommand, now
-from .base import Device, DeviceError, Probe
+from ..config.params import Schema, integer, items, number, section, text
+from .base import REPLAY_PARAMS, Device, DeviceError, Probe
+from .worker import Retry, Worker
 
 MODE_ORDER = ("left_arm", "right_arm", "base", "torso")
 AXES = ("x", "y", "z", "roll", "pitch", "yaw")
-DEFAULT_GAINS = {"arm_linear": 0.1, "arm_angular": 0.5, "base_linear": 0.3, "base_angular": 0.6, "torso": 0.05}
+GAINS = {"arm_linear": (0.1, "m/s"), "arm_angular": (0.5, "rad/s"), "base_linear": (0.3, "m/s"),
+         "base_angular": (0.6, "rad/s"), "torso": (0.05, "m/s")}
+DEFAULT_GAINS = {k: v for k, (v, _) in GAINS.items()}
 UDEV_HINT = ('add a udev rule, e.g. /etc/udev/rules.d/99-spacemouse.rules: '
              'KERNEL=="hidraw*", ATTRS{idVendor}=="256f", MODE="0666" (and "046d" for older models)')
 
@@ -144,59 +147,56 @@ class _HidHandle:
 # ---------------------------------------------------------------------------------- device
 
 
-def _positive(name: str, v: Any, lo: float = 0.0, hi: float = math.inf) -> float:
-    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or not lo < v <= hi:
-        raise DeviceError(f"spacemouse: {name} must be a number in ({lo}, {hi}], got {v!r}")
-    return float(v)
+PARAMS = Schema(
+    integer("index", 0, 0, 63, help="which SpaceMouse, in enumeration order (two mice: 0 and 1)"),
+    text("path", None, help="or pick one by its HID path (/dev/hidraw3)"),
+    number("rate_hz", 50.0, 1.0, 1000.0, help="command rate"),
+    number("dead_zone", 0.08, 0.0, below=0.9, help="fraction of full deflection ignored around rest, per axis"),
+    section("gains", Schema(*(number(k, v, above=0.0, hi=5.0, help=u) for k, (v, u) in GAINS.items())),
+            help="velocity at full deflection"),
+    section("buttons", Schema(integer("mode", 0, 0, 31, help="button that cycles the controlled part"),
+                              integer("gripper", 1, 0, 31, help="button that toggles the gripper")),
+            help="button indices"),
+    items("modes", MODE_ORDER, MODE_ORDER, help="cycle order (the assigned ones of these)"),
+    number("reconnect_s", 1.0, 0.05, 60.0, help="s between looks for an unplugged SpaceMouse"),
+) + REPLAY_PARAMS
 
 
 class SpaceMouseDevice(Device):
     kind = "spacemouse"
     RAW_TOPICS = {"state": "sensor_msgs/Joy", "status": "std_msgs/String"}
+    PARAMS = PARAMS
 
     def __init__(self, *args: Any, **kwargs: Any) -> None:
         super().__init__(*args, **kwargs)
-        p = self.params
-        self.rate = _positive("rate_hz", p.get("rate_hz", 50.0), 1.0, 1000.0)
-        dz = p.get("dead_zone", 0.08)
-        if isinstance(dz, bool) or not isinstance(dz, (int, float)) or not 0.0 <= dz < 0.9:
-            raise DeviceError(f"spacemouse: dead_zone must be in [0, 0.9), got {dz!r}")
-        self.dead_zone = float(dz)
-        gains = p.get("gains", {}) or {}
-        if not isinstance(gains, dict):
-            raise DeviceError(f"spacemouse: gains must be a mapping, got {gains!r}")
-        self.gains = dict(DEFAULT_GAINS)
-        for k, v in gains.items():
-            if k not in DEFAULT_GAINS:
-                raise DeviceError(f"spacemouse: unknown gain {k!r}; known: {', '.join(DEFAULT_GAINS)}")
-            self.gains[k] = _positive(f"gains.{k}", v, 0.0, 5.0)
-        btn = p.get("buttons", {}) or {}
-        if not isinstance(btn, dict) or any(k not in ("mode", "gripper") for k in btn):
-            raise DeviceError(f"spacemouse: buttons must be {{mode: N, gripper: N}}, got {btn!r}")
-        self.button_mode = int(btn.get("mode", 0))
-        self.button_gripper = int(btn.get("gripper", 1))
-        modes = p.get("modes", list(MODE_ORDER))
-        if not isinstance(modes, list) or any(m not in MODE_ORDER for m in modes):
-            raise DeviceError(f"spacemouse: modes must be a list of {', '.join(MODE_ORDER)}, got {modes!r}")
-        self.modes = [m for m in modes if m in self.parts]
+        p = self.read_params()
+        self.rate = p["rate_hz"]
+        self.dead_zone = p["dead_zone"]
+        self.gains = dict(p["gains"])
+        self.button_mode = p["buttons"]["mode"]
+        self.button_gripper = p["buttons"]["gripper"]
+        self.modes = [m for m in p["modes"] if m in self.parts]
         if not self.modes and any(g in self.parts for g in ("left_gripper", "right_gripper")):
             raise DeviceError("spacemouse: assigned grippers but no arm, base or torso to drive")
         self.mode_index = 0
-        self.index = int(p.get("index", 0))
-        self.path: Optional[str] = p.get("path")
-        self.reconnect_s = _positive("reconnect_s", p.get("reconnect_s", 1.0), 0.0, 60.0)
+        self.index = p["index"]
+        self.path: Optional[str] = p["path"]
+        self.reconnect_s = p["reconnect_s"]
         self.gripper_open: Dict[str, Optional[float]] = {"left": None, "right": None}
         self.connected: Optional[bool] = None  # None: no status seen (a recording without one)
         self._prev_buttons: List[int] = []
         self._last_stamp: Optional[float] = None
         self._lock = threading.Lock()
-        self._stop = threading.Event()
-        self._thread: Optional[threading.Thread] = None
+        self.worker = Worker(f"spacemouse-{self.name}", self.log)
+        self.retry = Retry(self.reconnect_s)
         self._handle: Optional[_HidHandle] = None
         self._axes = np.zeros(6)
         self._buttons: List[int] = []
         self._warned_missing = False
-        self.connect_attempts = 0
+
+    @property
+    def connect_attempts(self) -> int:
+        return self.retry.attempts
 
     @property
     def mode(self) -> Optional[str]:
@@ -315,7 +315,6 @@ class SpaceMouseDevice(Device):
         return mice[self.index]
 
     def _connect(self, t: float) -> None:
-        self.connect_attempts += 1
         try:
             path, model = self._select()
             self._handle = _HidHandle(path, model)
@@ -343,43 +342,31 @@ class SpaceMouseDevice(Device):
             import pyspacemouse  # noqa: F401
         except ImportError as exc:
             raise DeviceError(f"spacemouse {self.name}: {exc}; pip install hidapi pyspacemouse") from exc
-        self._stop.clear()
-        self._thread = threading.Thread(target=self._run, name=f"spacemouse-{self.name}", daemon=True)
-        self._thread.start()
+        self.worker.start(lambda: self.worker.every(self.rate, self._poll))
 
-    def _run(self) -> None:
-        period = 1.0 / self.rate
-        next_retry = 0.0
-        nxt = now()
-        while not self._stop.is_set():
-            t = now()
-            try:
-                if self._handle is None:
-                    if t >= next_retry:
-                        next_retry = t + self.reconnect_s
-                        self._connect(t)
-                    if self._handle is None:
-                        self.hold(t)
-                if self._handle is not None:
-                    try:
-                        self._handle.read_all(self._axes, self._buttons)
-                    except (OSError, ValueError) as exc:
-                        self._handle.close()
-                        self._handle = None
-                        next_retry = t + self.reconnect_s
-                        self.handle_raw("status", f"disconnected (unplugged? {exc})", t)
-                    else:
-                        self.handle_raw("state", self._make_joy(), t)
-            except Exception:  # the session must keep running; staleness holds the parts meanwhile
-                self.log.exception("spacemouse %s: read loop error", self.name)
-            nxt += period
-            self._stop.wait(max(0.0, nxt - now()))
+    def _poll(self) -> None:
+        """One read of the hardware: (re)connect when due, else read and parse its reports. An error is
+        logged by the worker and the loop goes on; staleness holds the parts meanwhile."""
+        t = now()
+        if self._handle is None:
+            if self.retry.due(t):
+                self._connect(t)
+            if self._handle is None:
+                self.hold(t)
+                return
+        assert self._handle is not None
+        try:
+            self._handle.read_all(self._axes, self._buttons)
+        except (OSError, ValueError) as exc:
+            self._handle.close()
+            self._handle = None
+            self.retry.after_failure(t)
+            self.handle_raw("status", f"disconnected (unplugged? {exc})", t)
+        else:
+            self.handle_raw("state", self._make_joy(), t)
 
     def stop(self) -> None:
-        self._stop.set()
-        if self._thread is not None:
-            self._thread.join(timeout=1.0)
-            self._thread = None
+        self.worker.stop()
         if self._handle is not None:
             self._handle.close()
             self._handle = None

@@ -12,25 +12,21 @@ from typing import Optional, Tuple
 
 import numpy as np
 
+from ...config.params import Rule, param
 from .camera import Intrinsics
 from .landmarks import PALM, HandPoints, Keypoints
 
 
 @dataclass(frozen=True)
 class DepthParams:
-    window_px: int = 7  # side of the square window sampled around a keypoint
-    min_m: float = 0.3
-    max_m: float = 6.0
-    outlier_m: float = 0.12  # readings further than this from the window median are not the body
-    min_valid: float = 0.25  # fraction of the window that must be valid
+    window_px: int = param(7, lo=1, hi=51, help="side of the square window sampled around a keypoint (px)")
+    min_m: float = param(0.3, above=0.0, hi=20.0, help="nearest valid depth (m)")
+    max_m: float = param(6.0, above=0.0, hi=20.0, help="farthest valid depth (m)")
+    outlier_m: float = param(0.12, above=0.0, hi=5.0, help="readings further than this from the window median "
+                                                          "are not the body (m)")
+    min_valid: float = param(0.25, above=0.0, hi=1.0, help="fraction of the window that must be valid")
 
-    def __post_init__(self) -> None:
-        if not 1 <= self.window_px <= 51:
-            raise ValueError(f"depth window_px must be in [1, 51], got {self.window_px}")
-        if not 0 < self.min_m < self.max_m:
-            raise ValueError(f"depth range must satisfy 0 < min_m < max_m, got {self.min_m}, {self.max_m}")
-        if not self.outlier_m > 0 or not 0 < self.min_valid <= 1:
-            raise ValueError("depth outlier_m must be > 0 and min_valid in (0, 1]")
+    RULES = (Rule("max_m", "depth range must satisfy 0 < min_m < max_m", lambda v: v["min_m"] < v["max_m"]),)
 
 
 def sample_depths(depth: np.ndarray, u: np.ndarray, v: np.ndarray, p: DepthParams) -> np.ndarray:

@@ -16,16 +16,17 @@ from typing import Any, Optional
 
 import numpy as np
 
+from ...channel.devicetypes import CAPABILITIES
 from ...channel.schema import ArmCommand, BaseCommand, InvalidCommand, now
-from ..base import Device, DeviceError, Probe
-from ..registry import device_type
+from ..base import REPLAY_PARAMS, Device, DeviceError, DeviceParamError, Probe
 from ..replay import default_prefix
+from ..worker import Worker
 from . import rawmsg
 from .body import body_state
 from .camera import CameraError, CameraSource, open_source
 from .landmarks import Keypoints
 from .mapping import SIDES, BodyMapper
-from .params import ParamsError, vision_params
+from .params import VISION, ParamsError, vision_params
 
 log = logging.getLogger("telemoma.vision")
 
@@ -34,20 +35,20 @@ OVERLAY_HZ = 10.0  # the overlay is for a human: drawing every frame would cost 
 
 class VisionDevice(Device):
     kind = "vision"
-    drives = device_type("vision").drives
+    drives = CAPABILITIES["vision"].drives
     RAW_TOPICS = rawmsg.RAW_TOPICS
+    PARAMS = VISION + REPLAY_PARAMS
 
     def __init__(self, *args: Any, **kwargs: Any) -> None:
         super().__init__(*args, **kwargs)
         try:
             self.cfg = vision_params(self.params, self.name)
         except ParamsError as exc:
-            raise DeviceError(str(exc)) from exc
+            raise DeviceParamError(str(exc), exc.keys) from exc
         self.mapper = BodyMapper(self.name, self.cfg.mapping, self.cfg.filter, self.cfg.reference)
         self.prefix = str(self.params.get("topic_prefix") or default_prefix(self.kind)).rstrip("/")
         self._lock = threading.Lock()
-        self._stop = threading.Event()
-        self._thread: Optional[threading.Thread] = None
+        self.worker = Worker(f"vision-{self.name}", log)
         self._source: Optional[CameraSource] = None
         self._pipeline: Any = None
         self._pub_raw: Any = None
@@ -122,9 +123,7 @@ class VisionDevice(Device):
         self._pipeline = FramePipeline(tracker, self.cfg.depth)
         self._start_ros()
         self._show = self.cfg.show == "true" or (self.cfg.show == "auto" and bool(os.environ.get("DISPLAY")))
-        self._stop.clear()
-        self._thread = threading.Thread(target=self._run, name=f"vision-{self.name}", daemon=True)
-        self._thread.start()
+        self.worker.start(self._run)
         log.info("%s: tracking the operator from %s", self.name, self._source.description)
 
     def _start_ros(self) -> None:
@@ -149,7 +148,7 @@ class VisionDevice(Device):
     def _run(self) -> None:
         assert self._source is not None
         try:
-            while not self._stop.is_set():
+            while not self.worker.stopping:
                 try:
                     frame = self._source.read(timeout=0.5)
                 except EOFError:
@@ -158,7 +157,7 @@ class VisionDevice(Device):
                 except CameraError as exc:
                     log.error("%s: camera read failed (%s): holding", self.name, exc)
                     self.hold()
-                    time.sleep(0.2)
+                    self.worker.wait(0.2)
                     continue
                 if frame is None:
                     continue
@@ -200,10 +199,7 @@ class VisionDevice(Device):
                 self._show = False
 
     def stop(self) -> None:
-        self._stop.set()
-        if self._thread is not None:
-            self._thread.join(timeout=3.0)
-            self._thread = None
+        self.worker.stop()
         if self._source is not None:
             self._source.stop()
             self._source = None

@@ -13,123 +13,67 @@
       depth: {...}               # DepthParams fields (depth.py)
       reference: {...}           # ReferenceParams fields
     and the replay keys of every device: source, bag, topic_prefix, rate, loop.
+
+Every field below declares its parameter (config/params.py): `telemoma devices --params vision`.
 """
 
-import dataclasses
-import math
 from dataclasses import dataclass, field
-from typing import Any, Dict, Mapping, Type, TypeVar
+from typing import Any, Dict, Mapping
 
+from ...config.params import ParamError, Rule, Schema, choice, flag, make, mapping, schema_of, section, text
+from ...config.params import param as p
+from ..base import REPLAY_PARAMS
 from .depth import DepthParams
 
-T = TypeVar("T")
-
-
-class ParamsError(ValueError):
-    """A vision device parameter that is missing, unknown or out of range."""
+ParamsError = ParamError  # the name this module's errors always had
 
 
 @dataclass(frozen=True)
 class MappingParams:
-    base_gain: float = 1.0  # m/s of base speed per m of hip offset beyond the dead zone
-    base_dead_zone_m: float = 0.1
-    base_max_vel: float = 0.3  # m/s
-    lateral: bool = True  # sideways hip offset drives vy (omni bases; a diff base ignores it)
-    yaw_gain: float = 1.0  # rad/s per rad of hip yaw beyond the dead zone
-    yaw_dead_zone_rad: float = 0.25
-    yaw_max_vel: float = 0.5  # rad/s
-    arm_gain: float = 1.0  # robot EE metres per operator hand metre
-    arm_rotation: bool = True  # follow the palm's orientation too
-    rotation_gain: float = 1.0
+    base_gain: float = p(1.0, above=0.0, hi=100.0, help="m/s of base speed per m of hip offset beyond the dead zone")
+    base_dead_zone_m: float = p(0.1, lo=0.0, hi=2.0, help="hip offset that does not move the base (m)")
+    base_max_vel: float = p(0.3, above=0.0, hi=5.0, help="m/s")
+    lateral: bool = p(True, help="sideways hip offset drives vy (omni bases; a diff base ignores it)")
+    yaw_gain: float = p(1.0, above=0.0, hi=100.0, help="rad/s per rad of hip yaw beyond the dead zone")
+    yaw_dead_zone_rad: float = p(0.25, lo=0.0, hi=3.2, help="hip yaw that does not turn the base (rad)")
+    yaw_max_vel: float = p(0.5, above=0.0, hi=5.0, help="rad/s")
+    arm_gain: float = p(1.0, above=0.0, hi=10.0, help="robot EE metres per operator hand metre")
+    arm_rotation: bool = p(True, help="follow the palm's orientation too")
+    rotation_gain: float = p(1.0, above=0.0, hi=10.0, help="robot radians per palm radian")
     # The hip frame the hands are measured in follows the hips through a small backlash: tracking
     # noise inside the band does not shake the arms; walking and turning are followed (lag <= band),
     # and the offset a motion leaves settles (time constant arm_frame_settle_s) down to a third of
     # the band, so neither noise (inside that) nor a large bias (outside it) reaches the arms.
-    arm_frame_band_m: float = 0.015
-    arm_frame_band_rad: float = 0.06
-    arm_frame_settle_s: float = 0.7
-    max_hand_step_m: float = 0.15  # a larger jump between frames is a tracking glitch: re-anchor
-    max_hand_step_rad: float = 1.0
-    torso_gain: float = 1.0  # robot torso metres per metre of hip-ankle change
-    torso_dead_zone_m: float = 0.03
-    grip_close: float = 0.35  # pinch / palm length below this closes the gripper ...
-    grip_open: float = 0.6  # ... and above this opens it again (hysteresis)
-    min_visibility: float = 0.5
+    arm_frame_band_m: float = p(0.015, lo=0.0, hi=1.0, help="backlash of the hip frame (m)")
+    arm_frame_band_rad: float = p(0.06, lo=0.0, hi=3.2, help="backlash of the hip frame (rad)")
+    arm_frame_settle_s: float = p(0.7, above=0.0, hi=60.0, help="time constant of the hip frame's settling (s)")
+    max_hand_step_m: float = p(0.15, above=0.0, hi=2.0, help="a larger jump between frames is a glitch: re-anchor")
+    max_hand_step_rad: float = p(1.0, above=0.0, hi=3.2, help="a larger turn between frames is a glitch (rad)")
+    torso_gain: float = p(1.0, above=0.0, hi=10.0, help="robot torso metres per metre of hip-ankle change")
+    torso_dead_zone_m: float = p(0.03, lo=0.0, hi=1.0, help="hip-ankle change that does not move the torso (m)")
+    grip_close: float = p(0.35, above=0.0, hi=5.0, help="pinch / palm length below this closes the gripper")
+    grip_open: float = p(0.6, above=0.0, hi=5.0, help="... and above this opens it again (hysteresis)")
+    min_visibility: float = p(0.5, lo=0.0, hi=1.0, help="landmark visibility below this counts as not seen")
 
-    def __post_init__(self) -> None:
-        for k in ("base_gain", "base_max_vel", "yaw_gain", "yaw_max_vel", "arm_gain", "rotation_gain",
-                  "max_hand_step_m", "max_hand_step_rad", "torso_gain", "arm_frame_settle_s"):
-            if not getattr(self, k) > 0:
-                raise ParamsError(f"vision mapping.{k} must be > 0, got {getattr(self, k)}")
-        for k in ("base_dead_zone_m", "yaw_dead_zone_rad", "torso_dead_zone_m", "arm_frame_band_m",
-                  "arm_frame_band_rad"):
-            if not getattr(self, k) >= 0:
-                raise ParamsError(f"vision mapping.{k} must be >= 0, got {getattr(self, k)}")
-        if not 0 < self.grip_close < self.grip_open:
-            raise ParamsError("vision mapping: need 0 < grip_close < grip_open, "
-                              f"got {self.grip_close}, {self.grip_open}")
-        if not 0 <= self.min_visibility <= 1:
-            raise ParamsError(f"vision mapping.min_visibility must be in [0, 1], got {self.min_visibility}")
+    RULES = (Rule("grip_close", "need 0 < grip_close < grip_open", lambda v: v["grip_close"] < v["grip_open"]),)
 
 
 @dataclass(frozen=True)
 class FilterParams:
-    enabled: bool = True
-    min_cutoff: float = 0.5  # Hz, when still (tuned with `telemoma bench vision`)
-    beta: float = 40.0  # cut-off rise per m/s of speed
-    d_cutoff: float = 1.0
-    rot_min_cutoff: float = 0.2
-    rot_beta: float = 2.0  # per rad/s (quaternion units)
-
-    def __post_init__(self) -> None:
-        if not (self.min_cutoff > 0 and self.d_cutoff > 0 and self.beta >= 0 and self.rot_min_cutoff > 0
-                and self.rot_beta >= 0):
-            raise ParamsError("vision filter: cut-offs must be > 0 and betas >= 0")
+    enabled: bool = p(True, help="one-euro filter on the keypoints")
+    min_cutoff: float = p(0.5, above=0.0, hi=100.0, help="Hz, when still (tuned with `telemoma bench vision`)")
+    beta: float = p(40.0, lo=0.0, hi=1e4, help="cut-off rise per m/s of speed")
+    d_cutoff: float = p(1.0, above=0.0, hi=100.0, help="Hz, of the speed estimate")
+    rot_min_cutoff: float = p(0.2, above=0.0, hi=100.0, help="Hz, orientation when still")
+    rot_beta: float = p(2.0, lo=0.0, hi=1e4, help="per rad/s (quaternion units)")
 
 
 @dataclass(frozen=True)
 class ReferenceParams:
-    countdown_s: float = 3.0
-    still_m: float = 0.05
-    still_rad: float = 0.2
-    gesture_s: float = 1.0
-
-    def __post_init__(self) -> None:
-        if not (self.countdown_s >= 0 and self.still_m > 0 and self.still_rad > 0 and self.gesture_s > 0):
-            raise ParamsError("vision reference: need countdown_s >= 0 and still_m, still_rad, gesture_s > 0")
-
-
-def build(cls: Type[T], values: Any, where: str) -> T:
-    """`cls(**values)` with every key known and every value of the field's type (bools are not numbers)."""
-    if values is None:
-        values = {}
-    if not isinstance(values, Mapping):
-        raise ParamsError(f"{where}: expected a mapping, got {values!r}")
-    fields = {f.name: f for f in dataclasses.fields(cls)}  # type: ignore[arg-type]
-    kw: Dict[str, Any] = {}
-    for k, v in values.items():
-        f = fields.get(k)
-        if f is None:
-            raise ParamsError(f"{where}: unknown key {k!r}; allowed: {', '.join(sorted(fields))}")
-        default = f.default
-        if isinstance(default, bool):
-            if not isinstance(v, bool):
-                raise ParamsError(f"{where}.{k}: expected true or false, got {v!r}")
-        elif isinstance(default, (int, float)):
-            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
-                raise ParamsError(f"{where}.{k}: expected a finite number, got {v!r}")
-            v = type(default)(v)
-        kw[k] = v
-    try:
-        return cls(**kw)
-    except ParamsError:
-        raise
-    except (ValueError, TypeError) as exc:
-        raise ParamsError(f"{where}: {exc}") from exc
-
-
-_TOP = {"camera", "camera_params", "model_complexity", "mirrored", "overlay_topic", "show", "publish_raw",
-        "mapping", "filter", "depth", "reference", "source", "bag", "topic_prefix", "rate", "loop"}
+    countdown_s: float = p(3.0, lo=0.0, hi=60.0, help="s before the reference pose is taken")
+    still_m: float = p(0.05, above=0.0, hi=1.0, help="the operator counts as still within this (m)")
+    still_rad: float = p(0.2, above=0.0, hi=3.2, help="... and this (rad)")
+    gesture_s: float = p(1.0, above=0.0, hi=60.0, help="s a retake gesture must be held")
 
 
 @dataclass(frozen=True)
@@ -147,35 +91,36 @@ class VisionParams:
     reference: ReferenceParams = field(default_factory=ReferenceParams)
 
 
-def vision_params(params: Mapping[str, Any], device: str = "vision") -> VisionParams:
-    where = f"device {device}"
-    unknown = sorted(set(params) - _TOP)
-    if unknown:
-        raise ParamsError(f"{where}: unknown parameter {unknown[0]!r}; allowed: {', '.join(sorted(_TOP))}")
-    camera = params.get("camera", "realsense")
-    if not isinstance(camera, str) or not camera:
-        raise ParamsError(f"{where}: camera must be a source string (realsense, ros:/ns, bag:PATH, file:PATH)")
-    cp = params.get("camera_params", {}) or {}
-    if not isinstance(cp, Mapping):
-        raise ParamsError(f"{where}: camera_params must be a mapping")
-    mc = params.get("model_complexity", 1)
-    if mc not in (0, 1, 2) or isinstance(mc, bool):
-        raise ParamsError(f"{where}: model_complexity must be 0, 1 or 2, got {mc!r}")
-    show = params.get("show", "auto")
-    show = {True: "true", False: "false"}.get(show, show)
-    if show not in ("auto", "true", "false"):
-        raise ParamsError(f"{where}: show must be auto, true or false, got {show!r}")
-    for k in ("mirrored", "publish_raw"):
-        if not isinstance(params.get(k, False), bool):
-            raise ParamsError(f"{where}: {k} must be true or false, got {params.get(k)!r}")
-    topic = params.get("overlay_topic", "") or ""
-    if not isinstance(topic, str):
-        raise ParamsError(f"{where}: overlay_topic must be a string")
-    return VisionParams(
-        camera=camera, camera_params=dict(cp), model_complexity=int(mc), mirrored=bool(params.get("mirrored", False)),
-        overlay_topic=topic, show=str(show), publish_raw=bool(params.get("publish_raw", True)),
-        mapping=build(MappingParams, params.get("mapping"), f"{where} mapping"),
-        filter=build(FilterParams, params.get("filter"), f"{where} filter"),
-        depth=build(DepthParams, params.get("depth"), f"{where} depth"),
-        reference=build(ReferenceParams, params.get("reference"), f"{where} reference"),
-    )
+def _camera(v: str) -> str:
+    if not v:
+        raise ValueError("camera must be a source string (realsense, ros:/ns, bag:PATH, file:PATH)")
+    return v
+
+
+def _show(v: Any) -> str:
+    return {True: "true", False: "false"}.get(v, v)  # YAML reads `show: true` as a bool
+
+
+VISION = Schema(
+    text("camera", "realsense", check=_camera, help="realsense[:SERIAL] | ros:/camera | bag:PATH | file:PATH"),
+    mapping("camera_params", help="per-source settings: width, height, fps, depth_m, hfov_deg, color_topic, ..."),
+    choice("model_complexity", 1, (0, 1, 2), help="MediaPipe holistic model"),
+    flag("mirrored", False, help="the image is a selfie view (left/right swapped)"),
+    text("overlay_topic", "", help="default /telemoma/vision/<device name>/overlay; none = do not publish"),
+    choice("show", "auto", ("auto", "true", "false", True, False), help="cv2.imshow the overlay"),
+    flag("publish_raw", True, help="publish the keypoint stream (for recording)"),
+    section("mapping", schema_of(MappingParams), cls=MappingParams, help="body -> robot mapping"),
+    section("filter", schema_of(FilterParams), cls=FilterParams, help="keypoint filter"),
+    section("depth", schema_of(DepthParams), cls=DepthParams, help="depth sampling"),
+    section("reference", schema_of(ReferenceParams), cls=ReferenceParams, help="reference pose"),
+)
+
+
+def vision_params(params: Mapping[str, Any], device: str = "vision", path: tuple = ("params",)) -> VisionParams:
+    """The validated params (ParamsError naming the key otherwise; `path` is where they sit)."""
+    try:
+        v = (VISION + REPLAY_PARAMS).validate(params, path)
+    except ParamError as exc:
+        raise ParamsError(f"device {device}: {exc}", exc.keys) from exc
+    v = dict(v, show=_show(v["show"]), camera_params=dict(v["camera_params"] or {}))
+    return make(VisionParams, v)
