@@ -1,8 +1,8 @@
 """Run devices + teleoperation channel + robot interface in one node (low latency).
 
-With --check, only validate the configuration against the robot profile and exit 0 (valid) or
-1 (errors listed). With --dry-run, a built-in robot logs the consolidated commands instead of
-talking to ROS.
+With --check, only validate the configuration - its structure, the robot's parts and every
+device's params - and exit 0 (valid) or 1 (errors listed, each with file:line). With --dry-run,
+a built-in robot logs the consolidated commands instead of talking to ROS.
 """
 
 import argparse
@@ -16,7 +16,7 @@ from .channel.consolidate import Channel
 from .channel.loop import ControlLoop, LoopStats
 from .config import ConfigError
 from .devices.base import Device, DeviceError
-from .devices.registry import device_class
+from .devices.build import build_devices, check_devices
 from .devices.replay import BagReplayer, start_device
 from .robots import ROBOTS, RobotError, RobotInterface, create_robot, load_profile
 from .robots.profile import RobotProfile
@@ -42,13 +42,10 @@ class TeleopSession:
         self.replayers: List[BagReplayer] = []
         have = set(profile.parts)
         for name, spec in assignment.devices.items():
-            parts = [p for p in spec.parts if p in have]
             for p in spec.parts:
                 if p not in have:
                     log.info("%s has no %s: device %s will not drive it", profile.name, p, name)
-            cls = device_class(spec.kind)
-            self.devices[name] = cls(name, parts, spec.params, self.channel.submit,
-                                     lambda: self.channel.observation)
+        self.devices = build_devices(assignment, have, self.channel.submit, lambda: self.channel.observation)
 
     def start(self) -> None:
         self.robot.start()
@@ -110,6 +107,7 @@ def check(robot: str, config: str) -> int:
         print(f"error: {exc}")
         return 1
     errors, warnings = check_against_robot(a, profile)
+    errors += check_devices(a, set(profile.parts))  # every device's params, with file:line
     for w in warnings:
         print(f"warning: {w}")
     for e in errors:

@@ -5,7 +5,7 @@
       vr:                       # a name of your choosing
         type: vr                # a device type (telemoma devices --types)
         parts: [left_arm, right_arm, left_gripper, right_gripper]
-        params: {gain: 1.0}     # device-specific, checked by the device
+        params: {gain: 1.0}     # device-specific (telemoma devices --params TYPE), checked by the device
       cam:
         type: vision
         parts: [base, torso]
@@ -31,6 +31,13 @@ class DeviceSpec:
     parts: Tuple[str, ...]
     params: Dict[str, Any]
     where: str  # file:line of the device entry
+    source: Optional[LoadedYaml] = field(default=None, compare=False, repr=False)  # the file it came from
+
+    def where_of(self, *keys: Any) -> str:
+        """file:line of a value inside this device's entry (("params", "gain")), else of the entry."""
+        if self.source is None:
+            return self.where
+        return self.source.where("devices", self.name, *keys)
 
 
 @dataclass
@@ -110,7 +117,7 @@ def _parse(y: LoadedYaml) -> Assignment:
             raise y.error(f"device {name!r}: no parts assigned", *at)
         if not DEVICE_TYPES[kind].drives:
             safety.append(name)
-        specs[name] = DeviceSpec(name, kind, tuple(parts), params, y.where(*at))
+        specs[name] = DeviceSpec(name, kind, tuple(parts), params, y.where(*at), y)
     return Assignment(y.path, specs, owner, float(rate), str(d.get("description", "")), safety)
 
 

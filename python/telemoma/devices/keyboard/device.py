@@ -32,7 +32,11 @@ from .terminal import KeyTracker, TerminalMode, decode_keys, key_label, open_ter
 
 
 def _keymap(name: str) -> str:
-    load_keymap(name or None)  # a missing or broken key map is an error now, with its file:line
+    path = keymap_path(name or None)
+    if not os.path.isfile(path):
+        known = sorted(f[:-5] for f in os.listdir(os.path.dirname(default_keymap_path())) if f.endswith(".yaml"))
+        raise ValueError(f"no key map {name!r}: not a file, nor a name in configs/devices/ ({', '.join(known)})")
+    load_keymap(path)  # a broken key map is an error now, with its own file:line
     return name
 
 
