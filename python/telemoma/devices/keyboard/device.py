@@ -27,7 +27,16 @@ from ...config import ConfigError
 from ...config.params import Schema, number, section, text
 from ..base import REPLAY_PARAMS, Device, DeviceError, DeviceParamError, Probe
 from ..worker import Worker
-from .keymap import SPEEDS, TIMING, Binding, check_timing, load_keymap, settings_schema
+from .keymap import (
+    SPEEDS,
+    TIMING,
+    Binding,
+    check_timing,
+    default_keymap_path,
+    keymap_path,
+    load_keymap,
+    settings_schema,
+)
 from .terminal import KeyTracker, TerminalMode, decode_keys, key_label, open_terminal, show
 
 
