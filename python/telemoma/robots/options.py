@@ -1,41 +1,54 @@
 """Robot-interface settings: per-robot defaults, overridden by the profile's `interface:` section
-and then by keyword options, validated on load (unknown key, wrong type, value not allowed)."""
+and then by keyword options, validated on load by the one parameter schema (unknown key, wrong
+type, NaN/inf, value not allowed); an error in the profile names its file and line."""
 
+import os
 from typing import Any, Dict, Mapping, Optional, Sequence, Tuple
 
+from ..config import ConfigError, load_yaml
+from ..config.params import Param, ParamError, Schema, choice, flag, integer, number, text
 from .base import RobotError
 
 # Durations, rates, distances and efforts must be > 0.
 _POSITIVE = ("_s", "_hz", "_m", "_rad", "_effort")
 
-# key -> (default, allowed values or None)
+# key -> (default, allowed values or None): each robot module declares its options once.
 Spec = Dict[str, Tuple[Any, Optional[Sequence[Any]]]]
 
 
-def _type_ok(default: Any, value: Any) -> bool:
+def _param(name: str, default: Any, allowed: Optional[Sequence[Any]]) -> Param:
+    if allowed is not None:
+        return choice(name, default, allowed)
     if isinstance(default, bool):
-        return isinstance(value, bool)
-    if isinstance(default, float):
-        return isinstance(value, (int, float)) and not isinstance(value, bool)
+        return flag(name, default)
     if isinstance(default, int):
-        return isinstance(value, int) and not isinstance(value, bool)
-    return isinstance(value, type(default))
+        return integer(name, default)
+    if isinstance(default, float):
+        return number(name, default, above=0.0 if name.endswith(_POSITIVE) else None)
+    return text(name, default)
+
+
+def spec_schema(spec: Spec) -> Schema:
+    """The parameter schema a robot module's SPEC declares."""
+    return Schema(*(_param(k, d, allowed) for k, (d, allowed) in spec.items()))
+
+
+def _located(where: str, exc: ParamError) -> str:
+    """`where` (a profile path) with the line of the offending interface key, when it has one."""
+    if exc.keys and exc.keys[0] == "interface" and os.path.isfile(where):
+        try:
+            return load_yaml(where).where(*exc.keys)
+        except ConfigError:
+            pass
+    return where
 
 
 def resolve(spec: Spec, interface: Mapping[str, Any], options: Mapping[str, Any], where: str) -> Dict[str, Any]:
-    out = {k: d for k, (d, _) in spec.items()}
-    for source, values in (("interface", interface), ("option", options)):
-        for k, v in values.items():
-            if k not in spec:
-                raise RobotError(f"{where}: unknown {source} key {k!r}; allowed: {', '.join(sorted(spec))}")
-            default, allowed = spec[k]
-            if not _type_ok(default, v):
-                raise RobotError(f"{where}: {source} {k!r} must be a {type(default).__name__}, got {v!r}")
-            if allowed is not None and v not in allowed:
-                raise RobotError(f"{where}: {source} {k!r} must be one of {list(allowed)}, got {v!r}")
-            if isinstance(default, float):
-                v = float(v)
-                if k.endswith(_POSITIVE) and not v > 0:
-                    raise RobotError(f"{where}: {source} {k!r} must be > 0, got {v!r}")
-            out[k] = v
+    schema = spec_schema(spec)
+    try:
+        out = schema.validate(interface, ("interface",))
+        given = schema.validate(options, ("option",))
+    except ParamError as exc:
+        raise RobotError(f"{_located(where, exc)}: {exc}") from exc
+    out.update({k: given[k] for k in options})
     return out
