@@ -91,7 +91,8 @@ class Param:
         if t == "str":
             return "a string"
         if t == "choice":
-            return "one of " + ", ".join(str(c) for c in self.choices)
+            shown = [("true" if c else "false") if isinstance(c, bool) else str(c) for c in self.choices]
+            return "one of " + ", ".join(dict.fromkeys(shown))
         if t == "vector":
             n = f"{self.size} " if self.size else ""
             return f"a list of {n}{fin}numbers{rng}"
@@ -397,7 +398,8 @@ def table(schema: Schema, markdown: bool = False) -> str:
     rows = schema.rows()
     if markdown:
         lines = ["| parameter | value | default | meaning |", "| --- | --- | --- | --- |"]
-        lines += [f"| `{n}` | {w} | `{d}` | {h} |" for n, w, d, h in rows]
+        cell = lambda x: x.replace("|", "\\|")  # noqa: E731
+        lines += [f"| `{n}` | {cell(w)} | `{d}` | {cell(h)} |" for n, w, d, h in rows]
         return "\n".join(lines)
     wn = max([len(r[0]) for r in rows] + [9])
     wd = max([len(r[2]) for r in rows] + [7])

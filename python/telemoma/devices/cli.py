@@ -2,7 +2,9 @@
 
 Each device type's `probe()` is called (with a time limit); a device whose module is not part of
 this installation says "not installed", and one whose probe fails says why - never a crash.
-With --types, list the device types, the parts each can drive, and exit without probing.
+With --types, list the device types, the parts each can drive, and exit without probing. With
+--params TYPE (or `all`), print the parameters each device type declares: name, allowed values,
+default and meaning (--markdown: the tables in the README).
 """
 
 import argparse
@@ -11,7 +13,9 @@ import threading
 from dataclasses import asdict, dataclass
 from typing import List, Optional
 
-from .registry import DEVICE_TYPES, DeviceType
+from ..config.params import table
+from .base import REPLAY_PARAMS
+from .registry import DEVICE_TYPES, DeviceType, device_class
 
 STATUSES = ("present", "absent", "not installed", "error")
 
@@ -69,6 +73,24 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--json", action="store_true", help="print a JSON list instead of a table")
     p.add_argument("--types", action="store_true", help="list device types and the parts they can drive")
     p.add_argument("--timeout", type=float, default=10.0, help="seconds to wait for each probe (default 10)")
+    p.add_argument("--params", metavar="TYPE", help="print the parameters a device type declares (all: every type)")
+    p.add_argument("--markdown", action="store_true", help="with --params: Markdown tables (the README's)")
+
+
+def params_text(kinds: List[str], markdown: bool = False) -> str:
+    """The declared parameters of each device type (what the README's device tables show); the
+    replay keys every device takes are listed once, at the end."""
+    out = []
+    for k in kinds:
+        schema = device_class(k).PARAMS
+        own = schema.only(n for n in schema.params if n not in REPLAY_PARAMS)
+        if markdown:
+            out.append(f"#### `{k}` ({DEVICE_TYPES[k].summary})\n\n{table(own, markdown=True)}\n")
+        else:
+            out.append(f"{k}: {DEVICE_TYPES[k].summary}\n{table(own)}\n")
+    head = "#### every device: replaying a recording\n\n" if markdown else "every device: replaying a recording\n"
+    out.append(head + table(REPLAY_PARAMS, markdown) + "\n")
+    return "\n".join(out)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -80,6 +102,12 @@ def run(args: argparse.Namespace) -> int:
         print(f"error: --timeout must be > 0, got {args.timeout}")
         return 2
     kinds = args.kinds or list(DEVICE_TYPES)
+    if args.params is not None:
+        if args.params != "all" and args.params not in DEVICE_TYPES:
+            print(f"error: unknown device type {args.params}; known: {', '.join(DEVICE_TYPES)} (or all)")
+            return 2
+        print(params_text(list(DEVICE_TYPES) if args.params == "all" else [args.params], args.markdown), end="")
+        return 0
     if args.types:
         rows = [{"kind": k, "drives": sorted(DEVICE_TYPES[k].drives), "summary": DEVICE_TYPES[k].summary}
                 for k in kinds]
