@@ -123,7 +123,7 @@ class Param:
             side = Param(self.name, None, type=self.type, lo=self.lo, lo_open=self.lo_open) \
                 if self.lo is not None and not self._in_range_lo(x) else \
                 Param(self.name, None, type=self.type, hi=self.hi, hi_open=self.hi_open)
-            whole = f" (allowed: {self.range_text()})" if self.lo is not None and self.hi is not None else ""
+            whole = f" (allowed: {self.range_text()[3:]})" if self.lo is not None and self.hi is not None else ""
             return ParamError(f"{dotted(path)}: expected {side.describe()}, got {v!r}{whole}", path)
 
         if t == "bool":
