@@ -3,12 +3,13 @@
 The files live next to this module in robots/<robot>.yaml; `--config PATH` loads another one. Every
 error names the file and line."""
 
-import math
+import difflib
 import os
 from dataclasses import dataclass, field
 from typing import Any, Dict, List, Optional, Sequence, Tuple
 
 from telemoma.config import ConfigError, LoadedYaml, load_yaml
+from telemoma.config.params import Param, ParamError, flag, number, vector
 
 ROBOTS = ("tiago", "hsr", "fetch")
 SIM_DIR = os.path.join(os.path.dirname(os.path.abspath(__file__)), "robots")
@@ -121,7 +122,8 @@ class SimConfig:
 
 
 class _Reader:
-    """Typed accessors that raise ConfigError with file:line."""
+    """Typed accessors that raise ConfigError with file:line; values are checked by the one
+    parameter validator (config/params.py: finite numbers, vectors, bools)."""
 
     def __init__(self, y: LoadedYaml) -> None:
         self.y = y
@@ -147,18 +149,25 @@ class _Reader:
             raise self.y.error(f"{self._name(keys)}: expected a mapping, got {v!r}", *keys)
         unknown = sorted(set(v) - set(allowed))
         if unknown:
-            raise self.y.error(f"{self._name(keys)}: unknown keys {unknown}; allowed: {sorted(allowed)}",
+            close = difflib.get_close_matches(str(unknown[0]), list(allowed), 1)
+            hint = f" (did you mean {close[0]!r}?)" if close else ""
+            raise self.y.error(f"{self._name(keys)}: unknown keys {unknown}{hint}; allowed: {sorted(allowed)}",
                                *(tuple(keys) + (unknown[0],)))
         return v
+
+    def _convert(self, p: Param, keys: Sequence[Any], v: Any) -> Any:
+        try:
+            return p.convert(v, tuple(keys))
+        except ParamError as exc:
+            raise self.y.error(str(exc), *keys) from exc
 
     def number(self, keys: Sequence[Any], positive: bool = True, required: bool = True,
                default: Optional[float] = None, allow_zero: bool = False) -> float:
         v = self.get(keys, required, default)
-        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
-            raise self.y.error(f"{self._name(keys)}: expected a number, got {v!r}", *keys)
-        if positive and not (v > 0 or (allow_zero and v == 0)):
+        x = self._convert(number(self._name(keys), None), keys, v)  # the shared check: a finite number
+        if positive and not (x > 0 or (allow_zero and x == 0)):
             raise self.y.error(f"{self._name(keys)}: must be > 0, got {v!r}", *keys)
-        return float(v)
+        return float(x)
 
     def string(self, keys: Sequence[Any], required: bool = True, default: Optional[str] = None) -> str:
         v = self.get(keys, required, default)
@@ -178,16 +187,10 @@ class _Reader:
         v = self.get(keys, required)
         if v is None:
             return None
-        if (not isinstance(v, list) or len(v) != n
-                or not all(isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x) for x in v)):
-            raise self.y.error(f"{self._name(keys)}: expected a list of {n} numbers, got {v!r}", *keys)
-        return tuple(float(x) for x in v)
+        return self._convert(vector(self._name(keys), None, n), keys, v)  # type: ignore[no-any-return]
 
     def boolean(self, keys: Sequence[Any], default: bool) -> bool:
-        v = self.get(keys, False, default)
-        if not isinstance(v, bool):
-            raise self.y.error(f"{self._name(keys)}: expected true or false, got {v!r}", *keys)
-        return v
+        return self._convert(flag(self._name(keys), default), keys, self.get(keys, False, default))  # type: ignore
 
     @staticmethod
     def _name(keys: Sequence[Any]) -> str:
