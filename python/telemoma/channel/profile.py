@@ -9,7 +9,8 @@ import math
 from dataclasses import dataclass, field
 from typing import Any, Dict, Tuple
 
-from ..config.params import Rule, param
+from ..config.fields import param
+from ..config.params import Rule
 from .schema import MAX_DELTA_M, MAX_DELTA_RAD, MAX_TWIST, SIDES
 
 

@@ -163,7 +163,7 @@ class Param:
         elif t == "section":
             assert self.schema is not None
             vals = self.schema.validate(v, path)
-            out = vals if self.cls is None else _construct(self.cls, vals, path)
+            out = vals if self.cls is None else construct(self.cls, vals, path)
         elif t == "mapping":
             if not isinstance(v, Mapping):
                 raise bad()
@@ -238,7 +238,7 @@ def items(name: str, default: Sequence[Any], allowed: Sequence[Any] = (), *, hel
 
 def section(name: str, schema: "Schema", *, help: str = "", cls: Optional[type] = None) -> Param:
     values = schema.validate({}, ())
-    default = values if cls is None else _construct(cls, values, ())
+    default = values if cls is None else construct(cls, values, ())
     return Param(name, default, help, "section", schema=schema, cls=cls)
 
 
@@ -326,54 +326,7 @@ def unknown_message(path: Path, unknown: Sequence[Any], known: Sequence[str]) ->
     return f"{dotted(path)}: unknown key {k!r} (an unknown setting: unknown {leaf} {names}{hint}); allowed: {allowed}"
 
 
-# -------------------------------------------------------------------------------- dataclasses
-def param(default: Any, **kw: Any) -> Any:
-    """A dataclass field declaring its parameter: `gain: float = param(1.0, lo=0, hi=10, help=...)`.
-    Keywords as for number()/vector()/choice(): lo, hi, above, below, choices, help, optional."""
-    return dataclasses.field(default=default, metadata={"param": kw})
-
-
-_SCHEMAS: Dict[type, Schema] = {}
-
-
-def _param_of(f: "dataclasses.Field[Any]") -> Param:
-    kw = dict(f.metadata.get("param", {}))
-    if f.default is not dataclasses.MISSING:
-        d = f.default
-    elif f.default_factory is not dataclasses.MISSING:  # type: ignore[misc]
-        d = f.default_factory()  # type: ignore[misc]
-    else:
-        raise TypeError(f"{f.name}: a parameter needs a default")
-    h = kw.pop("help", "")
-    if "choices" in kw:
-        return choice(f.name, d, kw["choices"], help=h)
-    if dataclasses.is_dataclass(d):
-        return section(f.name, schema_of(type(d)), help=h, cls=type(d))
-    if isinstance(d, bool):
-        return flag(f.name, d, help=h)
-    if isinstance(d, int):
-        return integer(f.name, d, kw.get("lo"), kw.get("hi"), help=h)
-    if isinstance(d, float):
-        return number(f.name, d, kw.get("lo"), kw.get("hi"), above=kw.get("above"), below=kw.get("below"),
-                      help=h, optional=kw.get("optional", False))
-    if isinstance(d, tuple):
-        return vector(f.name, d, None, kw.get("lo"), kw.get("hi"), above=kw.get("above"), help=h)
-    if isinstance(d, str):
-        return text(f.name, d, help=h)
-    if isinstance(d, dict):
-        return mapping(f.name, help=h)
-    return anything(f.name, d, help=h)
-
-
-def schema_of(cls: type, rules: Sequence[Rule] = ()) -> Schema:
-    """The schema a dataclass declares with `param()` fields (cached per class)."""
-    if cls not in _SCHEMAS:
-        _SCHEMAS[cls] = Schema(*(_param_of(f) for f in dataclasses.fields(cls)),  # type: ignore[arg-type]
-                               rules=tuple(getattr(cls, "RULES", ())) + tuple(rules))
-    return _SCHEMAS[cls]
-
-
-def _construct(cls: type, values: Dict[str, Any], path: Path) -> Any:
+def construct(cls: type, values: Dict[str, Any], path: Path) -> Any:
     names = {f.name for f in dataclasses.fields(cls)}  # type: ignore[arg-type]
     try:
         return cls(**{k: v for k, v in values.items() if k in names})
@@ -381,29 +334,3 @@ def _construct(cls: type, values: Dict[str, Any], path: Path) -> Any:
         if exc.keys:
             raise
         raise ParamError(f"{dotted(path)}: {exc}" if path else str(exc), path) from exc
-
-
-def make(cls: type, values: Mapping[str, Any], path: Path = ()) -> Any:
-    """A dataclass from the validated values of its fields (other keys are ignored)."""
-    return _construct(cls, dict(values), path)
-
-
-def build(cls: type, values: Optional[Mapping[str, Any]], path: Path = ()) -> Any:
-    """`cls(**values)`, validated against the schema its fields declare."""
-    return _construct(cls, schema_of(cls).validate(values, path), path)
-
-
-def table(schema: Schema, markdown: bool = False) -> str:
-    """The declared parameters as a text (or Markdown) table, for `telemoma devices --params`."""
-    rows = schema.rows()
-    if markdown:
-        lines = ["| parameter | value | default | meaning |", "| --- | --- | --- | --- |"]
-        cell = lambda x: x.replace("|", "\\|")  # noqa: E731
-        lines += [f"| `{n}` | {cell(w)} | `{d}` | {cell(h)} |" for n, w, d, h in rows]
-        return "\n".join(lines)
-    wn = max([len(r[0]) for r in rows] + [9])
-    wd = max([len(r[2]) for r in rows] + [7])
-    out = [f"{'parameter':<{wn}}  {'default':<{wd}}  value / meaning"]
-    for n, w, d, h in rows:
-        out.append(f"{n:<{wn}}  {d:<{wd}}  {w}" + (f"; {h}" if h else ""))
-    return "\n".join(out)

@@ -13,7 +13,7 @@ import threading
 from dataclasses import asdict, dataclass
 from typing import List, Optional
 
-from ..config.params import table
+from ..config.fields import table
 from .base import REPLAY_PARAMS
 from .registry import DEVICE_TYPES, DeviceType, device_class
 

@@ -4,8 +4,9 @@ declared once: the devices' schemas, `telemoma devices --params` and the README 
 from dataclasses import dataclass, field
 from typing import Any, Mapping, Tuple
 
-from ..config.params import Rule, Schema, make, schema_of
-from ..config.params import param as p
+from ..config.fields import make, schema_of
+from ..config.fields import param as p
+from ..config.params import Rule, Schema
 
 
 @dataclass(frozen=True)

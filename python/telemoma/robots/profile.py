@@ -11,7 +11,8 @@ from typing import Any, Optional
 from ..channel.profile import Limits, RobotProfile, Timeouts
 from ..channel.schema import SIDES
 from ..config import ConfigError, LoadedYaml, load_yaml
-from ..config.params import Param, ParamError, Schema, choice, flag, mapping, schema_of, section, text
+from ..config.fields import schema_of
+from ..config.params import Param, ParamError, Schema, choice, flag, mapping, section, text
 from ..paths import configs_dir
 
 ROBOTS = ("tiago", "hsr", "fetch")

@@ -12,7 +12,8 @@ from typing import Optional, Tuple
 
 import numpy as np
 
-from ...config.params import Rule, param
+from ...config.fields import param
+from ...config.params import Rule
 from .camera import Intrinsics
 from .landmarks import PALM, HandPoints, Keypoints
 

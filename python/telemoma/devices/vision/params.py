@@ -20,8 +20,9 @@ Every field below declares its parameter (config/params.py): `telemoma devices -
 from dataclasses import dataclass, field
 from typing import Any, Dict, Mapping
 
-from ...config.params import ParamError, Rule, Schema, choice, flag, make, mapping, schema_of, section, text
-from ...config.params import param as p
+from ...config.fields import make, schema_of
+from ...config.fields import param as p
+from ...config.params import ParamError, Rule, Schema, choice, flag, mapping, section, text
 from ..base import REPLAY_PARAMS
 from .depth import DepthParams
 
