@@ -17,17 +17,16 @@ menu = re-align) is the same:
 """
 
 import math
-import threading
 import time
 from typing import Any, List, Optional, Tuple
 
 import numpy as np
 
-from ..channel.schema import ARM_PARTS, GRIPPER_PARTS, SIDES, BaseCommand
-from .base import REPLAY_PARAMS, Device, Probe
-from .vr_mapping import VRMapper, VRStream
-from .vr_msgs import VR_RAW_TOPICS, joy_msg, load_raw_message_types, pose_msg
-from .vr_params import VR_MAPPING, vr_mapping
+from ..channel.schema import SIDES, BaseCommand
+from .base import REPLAY_PARAMS, Probe
+from .vr_mapping import VRStreamDevice
+from .vr_msgs import joy_msg, load_raw_message_types, pose_msg
+from .vr_params import VR_MAPPING
 from .web.params import WEB_PARAMS, configure_endpoint, server_settings
 from .web.protocol import Message, XRFrame, XRInput, hand_pinch
 from .web.server import Endpoint, WebServer, probe_web
@@ -60,23 +59,16 @@ def pose_from_xr(inp: XRInput) -> Tuple[np.ndarray, np.ndarray]:
     return pose.position, pose.orientation
 
 
-class QuestWebDevice(Device, Endpoint):
+class QuestWebDevice(VRStreamDevice, Endpoint):
     kind = "quest_web"
     role = "quest"
-    drives = frozenset(ARM_PARTS + GRIPPER_PARTS + ("base", "torso"))
-    RAW_TOPICS = dict(VR_RAW_TOPICS)
     PARAMS = PARAMS
 
     def __init__(self, *args: Any, **kwargs: Any) -> None:
         super().__init__(*args, **kwargs)
-        p = self.read_params()
-        self.mapping = vr_mapping(p)
-        self.server_settings = server_settings(p)
-        configure_endpoint(self, p)
+        self.server_settings = server_settings(self.values)
+        configure_endpoint(self, self.values)
         self.side = None
-        self.mapper = VRMapper(self.name, self.mapping, self.emit, self.log)
-        self.stream = VRStream(self.mapper, self.log)
-        self._lock = threading.Lock()
         self.server: Optional[WebServer] = None
         self.frames = 0
 
@@ -94,10 +86,6 @@ class QuestWebDevice(Device, Endpoint):
             self.server.release(self)
             self.server = None
         self.on_silent("stopped", time.monotonic())
-
-    def handle_raw(self, topic: str, msg: Any, stamp: float) -> None:
-        with self._lock:
-            self.stream.handle(topic, msg, stamp)
 
     def on_message(self, msg: Message, stamp: float) -> None:
         assert isinstance(msg, XRFrame)

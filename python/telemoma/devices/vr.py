@@ -13,20 +13,19 @@ stream messages (vr_mapping.VR_RAW_TOPICS), which go through the same parser as 
 """
 
 import math
-import threading
 import time
 from dataclasses import dataclass
 from typing import Any, Dict, List, Optional, Tuple
 
 import numpy as np
 
-from ..channel.schema import ARM_PARTS, GRIPPER_PARTS, now
+from ..channel.schema import now
 from ..config.params import Schema, choice, number
 from ..frames import quat_from_matrix
-from .base import REPLAY_PARAMS, Device, DeviceError, Probe
-from .vr_mapping import VRMapper, VRStream
-from .vr_msgs import VR_RAW_TOPICS, joy_msg, load_raw_message_types, pose_msg
-from .vr_params import VR_MAPPING, vr_mapping
+from .base import REPLAY_PARAMS, DeviceError, Probe
+from .vr_mapping import VRStreamDevice
+from .vr_msgs import joy_msg, load_raw_message_types, pose_msg
+from .vr_params import VR_MAPPING
 from .worker import Worker
 
 # What to do about each OpenVR init error (the rest get a generic hint with the error's name).
@@ -146,30 +145,20 @@ PARAMS = Schema(
 ) + VR_MAPPING + REPLAY_PARAMS
 
 
-class OpenVRDevice(Device):
+class OpenVRDevice(VRStreamDevice):
     kind = "vr"
-    drives = frozenset(ARM_PARTS + GRIPPER_PARTS + ("base", "torso"))
-    RAW_TOPICS = dict(VR_RAW_TOPICS)
     PARAMS = PARAMS
 
     def __init__(self, *args: Any, **kwargs: Any) -> None:
         super().__init__(*args, **kwargs)
-        p = self.read_params()
-        self.mapping = vr_mapping(p)
+        p = self.values
         self.rate_hz = p["rate_hz"]
         self.layout_name = p["layout"]
         self.application = p["application"]
-        self.mapper = VRMapper(self.name, self.mapping, self.emit, self.log)
-        self.stream = VRStream(self.mapper, self.log)
-        self._lock = threading.Lock()
         self.worker = Worker(f"openvr-{self.name}", self.log)
         self._openvr: Any = None
         self._system: Any = None
         self.polls = 0
-
-    def handle_raw(self, topic: str, msg: Any, stamp: float) -> None:
-        with self._lock:
-            self.stream.handle(topic, msg, stamp)
 
     @classmethod
     def probe(cls) -> Probe:

@@ -19,16 +19,17 @@ A controller that lost tracking (NaN pose) disengages its arm with one log line.
 
 import logging
 import math
+import threading
 from dataclasses import dataclass
 from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 
-from ..channel.schema import SIDES, BaseCommand, GripperCommand, Sample, TorsoCommand
-from .base import DeviceError
+from ..channel.schema import ARM_PARTS, GRIPPER_PARTS, SIDES, BaseCommand, GripperCommand, Sample, TorsoCommand
+from .base import Device, DeviceError
 from .hand_tracker import AxisAlignment, HandTracker, Pose, finite_pose, heading_of
 from .vr_msgs import VR_RAW_TOPICS, pose_of_msg
-from .vr_params import ArmMappingParams, VRMappingParams
+from .vr_params import ArmMappingParams, VRMappingParams, vr_mapping
 
 AXIS_TRIGGER, AXIS_GRIP, AXIS_STICK_X, AXIS_STICK_Y = range(4)
 BTN_GRIP, BTN_TRIGGER, BTN_MENU, BTN_STICK, BTN_A_X, BTN_B_Y = range(6)
@@ -205,4 +206,24 @@ class VRStream:
 
 
 __all__ = ["VR_RAW_TOPICS", "ArmMappingParams", "AxisAlignment", "HandTracker", "JoyReading", "Pose", "VRMapper",
-           "VRMappingParams", "VRStream", "deadzone", "finite_pose", "heading_of", "parse_joy"]
+           "VRMappingParams", "VRStream", "VRStreamDevice", "deadzone", "finite_pose", "heading_of", "parse_joy"]
+
+
+class VRStreamDevice(Device):
+    """A device whose readings are the VR raw stream (OpenVR, the Quest in its browser): the mapping
+    from its validated params, the mapper, and the parser every reading (live or recorded) goes through."""
+
+    drives = frozenset(ARM_PARTS + GRIPPER_PARTS + ("base", "torso"))
+    RAW_TOPICS = dict(VR_RAW_TOPICS)
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        self.values = self.read_params()
+        self.mapping = vr_mapping(self.values)
+        self.mapper = VRMapper(self.name, self.mapping, self.emit, self.log)
+        self.stream = VRStream(self.mapper, self.log)
+        self._lock = threading.Lock()
+
+    def handle_raw(self, topic: str, msg: Any, stamp: float) -> None:
+        with self._lock:
+            self.stream.handle(topic, msg, stamp)
