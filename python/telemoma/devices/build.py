@@ -22,12 +22,14 @@ def located(spec: DeviceSpec, exc: Exception) -> str:
 
 def build_device(spec: DeviceSpec, parts: Collection[str], emit: Callable[[Sample], None],
                  observation: Optional[Callable[[], Optional[Observation]]] = None) -> Device:
-    """One device of an assignment, or a ConfigError naming the file and line of what is wrong."""
+    """One device of an assignment; a ConfigError (bad params) or DeviceError naming the file and line."""
     cls = device_class(spec.kind)
     try:
         return cls(spec.name, list(parts), spec.params, emit, observation)
-    except (DeviceError, ConfigError) as exc:
+    except (DeviceParamError, ConfigError) as exc:  # a bad value in the config
         raise ConfigError(located(spec, exc)) from exc
+    except DeviceError as exc:  # e.g. a phone given two arms: still said at the device's entry
+        raise DeviceError(located(spec, exc)) from exc
 
 
 def build_devices(assignment: Assignment, have: Collection[str], emit: Callable[[Sample], None],
@@ -43,6 +45,6 @@ def check_devices(assignment: Assignment, have: Collection[str]) -> List[str]:
     for spec in assignment.devices.values():
         try:
             build_device(spec, [p for p in spec.parts if p in have], lambda s: None)
-        except ConfigError as exc:
+        except (ConfigError, DeviceError) as exc:
             errors.append(str(exc))
     return errors
