@@ -42,7 +42,7 @@ def test_defaults_conversion_and_nested_paths() -> None:
     ({"gian": 2.0}, ("params", "gian"), "unknown parameter 'gian'; did you mean 'gain'?"),
     ({"gain": math.nan}, ("params", "gain"), "params.gain: expected a finite number in [0, 10], got nan"),
     ({"gain": math.inf}, ("params", "gain"), "finite number"),
-    ({"gain": -3}, ("params", "gain"), "params.gain: expected a number >= 0, got -3 (allowed: [0, 10])"),
+    ({"gain": -3}, ("params", "gain"), "gain must be in [0, 10], got -3"),
     ({"gain": True}, ("params", "gain"), "expected a number"),
     ({"gain": 7}, ("params", "gain"), "params.gain: must not be 7"),
     ({"port": 80.5}, ("params", "port"), "expected an integer"),
@@ -91,14 +91,14 @@ def test_misspelt_param_is_an_error_with_file_and_line(kind: str) -> None:
     assert check_devices(ok, set(ALL)) == []
     a = parse_assignment(_config(kind, "reet_hz: 5"), "cfg.yaml")  # line 7: the misspelt key
     errors = check_devices(a, set(ALL))
-    assert len(errors) == 1 and errors[0].startswith("cfg.yaml:7: device dev: "), errors
-    assert "unknown parameter 'reet_hz'" in errors[0]
-    with pytest.raises(ConfigError, match=r"^cfg.yaml:7: device dev: unknown params reet_hz"):
+    assert len(errors) == 1 and errors[0].startswith(f"cfg.yaml:7: {kind} device: "), errors
+    assert "unknown parameter 'reet_hz'" in errors[0] and errors[0].endswith("(device dev)")
+    with pytest.raises(ConfigError, match=rf"^cfg.yaml:7: {kind} device: unknown params reet_hz"):
         build_devices(a, set(ALL), lambda s: None)  # the live path says the same
 
 
 @pytest.mark.parametrize("kind,extra,line,text", [
-    ("vr", "gain: -3", 7, "params.gain: expected a number >= 0, got -3"),
+    ("vr", "gain: -3", 7, "vr device: gain must be in [0, 10], got -3"),
     ("vr", "base_max_vel: [.nan, 0.3, 0.6]", 7, "params.base_max_vel: expected a list of 3 finite numbers"),
     ("quest_web", "silence_ms: .inf", 7, "params.silence_ms: expected a finite number"),
     ("phone", "token: short", 7, "params.token: a token must be 8-256"),
@@ -106,7 +106,7 @@ def test_misspelt_param_is_an_error_with_file_and_line(kind: str) -> None:
     ("keyboard", "speeds: {base_linear: .nan}", 7, "params.speeds.base_linear: expected a finite number"),
     ("spacemouse", "gains: {arm_linear: .inf}", 7, "params.gains.arm_linear: expected a finite number"),
     ("can", "reconnect_s: .nan", 7, "params.reconnect_s: expected a finite number"),
-    ("can", "reconnect_s: 0", 7, "params.reconnect_s: expected a number >= 0.05"),
+    ("can", "reconnect_s: 0", 7, "reconnect_s must be in [0.05, 60], got 0"),
     ("vision", "mapping: {arm_gain: .nan}", 7, "params.mapping.arm_gain: expected a finite number"),
     ("scripted", "base_twist: [.inf, 0, 0]", 7, "params.base_twist: expected a list of 3 finite numbers"),
 ])
@@ -122,8 +122,8 @@ def test_teleop_check_reports_device_params_with_file_and_line(tmp_path) -> None
     r = subprocess.run([TELEMOMA, "-q", "teleop", "--robot", "tiago", "--config", str(cfg), "--check"],
                        capture_output=True, text=True, timeout=120, stdin=subprocess.DEVNULL)
     assert r.returncode == 1, r.stdout + r.stderr
-    assert f"error: {cfg}:6: device keys: params.keymap: no key map 'nosuchkeymap'" in r.stdout, r.stdout
-    assert f"error: {cfg}:11: device vr: params.gain: expected a number >= 0, got -3" in r.stdout, r.stdout
+    assert f"error: {cfg}:6: keyboard device: params.keymap: no key map 'nosuchkeymap'" in r.stdout, r.stdout
+    assert f"error: {cfg}:11: vr device: gain must be in [0, 10], got -3 (device vr)" in r.stdout, r.stdout
 
 
 # ------------------------------------------------------------------------------ robot profiles and options
@@ -137,7 +137,8 @@ PROFILE = "name: r\narms: [left]\nbase: omni\ntorso: true\nhead: false\nlimits:\
     ("ee_step_m: .inf", "base: 0.2", r"r.yaml:7: limits.ee_step_m: expected a finite number"),
     ("ee_step_m: 0.01", "base: .inf", r"r.yaml:9: timeouts.base: expected a finite number"),
     ("ee_step_m: 0.01", "base: .nan", r"r.yaml:9: timeouts.base: expected a finite number"),
-    ("ee_step_m: 3.0", "base: 0.2", r"r.yaml:7: limits.ee_step_m: expected a number <= 0.5, got 3.0"),
+    ("ee_step_rad: 4.0", "base: 0.2", r"r.yaml:7: limits.ee_step_rad must be in \(0, 3.14159\d*\], got 4.0"),
+    ("base_max_acc: [1, 1, 60]", "base: 0.2", r"r.yaml:7: limits.base_max_acc must be in \(0, 50\], got \[1, 1, 60\]"),
     ("torso_range: [0.3, 0.1]", "base: 0.2", r"r.yaml:7: limits.torso_range: lower must be < upper"),
     ("ee_step: 0.01", "base: 0.2", r"r.yaml:7: limits: unknown key 'ee_step'.*did you mean 'ee_step_m'"),
 ])
@@ -163,7 +164,7 @@ def test_robot_options_refuse_unknown_keys_and_nan() -> None:
         {"horizon_s": 0.1, "publish": "queued", "gripper_open": 0.1}
     for iface, opts, text in [({"gripper_open": math.nan}, {}, "interface.gripper_open: expected a finite"),
                               ({}, {"horizn_s": 1.0}, "did you mean 'horizon_s'"),
-                              ({}, {"horizon_s": -1.0}, "option.horizon_s: expected a number > 0"),
+                              ({}, {"horizon_s": -1.0}, "option.horizon_s: expected a number > 0, got -1.0"),
                               ({"publish": "later"}, {}, "interface.publish: expected one of sync, queued")]:
         with pytest.raises(RobotError, match=re.escape(text)):
             resolve(spec, iface, opts, "x")

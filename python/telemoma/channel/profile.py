@@ -16,7 +16,8 @@ from .schema import MAX_DELTA_M, MAX_DELTA_RAD, MAX_TWIST, SIDES
 
 @dataclass(frozen=True)
 class Limits:
-    ee_step_m: float = param(0.01, above=0.0, hi=MAX_DELTA_M, help="max end-effector translation per tick (m)")
+    ee_step_m: float = param(0.01, above=0.0, help="max end-effector translation per tick (m; commands are bounded "
+                                                   f"to {MAX_DELTA_M} m anyway)")
     ee_step_rad: float = param(0.05, above=0.0, hi=MAX_DELTA_RAD, help="max end-effector rotation per tick (rad)")
     base_max_vel: Tuple[float, float, float] = param((0.5, 0.5, 1.0), above=0.0, hi=MAX_TWIST,
                                                      help="vx, vy (m/s), wz (rad/s)")

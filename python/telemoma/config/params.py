@@ -102,11 +102,8 @@ class Param:
             return "a mapping"
         return "a value"
 
-    def _in_range_lo(self, x: float) -> bool:
-        return self.lo is None or not (x < self.lo or (self.lo_open and x == self.lo))
-
     def _in_range(self, x: float) -> bool:
-        if not self._in_range_lo(x):
+        if self.lo is not None and (x < self.lo or (self.lo_open and x == self.lo)):
             return False
         return not (self.hi is not None and (x > self.hi or (self.hi_open and x == self.hi)))
 
@@ -119,12 +116,11 @@ class Param:
         def bad(finite: bool = False) -> ParamError:
             return ParamError(f"{dotted(path)}: expected {self.describe(finite)}, got {v!r}", path)
 
-        def outside(x: float) -> ParamError:  # name the bound it broke, then the whole range
-            side = Param(self.name, None, type=self.type, lo=self.lo, lo_open=self.lo_open) \
-                if self.lo is not None and not self._in_range_lo(x) else \
-                Param(self.name, None, type=self.type, hi=self.hi, hi_open=self.hi_open)
-            whole = f" (allowed: {self.range_text()[3:]})" if self.lo is not None and self.hi is not None else ""
-            return ParamError(f"{dotted(path)}: expected {side.describe()}, got {v!r}{whole}", path)
+        def outside(x: float) -> ParamError:
+            if self.lo is not None and self.hi is not None:  # "rate_hz must be in [1, 1000], got -5"
+                rel = dotted(path[1:] if path[:1] == ("params",) else path)
+                return ParamError(f"{rel} must be {self.range_text()}, got {v!r}", path)
+            return bad()  # "limits.ee_step_m: expected a number > 0, got -1"
 
         if t == "bool":
             if not isinstance(v, bool):

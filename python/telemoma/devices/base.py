@@ -82,7 +82,7 @@ class Device(abc.ABC):
         try:
             return (schema or self.PARAMS).validate(self.params, ("params",))
         except ParamError as exc:
-            raise DeviceParamError(f"device {self.name}: {exc}", exc.keys) from exc
+            raise DeviceParamError(f"{self.kind} device: {exc} (device {self.name})", exc.keys) from exc
 
     def emit(self, sample: Sample) -> None:
         """Send one sample to the channel, but only for parts this device was assigned."""

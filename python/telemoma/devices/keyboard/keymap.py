@@ -84,7 +84,7 @@ DEFAULT_TIMING = {k: d for k, (d, _) in TIMING.items()}
 
 def settings_schema(table: Dict[str, Tuple[float, str]], defaults: bool = True) -> Schema:
     """The schema of `speeds` or `timing`; without defaults (None = keep), for a device's overrides."""
-    return Schema(*(number(k, d if defaults else None, above=0.0, hi=100.0, help=h, optional=not defaults)
+    return Schema(*(number(k, d if defaults else None, above=0.0, help=h, optional=not defaults)
                     for k, (d, h) in table.items()))
 
 

@@ -122,6 +122,6 @@ def vision_params(params: Mapping[str, Any], device: str = "vision", path: tuple
     try:
         v = (VISION + REPLAY_PARAMS).validate(params, path)
     except ParamError as exc:
-        raise ParamsError(f"device {device}: {exc}", exc.keys) from exc
+        raise ParamsError(f"vision device: {exc} (device {device})", exc.keys) from exc
     v = dict(v, show=_show(v["show"]), camera_params=dict(v["camera_params"] or {}))
     return make(VisionParams, v)
