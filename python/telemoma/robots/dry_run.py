@@ -6,10 +6,10 @@ from typing import Dict, List, Optional
 
 import numpy as np
 
+from ..channel.profile import RobotProfile
+from ..channel.robot import RobotInterface
 from ..channel.schema import Action, ArmState, Observation, now
 from ..frames import apply_delta, quat_normalize
-from .base import RobotInterface
-from .profile import RobotProfile
 
 log = logging.getLogger("telemoma.robot.dry_run")
 
