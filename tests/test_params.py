@@ -162,10 +162,10 @@ def test_robot_options_refuse_unknown_keys_and_nan() -> None:
     spec = {"horizon_s": (0.05, None), "publish": ("sync", ("sync", "queued")), "gripper_open": (0.1, None)}
     assert resolve(spec, {"publish": "queued"}, {"horizon_s": 0.1}, "x") == \
         {"horizon_s": 0.1, "publish": "queued", "gripper_open": 0.1}
-    for iface, opts, text in [({"gripper_open": math.nan}, {}, "interface.gripper_open: expected a finite"),
-                              ({}, {"horizn_s": 1.0}, "did you mean 'horizon_s'"),
-                              ({}, {"horizon_s": -1.0}, "option.horizon_s: expected a number > 0, got -1.0"),
-                              ({"publish": "later"}, {}, "interface.publish: expected one of sync, queued")]:
+    for iface, opts, text in [({"gripper_open": math.nan}, {}, "interface 'gripper_open' must be a finite number"),
+                              ({}, {"horizn_s": 1.0}, "unknown option key 'horizn_s' (did you mean 'horizon_s'?)"),
+                              ({}, {"horizon_s": -1.0}, "option 'horizon_s' must be > 0, got -1.0"),
+                              ({"publish": "later"}, {}, "interface 'publish' must be one of ['sync', 'queued']")]:
         with pytest.raises(RobotError, match=re.escape(text)):
             resolve(spec, iface, opts, "x")
 

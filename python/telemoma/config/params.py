@@ -28,11 +28,13 @@ Path = Tuple[Any, ...]
 
 
 class ParamError(ConfigError):
-    """A parameter that is unknown, of the wrong type or out of range; `keys` is its path."""
+    """A parameter that is unknown, of the wrong type or out of range; `keys` is its path and
+    `problem` what is wrong (unknown, type, finite, range, rule, check), for callers that word it."""
 
-    def __init__(self, message: str, keys: Path = ()) -> None:
+    def __init__(self, message: str, keys: Path = (), problem: str = "") -> None:
         super().__init__(message)
         self.keys = tuple(keys)
+        self.problem = problem
 
 
 def dotted(path: Iterable[Any]) -> str:
@@ -113,14 +115,15 @@ class Param:
             return None
         t = self.type
 
-        def bad(finite: bool = False) -> ParamError:
-            return ParamError(f"{dotted(path)}: expected {self.describe(finite)}, got {v!r}", path)
+        def bad(finite: bool = False, problem: str = "type") -> ParamError:
+            return ParamError(f"{dotted(path)}: expected {self.describe(finite)}, got {v!r}", path,
+                              "finite" if finite else problem)
 
         def outside(x: float) -> ParamError:
             if self.lo is not None and self.hi is not None:  # "rate_hz must be in [1, 1000], got -5"
                 rel = dotted(path[1:] if path[:1] == ("params",) else path)
-                return ParamError(f"{rel} must be {self.range_text()}, got {v!r}", path)
-            return bad()  # "limits.ee_step_m: expected a number > 0, got -1"
+                return ParamError(f"{rel} must be {self.range_text()}, got {v!r}", path, "range")
+            return bad(problem="range")  # "limits.ee_step_m: expected a number > 0, got -1"
 
         if t == "bool":
             if not isinstance(v, bool):
@@ -172,7 +175,7 @@ class Param:
             except ParamError:
                 raise
             except (ValueError, TypeError) as exc:
-                raise ParamError(f"{dotted(path)}: {exc}", path) from exc
+                raise ParamError(f"{dotted(path)}: {exc}", path, "check") from exc
         return out
 
     def default_text(self) -> str:
@@ -287,7 +290,7 @@ class Schema:
             raise ParamError(f"{dotted(path) or 'params'}: expected a mapping, got {values!r}", path)
         unknown = [k for k in values if k not in self.params]
         if unknown:
-            raise ParamError(unknown_message(path, unknown, list(self.params)), path + (unknown[0],))
+            raise ParamError(unknown_message(path, unknown, list(self.params)), path + (unknown[0],), "unknown")
         out: Dict[str, Any] = {}
         for name, p in self.params.items():
             if name in values:
@@ -296,7 +299,7 @@ class Schema:
                 out[name] = dict(p.default) if isinstance(p.default, dict) else p.default
         for r in self.rules:
             if not r.ok(out):
-                raise ParamError(f"{dotted(path + (r.key,))}: {r.message}", path + (r.key,))
+                raise ParamError(f"{dotted(path + (r.key,))}: {r.message}", path + (r.key,), "rule")
         return out
 
     def rows(self, prefix: str = "") -> List[Tuple[str, str, str, str]]:

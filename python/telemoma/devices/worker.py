@@ -30,6 +30,15 @@ class Worker:
         return self._thread is not None and self._thread.is_alive()
 
     @property
+    def thread(self) -> Optional[threading.Thread]:
+        return self._thread
+
+    @property
+    def ended(self) -> bool:
+        """The thread was started and has returned by itself (e.g. its stream ended)."""
+        return self._thread is not None and not self._thread.is_alive()
+
+    @property
     def stopping(self) -> bool:
         return self._stop.is_set()
 

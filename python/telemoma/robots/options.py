@@ -2,6 +2,7 @@
 and then by keyword options, validated on load by the one parameter schema (unknown key, wrong
 type, NaN/inf, value not allowed); an error in the profile names its file and line."""
 
+import difflib
 import os
 from typing import Any, Dict, Mapping, Optional, Sequence, Tuple
 
@@ -43,12 +44,31 @@ def _located(where: str, exc: ParamError) -> str:
     return where
 
 
+def _message(spec: Spec, source: str, values: Mapping[str, Any], exc: ParamError) -> str:
+    """The error in the words robot options always used ("unknown option key 'x'", "must be > 0")."""
+    k = exc.keys[1] if len(exc.keys) > 1 else ""
+    if exc.problem == "unknown":
+        close = difflib.get_close_matches(str(k), list(spec), 1)
+        hint = f" (did you mean {close[0]!r}?)" if close else ""
+        return f"unknown {source} key {k!r}{hint}; allowed: {', '.join(sorted(spec))}"
+    default, allowed = spec[k]
+    v = values[k]
+    if allowed is not None:
+        return f"{source} {k!r} must be one of {list(allowed)}, got {v!r}"
+    if exc.problem == "type":
+        return f"{source} {k!r} must be a {type(default).__name__}, got {v!r}"
+    if exc.problem == "finite":
+        return f"{source} {k!r} must be a finite number, got {v!r}"
+    return f"{source} {k!r} must be > 0, got {v!r}"
+
+
 def resolve(spec: Spec, interface: Mapping[str, Any], options: Mapping[str, Any], where: str) -> Dict[str, Any]:
     schema = spec_schema(spec)
-    try:
-        out = schema.validate(interface, ("interface",))
-        given = schema.validate(options, ("option",))
-    except ParamError as exc:
-        raise RobotError(f"{_located(where, exc)}: {exc}") from exc
-    out.update({k: given[k] for k in options})
+    out: Dict[str, Any] = {}
+    for source, values in (("interface", interface), ("option", options)):
+        try:
+            checked = schema.validate(values, (source,))
+        except ParamError as exc:
+            raise RobotError(f"{_located(where, exc)}: {_message(spec, source, values, exc)}") from exc
+        out.update(checked if source == "interface" else {k: checked[k] for k in values})
     return out

@@ -135,7 +135,7 @@ def _live(args: argparse.Namespace) -> int:
             log.info("%s", ", ".join(parts))
             if args.duration is not None and time.monotonic() - t0 >= args.duration:
                 break
-            if dev._thread is not None and not dev._thread.is_alive():
+            if dev.worker.ended:
                 break
     finally:
         dev.stop()

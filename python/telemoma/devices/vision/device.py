@@ -61,6 +61,10 @@ class VisionDevice(Device):
         self.frames = 0
         self.rejected = 0
 
+    @property
+    def _thread(self) -> Optional[threading.Thread]:  # the camera thread (tests wait on it)
+        return self.worker.thread
+
     # ------------------------------------------------------------------ parsing (live and replay)
     def handle_raw(self, topic: str, msg: Any, stamp: float) -> None:
         if topic == rawmsg.RETAKE_TOPIC:
