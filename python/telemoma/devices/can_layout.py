@@ -6,12 +6,11 @@ Errors name the field (frames[0].signals.estop.byte) and, for a file, its line.
 """
 
 import math
-import os
 from dataclasses import dataclass
 from typing import Any, Callable, Dict, List, Optional, Tuple
 
 from ..config import ConfigError, load_yaml
-from ..paths import configs_dir
+from ..paths import device_config
 
 SIGNALS = ("estop", "reset", "deadman", "left_engage", "right_engage", "mode")
 CHECKSUMS = ("xor8", "sum8")
@@ -117,10 +116,7 @@ def parse_frames(frames: Any, where: str, where_frame: Optional[Callable[[int], 
 
 def layout_path(name: str) -> str:
     """A layout given by path, or by file name in configs/devices/ (like can_safety_layout.yaml)."""
-    if os.path.isabs(name) or os.path.exists(name):
-        return name
-    cand = os.path.join(configs_dir(), "devices", name if name.endswith(".yaml") else name + ".yaml")
-    return cand if os.path.exists(cand) else name
+    return device_config(name)
 
 
 def checksum(data: bytes, skip: int, kind: str) -> int:

@@ -24,7 +24,6 @@ position = tracking lost) and `joy` sensor_msgs/Joy with buttons = [engage, grip
 
 import math
 import threading
-import time
 from typing import Any, Optional
 
 import numpy as np
@@ -32,18 +31,18 @@ import numpy as np
 from ..channel.schema import SIDES, GripperCommand
 from .base import REPLAY_PARAMS, Device, DeviceError, Probe
 from .hand_tracker import AxisAlignment, HandTracker, finite_pose, heading_of
-from .vr_msgs import joy_msg, load_raw_message_types, pose_msg, pose_of_msg
+from .vr_msgs import joy_msg, pose_msg, pose_of_msg
 from .vr_params import ARM_MAPPING, arm_mapping
-from .web.params import WEB_PARAMS, configure_endpoint, server_settings
+from .web.params import WEB_PARAMS, ServedEndpoint, configure_endpoint, server_settings
 from .web.protocol import Message, PhonePose
-from .web.server import Endpoint, WebServer, probe_web
+from .web.server import probe_web
 
 FRAME_6DOF, FRAME_ORIENTATION = "phone_world", "phone_orientation"
 BTN_ENGAGE, BTN_GRIPPER, BTN_ALIGN = range(3)
 PARAMS = WEB_PARAMS + ARM_MAPPING + REPLAY_PARAMS
 
 
-class PhoneDevice(Device, Endpoint):
+class PhoneDevice(Device, ServedEndpoint):
     kind = "phone"
     role = "phone"
     RAW_TOPICS = {"pose": "geometry_msgs/PoseStamped", "joy": "sensor_msgs/Joy"}
@@ -68,7 +67,6 @@ class PhoneDevice(Device, Endpoint):
         self.gripper_closed = False
         self.last_pose: Optional[Any] = None
         self._lock = threading.Lock()
-        self.server: Optional[WebServer] = None
 
     @classmethod
     def probe(cls) -> Probe:
@@ -76,16 +74,10 @@ class PhoneDevice(Device, Endpoint):
 
     # ------------------------------------------------------------------ lifecycle
     def start(self) -> None:
-        load_raw_message_types()
-        self.server = WebServer.acquire(self.server_settings, self)
-        self.log.info("phone for the %s arm: open %s on the phone", self.side,
-                      self.server.urls("/phone")[-1])
+        self.log.info("phone for the %s arm: open %s on the phone", self.side, self.serve("/phone"))
 
     def stop(self) -> None:
-        if self.server is not None:
-            self.server.release(self)
-            self.server = None
-        self.on_silent("stopped", time.monotonic())
+        self.stop_serving()
 
     # ------------------------------------------------------------------ network -> raw stream
     def on_message(self, msg: Message, stamp: float) -> None:

@@ -17,19 +17,18 @@ menu = re-align) is the same:
 """
 
 import math
-import time
-from typing import Any, List, Optional, Tuple
+from typing import Any, List, Tuple
 
 import numpy as np
 
 from ..channel.schema import SIDES, BaseCommand
 from .base import REPLAY_PARAMS, Probe
 from .vr_mapping import VRStreamDevice
-from .vr_msgs import joy_msg, load_raw_message_types, pose_msg
+from .vr_msgs import joy_msg, pose_msg
 from .vr_params import VR_MAPPING
-from .web.params import WEB_PARAMS, configure_endpoint, server_settings
+from .web.params import WEB_PARAMS, ServedEndpoint, configure_endpoint, server_settings
 from .web.protocol import Message, XRFrame, XRInput, hand_pinch
-from .web.server import Endpoint, WebServer, probe_web
+from .web.server import probe_web
 
 _NAN_POS = np.full(3, math.nan)
 _NO_ROT = np.array([0.0, 0.0, 0.0, 1.0])
@@ -59,7 +58,7 @@ def pose_from_xr(inp: XRInput) -> Tuple[np.ndarray, np.ndarray]:
     return pose.position, pose.orientation
 
 
-class QuestWebDevice(VRStreamDevice, Endpoint):
+class QuestWebDevice(VRStreamDevice, ServedEndpoint):
     kind = "quest_web"
     role = "quest"
     PARAMS = PARAMS
@@ -69,7 +68,6 @@ class QuestWebDevice(VRStreamDevice, Endpoint):
         self.server_settings = server_settings(self.values)
         configure_endpoint(self, self.values)
         self.side = None
-        self.server: Optional[WebServer] = None
         self.frames = 0
 
     @classmethod
@@ -77,15 +75,10 @@ class QuestWebDevice(VRStreamDevice, Endpoint):
         return probe_web(cls.kind, "quest")
 
     def start(self) -> None:
-        load_raw_message_types()
-        self.server = WebServer.acquire(self.server_settings, self)
-        self.log.info("Quest: open %s in the Quest's browser and press Enter VR", self.server.urls("/quest")[-1])
+        self.log.info("Quest: open %s in the Quest's browser and press Enter VR", self.serve("/quest"))
 
     def stop(self) -> None:
-        if self.server is not None:
-            self.server.release(self)
-            self.server = None
-        self.on_silent("stopped", time.monotonic())
+        self.stop_serving()
 
     def on_message(self, msg: Message, stamp: float) -> None:
         assert isinstance(msg, XRFrame)

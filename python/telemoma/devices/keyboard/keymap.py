@@ -14,7 +14,7 @@ from typing import Any, Dict, Optional, Tuple
 
 from ...config import ConfigError, LoadedYaml, load_yaml
 from ...config.params import ParamError, Schema, number
-from ...paths import configs_dir
+from ...paths import configs_dir, device_config
 from .terminal import _BY_BYTES, NAMED_KEYS, key_label
 
 _ARM_DOFS = ("x", "y", "z", "roll", "pitch", "yaw")
@@ -137,12 +137,7 @@ def default_keymap_path() -> str:
 
 def keymap_path(name: Optional[str]) -> str:
     """A key map by path, or by file name in configs/devices/ (default: keyboard_keymap.yaml there)."""
-    if not name:
-        return default_keymap_path()
-    if os.path.isabs(name) or os.path.exists(name):
-        return name
-    cand = os.path.join(configs_dir(), "devices", name if name.endswith(".yaml") else name + ".yaml")
-    return cand if os.path.exists(cand) else name
+    return device_config(name) if name else default_keymap_path()
 
 
 def load_keymap(path: Optional[str] = None) -> Keymap:

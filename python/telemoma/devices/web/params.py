@@ -1,10 +1,13 @@
-"""The parameters of the phone / Quest-browser devices' web server and connection supervision,
-declared once (the devices' schemas and `telemoma devices --params phone` come from here)."""
+"""The phone / Quest-browser devices' side of the web server: their parameters (server and
+connection supervision, declared once: the devices' schemas and `telemoma devices --params phone`
+come from here) and their lifecycle (acquire the shared server on start, release it on stop)."""
 
-from typing import Any, Mapping
+import time
+from typing import Any, Mapping, Optional
 
 from ...config.params import Schema, integer, number, text
-from .server import Endpoint, ServerSettings
+from ..vr_msgs import load_raw_message_types
+from .server import Endpoint, ServerSettings, WebServer
 
 
 def _token(v: str) -> str:
@@ -35,3 +38,21 @@ def configure_endpoint(endpoint: Endpoint, values: Mapping[str, Any]) -> None:
     endpoint.silence_s = values["silence_ms"] / 1000.0
     endpoint.rate_hz = values["max_rate_hz"]
     endpoint.burst = values["burst"]
+
+
+class ServedEndpoint(Endpoint):
+    """An endpoint device's lifecycle: `serve` on start (the URL to open), `stop_serving` on stop."""
+
+    server: Optional[WebServer] = None
+    server_settings: ServerSettings = ServerSettings()
+
+    def serve(self, page: str) -> str:
+        load_raw_message_types()
+        self.server = WebServer.acquire(self.server_settings, self)
+        return self.server.urls(page)[-1]
+
+    def stop_serving(self) -> None:
+        if self.server is not None:
+            self.server.release(self)
+            self.server = None
+        self.on_silent("stopped", time.monotonic())
