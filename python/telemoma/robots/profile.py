@@ -40,7 +40,8 @@ _ERRORS = {"arms": "expected a non-empty list of distinct sides from ('left', 'r
            "base": "expected 'omni' or 'diff'", "torso": "expected true or false", "head": "expected true or false"}
 
 
-def parse_profile(y: LoadedYaml, robot: str) -> RobotProfile:
+def parse_profile(robot: str, y: LoadedYaml) -> RobotProfile:
+    """A profile from already loaded data (a file, or one merged with overrides)."""
     d = y.data
     if not isinstance(d, dict):
         raise y.error("a robot profile must be a mapping")
@@ -65,7 +66,7 @@ def load_profile(robot: str, path: Optional[str] = None) -> RobotProfile:
         if robot not in ROBOTS:
             raise ConfigError(f"unknown robot {robot!r}; known: {', '.join(ROBOTS)}")
         path = os.path.join(configs_dir(), "robots", f"{robot}.yaml")
-    return parse_profile(load_yaml(path), robot)
+    return parse_profile(robot, load_yaml(path))
 
 
 __all__ = ["ROBOTS", "Limits", "RobotProfile", "Timeouts", "load_profile", "parse_profile"]
