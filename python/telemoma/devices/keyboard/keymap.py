@@ -84,8 +84,8 @@ DEFAULT_TIMING = {k: d for k, (d, _) in TIMING.items()}
 
 def settings_schema(table: Dict[str, Tuple[float, str]], defaults: bool = True) -> Schema:
     """The schema of `speeds` or `timing`; without defaults (None = keep), for a device's overrides."""
-    return Schema(*(number(k, d if defaults else None, above=0.0, help=h, optional=not defaults)
-                    for k, (d, h) in table.items()))
+    return Schema(*(number(k, d if defaults else None, above=0.0, help=h if defaults else f"{h} (unset: the key map's)",
+                           optional=not defaults) for k, (d, h) in table.items()))
 
 
 def _section(y: LoadedYaml, name: str, schema: Schema) -> Dict[str, float]:
