@@ -3,7 +3,7 @@
 Open https://<robot-pc>:<port>/quest in the Quest's browser and press "Enter VR". The page streams the
 headset pose and both controllers' grip poses with their xr-standard gamepad state (or, with hand
 tracking, the wrist pose and finger tips) over the same WebSocket server as the phone. Each frame is
-turned into the VR raw stream (vr_mapping.VR_RAW_TOPICS, recorded under /telemoma/raw/quest_web/) and
+turned into the VR raw stream (vr_msgs.VR_RAW_TOPICS, recorded under /telemoma/raw/quest_web/) and
 parsed exactly like OpenVR's, so the mapping (grip = deadman, trigger = gripper, sticks = base/torso,
 menu = re-align) is the same:
 
@@ -13,34 +13,26 @@ menu = re-align) is the same:
 - hands: grip = thumb-middle pinch, trigger = thumb-index pinch, no sticks.
 
     params: port, host, token, cert_dir, silence_ms, max_rate_hz, burst (as the phone) + every key of
-    vr_mapping.VRMappingParams (gain, gripper_mode, base_max_vel, torso_speed, ...)
+    vr_params.VRMappingParams (gain, gripper_mode, base_max_vel, torso_speed, ...)
 """
 
 import math
-import threading
-import time
-from typing import Any, List, Optional, Tuple
+from typing import Any, List, Tuple
 
 import numpy as np
 
-from ..channel.schema import ARM_PARTS, GRIPPER_PARTS, SIDES, BaseCommand
-from .base import Device, Probe
-from .vr_mapping import (
-    REPLAY_PARAMS,
-    VR_RAW_TOPICS,
-    ParamReader,
-    VRMapper,
-    VRMappingParams,
-    VRStream,
-    joy_msg,
-    load_raw_message_types,
-    pose_msg,
-)
+from ..channel.schema import SIDES, BaseCommand
+from .base import REPLAY_PARAMS, Probe
+from .vr_mapping import VRStreamDevice
+from .vr_msgs import joy_msg, pose_msg
+from .vr_params import VR_MAPPING
+from .web.params import WEB_PARAMS, ServedEndpoint, configure_endpoint, server_settings
 from .web.protocol import Message, XRFrame, XRInput, hand_pinch
-from .web.server import Endpoint, ServerSettings, WebServer, configure_endpoint, probe_web
+from .web.server import probe_web
 
 _NAN_POS = np.full(3, math.nan)
 _NO_ROT = np.array([0.0, 0.0, 0.0, 1.0])
+PARAMS = WEB_PARAMS + VR_MAPPING + REPLAY_PARAMS
 
 
 def _at(values: Tuple[float, ...], i: int) -> float:
@@ -66,24 +58,16 @@ def pose_from_xr(inp: XRInput) -> Tuple[np.ndarray, np.ndarray]:
     return pose.position, pose.orientation
 
 
-class QuestWebDevice(Device, Endpoint):
+class QuestWebDevice(VRStreamDevice, ServedEndpoint):
     kind = "quest_web"
     role = "quest"
-    drives = frozenset(ARM_PARTS + GRIPPER_PARTS + ("base", "torso"))
-    RAW_TOPICS = dict(VR_RAW_TOPICS)
+    PARAMS = PARAMS
 
     def __init__(self, *args: Any, **kwargs: Any) -> None:
         super().__init__(*args, **kwargs)
-        r = ParamReader(self.name, self.params, REPLAY_PARAMS)
-        self.mapping = VRMappingParams.read(r)
-        self.server_settings = ServerSettings.read(r)
-        configure_endpoint(self, r)
-        r.finish()
+        self.server_settings = server_settings(self.values)
+        configure_endpoint(self, self.values)
         self.side = None
-        self.mapper = VRMapper(self.name, self.mapping, self.emit, self.log)
-        self.stream = VRStream(self.mapper, self.log)
-        self._lock = threading.Lock()
-        self.server: Optional[WebServer] = None
         self.frames = 0
 
     @classmethod
@@ -91,19 +75,10 @@ class QuestWebDevice(Device, Endpoint):
         return probe_web(cls.kind, "quest")
 
     def start(self) -> None:
-        load_raw_message_types()
-        self.server = WebServer.acquire(self.server_settings, self)
-        self.log.info("Quest: open %s in the Quest's browser and press Enter VR", self.server.urls("/quest")[-1])
+        self.log.info("Quest: open %s in the Quest's browser and press Enter VR", self.serve("/quest"))
 
     def stop(self) -> None:
-        if self.server is not None:
-            self.server.release(self)
-            self.server = None
-        self.on_silent("stopped", time.monotonic())
-
-    def handle_raw(self, topic: str, msg: Any, stamp: float) -> None:
-        with self._lock:
-            self.stream.handle(topic, msg, stamp)
+        self.stop_serving()
 
     def on_message(self, msg: Message, stamp: float) -> None:
         assert isinstance(msg, XRFrame)
