@@ -60,9 +60,10 @@ def test_no_ik_answer_outside_the_soft_limits(robot, name):
     res = kin.TrackingResult()
     rng = np.random.default_rng(3)
     finite = np.isfinite(lo) & np.isfinite(hi)
+    mid = np.where(finite, (np.where(finite, lo, 0.0) + np.where(finite, hi, 0.0)) / 2, 0.0)
     for q0 in hard.random_configurations(200, 5):
         q = np.where(finite, np.clip(q0, lo, hi), q0)
-        target = hard.fk(np.where(finite, q0 + np.sign(q0 - (lo + hi) / 2) * 0.1, q0))
+        target = hard.fk(np.where(finite, q0 + np.sign(q0 - mid) * 0.1, q0))
         for _ in range(20):
             ik.step(q, target[0], target[1], 0.01 + 0.02 * rng.random(), out=res)
             q = np.array(res.q)
