@@ -51,7 +51,7 @@ def arm_collisions(robot: str, arms: Mapping[str, Any], urdf: str,
 
 def _environment(joint_states: Any, names: Tuple[str, ...], others: Any) -> Environment:
     def env() -> Optional[Dict[str, float]]:
-        have = joint_states.names() if joint_states is not None else []
+        have = set(joint_states.names()) if joint_states is not None else set()
         present = tuple(n for n in names if n in have)
         q = joint_states.positions(present) if present else None
         pos: Dict[str, float] = {} if q is None else dict(zip(present, (float(v) for v in q)))
