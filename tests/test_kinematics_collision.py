@@ -174,3 +174,30 @@ def test_shapes_on_unknown_links_and_moving_to_links_are_refused():
         resolve_shapes(tree, [ShapeSpec("arm_left_3_link", None, None, 0.05, "arm_left_5_link")])
     with pytest.raises(ValueError, match="radius"):
         kin.SelfCollision(tree, chain, [("base_link", (0, 0, 0), (0, 0, 0), -1.0)], [])
+
+
+def test_arm_tracker_reports_clamped_collision():
+    """The robot interface's tracker: operator deltas push the left hand at the right hand; the tracker
+    says `clamped == "collision"` (the observation reports it per part) and the hand keeps the margin."""
+    from telemoma.channel.schema import ArmAction
+    from telemoma.robots.arm import ArmSettings, ArmTracker
+
+    left, sc, q0 = _tiago_left(right_shift=0.17)
+    right = kin.chain_for("tiago", "right")
+    q_r = np.array([SIM_INIT["tiago"][n] for n in right.joint_names])
+    p, quat = right.fk(q_r)
+    q_r2, _ = right.ik(p + [0.0, 0.17, 0.0], quat, q_r)
+    others = dict(zip(right.joint_names, (float(v) for v in q_r2)))
+    ik = kin.TrackingIK(left, posture=q0, collision=sc)
+    tr = ArmTracker("left", left, ik, ArmSettings(), environment=lambda: others)
+    q = q0.copy()
+    seen = set()
+    for k in range(150):
+        act = ArmAction(mode="delta", delta=np.array([0.0, -0.004, 0.0, 0.0, 0.0, 0.0]), engaged=True,
+                        reanchor=(k == 0))
+        q_cmd = tr.step(act, q, 0.01)
+        assert q_cmd is not None
+        q = q_cmd
+        seen.add(tr.clamped)
+        assert sc.distance(q)[0] >= sc.margin
+    assert "collision" in seen and tr.clamped == "collision" and tr.collision_ticks > 0
