@@ -105,7 +105,7 @@ def run_session(params: Dict, parts: List[str] = ALL, dt: float = 0.01):
     """Feed the recorded key bytes into a keyboard device on a synthetic clock; tick every dt."""
     samples: List[Tuple[float, object]] = []
     dev = KeyboardDevice("keys", parts, params, lambda s: samples.append(s))
-    msgs = read_bag(BAG, ["/telemoma/raw/keyboard/keys"])
+    msgs = read_bag(BAG, {"/telemoma/raw/keyboard/keys": "std_msgs/String"})
     t0 = 100.0 - msgs[0][2]
     end = msgs[-1][2] + t0 + 0.5
     i, t = 0, 100.0

@@ -60,13 +60,12 @@ def tiago_sim(ros_node):
 
 
 def test_replayed_session_reproduces_the_recorded_commands(tiago_sim):
-    import rosbag
+    from telemoma.bags import read_typed  # a bag is data: installed, md5-checked types only
 
     maker = _maker()
     ref = {t: [] for t in maker.TOPICS}
-    with rosbag.Bag(REFERENCE) as bag:
-        for topic, msg, stamp in bag.read_messages(topics=list(maker.TOPICS)):
-            ref[topic].append((stamp.to_sec() - maker.T0, msg))
+    for topic, msg, stamp in read_typed(REFERENCE, maker.TOPICS):
+        ref[topic].append((stamp - maker.T0, msg))
     new = maker.record("tiago")
     for topic in maker.TOPICS:
         assert ref[topic], f"reference has no {topic}"

@@ -25,7 +25,7 @@ def replay(params, parts=ALL):
     """Feed the recorded stream through handle_raw on the bag's own clock (seconds from its start)."""
     samples: List[object] = []
     dev = SpaceMouseDevice("mouse", parts, params, samples.append)
-    msgs = read_bag(BAG, [PREFIX + "state", PREFIX + "status"])
+    msgs = read_bag(BAG, {PREFIX + t: ty for t, ty in SpaceMouseDevice.RAW_TOPICS.items()})
     t0 = msgs[0][2]
     for topic, msg, tb in msgs:
         dev.handle_raw(topic[len(PREFIX):], msg, 100.0 + tb - t0)

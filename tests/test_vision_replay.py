@@ -21,7 +21,7 @@ RATE = 2.0  # replay twice as fast: filters and countdown run on the recorded st
 
 
 def expected() -> Dict[str, object]:
-    msgs = read_bag(BAG, ["/telemoma/expected/vision"])
+    msgs = read_bag(BAG, {"/telemoma/expected/vision": "std_msgs/String"})
     return json.loads(msgs[0][1].data)
 
 

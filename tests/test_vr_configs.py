@@ -44,7 +44,7 @@ def test_bundled_demo_recording_parses():
     dev = OpenVRDevice("vr", ["left_arm", "right_arm", "left_gripper", "right_gripper", "base", "torso"], {},
                        out.append)
     prefix = "/telemoma/raw/vr/"
-    msgs = read_bag(bag, [prefix + t for t in VR_RAW_TOPICS])
+    msgs = read_bag(bag, {prefix + t: ty for t, ty in VR_RAW_TOPICS.items()})
     for topic, msg, t in msgs:
         dev.handle_raw(topic[len(prefix):], msg, t)
     parts = {s.part for s in out}

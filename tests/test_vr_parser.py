@@ -26,7 +26,7 @@ def feed(bag: str, params: Optional[Dict[str, Any]] = None, parts: Optional[List
     out: List[Any] = []
     dev = OpenVRDevice("vr", parts or ALL, params or {}, out.append)
     prefix = "/telemoma/raw/vr/"
-    msgs = read_bag(os.path.join(DATA, bag), [prefix + t for t in VR_RAW_TOPICS])
+    msgs = read_bag(os.path.join(DATA, bag), {prefix + t: ty for t, ty in VR_RAW_TOPICS.items()})
     for topic, msg, t in msgs:
         dev.handle_raw(topic[len(prefix):], msg, t - 900.0)
     return out
@@ -107,7 +107,7 @@ def test_assigned_parts_only():
     got: List[Any] = []
     dev._emit = got.append
     prefix = "/telemoma/raw/vr/"
-    for topic, msg, t in read_bag(os.path.join(DATA, "vr_sticks_menu.bag"), [prefix + x for x in VR_RAW_TOPICS]):
+    for topic, msg, t in read_bag(os.path.join(DATA, "vr_sticks_menu.bag"), {prefix + x: ty for x, ty in VR_RAW_TOPICS.items()}):
         dev.handle_raw(topic[len(prefix):], msg, t)
     assert got and {s.part for s in got} == {"left_arm", "right_arm"}
 

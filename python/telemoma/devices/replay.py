@@ -3,15 +3,16 @@
 A device configured with `source: bag` and `bag: PATH` is not opened; instead its `RAW_TOPICS`
 (under the namespace `topic_prefix`, default `/telemoma/raw/<kind>`) are read from the bag and
 handed to `handle_raw` at the recorded pace (scaled by `rate`), stamped with the channel clock at
-delivery time, so staleness and rate handling behave as in a live session.
+delivery time, so staleness and rate handling behave as in a live session. Only the device's raw
+topics are read, each checked against the installed message type and md5 (a bag is data, never code).
 """
 
 import logging
-import os
 import threading
 import time
-from typing import Any, List, Optional, Tuple
+from typing import Any, List, Mapping, Optional, Tuple
 
+from ..bags import BagError, read_typed
 from .base import Device, DeviceError
 
 log = logging.getLogger("telemoma.replay")
@@ -21,19 +22,17 @@ def default_prefix(kind: str) -> str:
     return f"/telemoma/raw/{kind}"
 
 
-def read_bag(path: str, topics: List[str]) -> List[Tuple[str, Any, float]]:
-    """(topic, message, bag time in s) for `topics`, in time order. Clear errors for bad files."""
-    if not os.path.isfile(path):
-        raise DeviceError(f"recorded stream {path!r} does not exist")
-    import rosbag  # Debian's python3-rosbag; imported here to keep device import light
+def read_bag(path: str, topics: Mapping[str, str]) -> List[Tuple[str, Any, float]]:
+    """(topic, message, bag time in s) for `topics` (topic -> 'pkg/Type'), in time order.
 
+    The bag is data (bags.read_typed): only these topics are read, each must be recorded with the
+    installed type and md5, and the installed message class decodes it; nothing in the file runs."""
     try:
-        with rosbag.Bag(path, "r") as bag:
-            out = [(t, m, ts.to_sec()) for t, m, ts in bag.read_messages(topics=topics)]
-    except (rosbag.ROSBagException, rosbag.ROSBagFormatException, OSError, ValueError) as exc:
-        raise DeviceError(f"cannot read recorded stream {path!r}: {exc}") from exc
+        out = read_typed(path, topics)
+    except BagError as exc:
+        raise DeviceError(f"recorded stream: {exc}") from exc
     if not out:
-        raise DeviceError(f"recorded stream {path!r} has none of the topics {topics}")
+        raise DeviceError(f"recorded stream {path!r} has none of the topics {sorted(topics)}")
     return out
 
 
@@ -50,7 +49,7 @@ class BagReplayer:
         self.prefix = (prefix or default_prefix(device.kind)).rstrip("/")
         self.rate = float(rate)
         self.loop = loop
-        topics = [f"{self.prefix}/{t}" for t in device.RAW_TOPICS]
+        topics = {f"{self.prefix}/{t}": ty for t, ty in device.RAW_TOPICS.items()}
         self.messages = read_bag(path, topics)
         self.path = path
         self.duration = (self.messages[-1][2] - self.messages[0][2]) / self.rate

@@ -219,15 +219,12 @@ class BagCameraSource(CameraSource):
         self._t0: Optional[Tuple[float, float]] = None
 
     def start(self) -> None:
-        import rosbag
+        from ...bags import BagError, read_typed  # a bag is data: installed types only, md5-checked
 
-        if not os.path.isfile(self.path):
-            raise CameraError(f"camera source 'bag:{self.path}': the file does not exist")
+        img = "sensor_msgs/CompressedImage" if self._asm.compressed else "sensor_msgs/Image"
         try:
-            with rosbag.Bag(self.path, "r") as bag:
-                self._msgs = [(t, m, ts.to_sec()) for t, m, ts in
-                              bag.read_messages(topics=[self.color, self.depth, self.info])]
-        except (rosbag.ROSBagException, rosbag.ROSBagFormatException, OSError, ValueError) as exc:
+            self._msgs = read_typed(self.path, {self.color: img, self.depth: img, self.info: "sensor_msgs/CameraInfo"})
+        except BagError as exc:
             raise CameraError(f"camera source 'bag:{self.path}': cannot read the bag: {exc}") from exc
         if not any(t == self.color for t, _, _ in self._msgs):
             raise CameraError(f"camera source 'bag:{self.path}': no messages on {self.color}; "
