@@ -184,14 +184,20 @@ def test_deadman_gates_motion_through_a_real_channel(request) -> None:
             ch.submit(BaseCommand(twist=np.array([0.2, 0.0, 0.0]), source="vr"))
             ch.submit(ArmCommand(side="left", source="vr", delta=np.array([0.001, 0, 0, 0, 0, 0]), engaged=True))
 
+        def centre() -> None:
+            ch.submit(BaseCommand(twist=np.zeros(3), source="vr"))
+
         tx.healthy(3, held=False)
         drive()
         a = ch.consolidate()
         assert a.base[0] == 0.0 and not a.arms["left"].engaged  # pedal up: nothing moves
         tx.healthy(3, held=True)
         drive()
+        assert ch.consolidate().base[0] == 0.0  # pedal down with the stick pushed: a fresh start first
+        centre()
+        drive()
         a = ch.consolidate()
-        # pedal down: the base moves; the left arm has an engage button of its own, not pressed yet
+        # stick back at neutral, then pushed: the base moves; the left arm has its own engage button
         assert a.base[0] == pytest.approx(0.2) and not a.arms["left"].engaged and a.arms["right"].mode == "hold"
         tx.healthy(3, held=True, engage=True)
         drive()
@@ -207,6 +213,9 @@ def test_deadman_gates_motion_through_a_real_channel(request) -> None:
         tx.pedal()
         wait_for(lambda: not ch.estopped, 2, what="reset from the box")
         tx.healthy(2)
+        drive()
+        assert ch.consolidate().base[0] == 0.0  # reset with the stick still pushed: nothing moves
+        centre()
         drive()
         assert ch.consolidate().base[0] == pytest.approx(0.2)
         time.sleep(0.2)  # the bus goes silent

@@ -162,7 +162,11 @@ def test_deadman_device_gates_all_motion(tiago):
     ch.submit(SafetySignal(source="pedal", deadman=True, stamp=clk.t))
     ch.submit(BaseCommand(twist=[0.3, 0, 0], source="dev", stamp=clk.t))
     a = ch.consolidate()
-    assert np.isclose(a.base[0], 0.3) and a.arms["left"].engaged and a.arms["left"].reanchor
+    # the arm re-anchors; the base waits for its stick to come back to neutral (a fresh start)
+    assert np.all(a.base == 0) and a.arms["left"].engaged and a.arms["left"].reanchor
+    ch.submit(BaseCommand(twist=[0, 0, 0], source="dev", stamp=clk.t))
+    ch.submit(BaseCommand(twist=[0.3, 0, 0], source="dev", stamp=clk.t))
+    assert np.isclose(ch.consolidate().base[0], 0.3)
     ch.submit(SafetySignal(source="pedal", deadman=False, stamp=clk.t))
     a = ch.consolidate()
     assert np.all(a.base == 0) and not a.arms["left"].engaged

@@ -80,7 +80,7 @@ def read_typed(path: str, topics: Mapping[str, str]) -> List[Tuple[str, Any, flo
                 except Exception as exc:  # genpy raises DeserializationError, struct.error, ...
                     raise BagError(f"{path}: a {_type_of(conn)} message on {conn.topic} at "
                                    f"{stamp_ns * 1e-9:.3f} s does not decode: {exc}") from exc
-                out.append((conn.topic, msg, stamp_ns * 1e-9))
+                out.append((conn.topic, msg, stamp_ns // 10 ** 9 + (stamp_ns % 10 ** 9) * 1e-9))  # as rospy.Time.to_sec
     except ReaderError as exc:
         raise BagError(f"{path}: not a readable ROS 1 bag: {exc}") from exc
     except (OSError, ValueError, KeyError, IndexError) as exc:

@@ -5,7 +5,9 @@ Devices call `Channel.submit` from their own threads at their own rates. Each ti
 
 - ownership: a sample for a part its device was not assigned is dropped (logged once);
 - the emergency-stop latch: everything holds, the base gets a zero twist, until an explicit reset,
-  after which each arm must be released and engaged again;
+  after which each arm must be released and engaged again, and every other part waits until its
+  input is back at neutral (neutral.py; also after a deadman re-press, and for the base after a
+  device's stop, e.g. a Quest that disconnected);
 - staleness: a part whose newest sample is older than its timeout falls back
   (base -> zero twist, arm -> hold, torso -> hold, gripper -> keep); an old sample is never replayed;
 - the deadman: an arm moves only while its device says the operator is engaged (and, when a
@@ -26,6 +28,7 @@ import numpy as np
 from ..frames import quat_from_rotvec, quat_multiply, rotvec_from_quat
 from ..robots.profile import RobotProfile
 from .assignment import Assignment
+from .neutral import GATED_PARTS, FreshStart
 from .schema import (
     SIDES,
     Action,
@@ -102,8 +105,10 @@ class Channel:
         self._deadman: Dict[str, bool] = {}
         self._arm_gate: Dict[str, Dict[str, bool]] = {}  # safety source -> side -> engage held
         self._warned: Set[Tuple[str, str]] = set()
+        self._fresh = FreshStart()
+        self._gripper_applied: Dict[str, Optional[float]] = {s: None for s in SIDES}
         self.observation: Optional[Observation] = None
-        self.counts = {"accepted": 0, "rejected": 0, "dropped_stale": 0, "dropped_foreign": 0}
+        self.counts = {"accepted": 0, "rejected": 0, "dropped_stale": 0, "dropped_foreign": 0, "held_neutral": 0}
 
     # ---------------------------------------------------------------- input side (any thread)
     def _warn_once(self, key: Tuple[str, str], msg: str, *args: object) -> None:
@@ -139,6 +144,14 @@ class Channel:
             if sample.stamp < self._reset_at:  # produced before an e-stop reset: never replay
                 self.counts["dropped_stale"] += 1
                 return False
+            if isinstance(sample, BaseCommand) and sample.stop:  # the device lost its operator
+                self._base = None
+                self._fresh.arm(("base",), t, f"stop from {source}")
+                self.counts["accepted"] += 1
+                return True
+            if not isinstance(sample, ArmCommand) and not self._fresh.admit(sample):
+                self.counts["held_neutral"] += 1
+                return False
             if isinstance(sample, ArmCommand):
                 slot = self._arms[sample.side]
                 if sample.delta is not None and slot.last is not None and slot.last.engaged and sample.engaged:
@@ -165,24 +178,52 @@ class Channel:
 
     def _safety(self, s: SafetySignal, t: float) -> bool:
         with self._lock:
+            held_before = self._deadman_held()
             if s.estop and not self._estop:
                 log.error("EMERGENCY STOP from %s: all motion stopped (latched until reset)", s.source)
                 self._estop, self._estop_source = True, s.source
             elif s.reset and self._estop and not s.estop:
-                log.warning("e-stop reset by %s: release and re-engage each arm to move again", s.source)
+                log.warning("e-stop reset by %s: release and re-engage each arm, and bring every stick and key "
+                            "back to neutral, to move again", s.source)
                 self._estop = False
                 self._reset_at = t
-                self._base = None
                 for slot in self._arms.values():
                     slot.need_release = True
                     slot.acc[:] = 0.0
-                self._torso_acc = 0.0
+                self._fresh_start(GATED_PARTS, t, "e-stop reset")
             if s.deadman is not None:
                 self._deadman[s.source] = bool(s.deadman)
+                if self.require_deadman and not held_before and self._deadman_held() and not self._estop:
+                    self._fresh_start(("base", "torso", "head"), t, "deadman re-press")
             if s.gated_arms:
                 enabled = s.arms_enabled or ()
                 self._arm_gate[s.source] = {side: side in enabled for side in s.gated_arms}
         return True
+
+    def _fresh_start(self, parts: Tuple[str, ...], t: float, reason: str) -> None:
+        """Forget these parts' last commands; each waits for a neutral input (lock held)."""
+        obs = self.observation
+        refs: Dict[str, object] = {"torso": obs.torso if obs is not None else None,
+                                   "head": obs.head if obs is not None else None}
+        for side in SIDES:
+            held = self._gripper_applied[side]
+            if held is None and obs is not None and side in obs.arms:
+                held = obs.arms[side].gripper
+            refs[f"{side}_gripper"] = held
+            if f"{side}_gripper" in parts:
+                self._grippers[side] = None
+        if "base" in parts:
+            self._base = None
+        if "torso" in parts:
+            self._torso_last, self._torso_acc = None, 0.0
+        if "head" in parts:
+            self._head_last = None
+            self._head_acc[:] = 0.0
+        self._fresh.arm(parts, t, reason, refs)
+
+    def _timeout(self, part: str) -> float:
+        to = self.profile.timeouts
+        return float(getattr(to, "gripper" if part.endswith("_gripper") else part))
 
     def emergency_stop(self, source: str = "operator") -> None:
         self.submit(SafetySignal(source=source, estop=True))
@@ -208,6 +249,8 @@ class Channel:
         stale = []
         sources: Dict[str, str] = {}
         with self._lock:
+            if self._fresh.waiting:
+                self._fresh.expire(t, self._timeout)
             estop = self._estop
             motion_ok = not estop and self._deadman_held()
             arms: Dict[str, ArmAction] = {}
@@ -250,6 +293,7 @@ class Channel:
                 grippers[side] = None if (g is None or estop) else g.opening
                 if g is not None and not estop:
                     sources[f"{side}_gripper"] = g.source
+                    self._gripper_applied[side] = g.opening
             base = np.zeros(3)
             b = self._base
             if b is not None and t - b.stamp > to.base:

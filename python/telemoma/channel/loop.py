@@ -1,6 +1,7 @@
 """The fixed-rate control loop: observe, consolidate, apply, at a steady period."""
 
 import logging
+import math
 import threading
 import time
 from dataclasses import dataclass, field
@@ -23,14 +24,50 @@ def percentile_summary(values: List[float]) -> Dict[str, float]:
             "mean": float(a.mean())}
 
 
+class Window:
+    """The newest `size` values of a series in a fixed ring (memory does not grow with run time), plus
+    exact count, sum and max over the whole run."""
+
+    def __init__(self, size: int = 8192) -> None:
+        self.buf = np.zeros(int(size))
+        self.n = 0  # values seen in the whole run
+        self.total = 0.0
+        self.peak = -math.inf
+
+    def append(self, v: float) -> None:
+        self.buf[self.n % self.buf.size] = v
+        self.n += 1
+        self.total += v
+        if v > self.peak:
+            self.peak = v
+
+    def __len__(self) -> int:
+        return self.n
+
+    def recent(self) -> np.ndarray:
+        """The values in the ring (the newest min(n, size)), oldest first."""
+        k = self.n % self.buf.size
+        return self.buf[:self.n].copy() if self.n <= self.buf.size else np.concatenate([self.buf[k:], self.buf[:k]])
+
+    def summary(self, scale: float = 1.0) -> Dict[str, float]:
+        """median and p99 over the ring; max and mean over the whole run."""
+        if not self.n:
+            return percentile_summary([])
+        r = self.recent()
+        return {"median": float(np.median(r)) * scale, "p99": float(np.percentile(r, 99)) * scale,
+                "max": self.peak * scale, "mean": self.total / self.n * scale}
+
+
 @dataclass
 class LoopStats:
     ticks: int = 0
     started: float = 0.0
     ended: float = 0.0
-    tick_s: List[float] = field(default_factory=list)  # work per tick
-    period_s: List[float] = field(default_factory=list)  # actual tick-to-tick period
+    tick_s: Window = field(default_factory=Window)  # work per tick
+    period_s: Window = field(default_factory=Window)  # actual tick-to-tick period
+    jitter_s: Window = field(default_factory=Window)  # |period - nominal|
     overruns: int = 0
+    nominal_s: float = 0.0
 
     @property
     def duration(self) -> float:
@@ -38,18 +75,28 @@ class LoopStats:
 
     @property
     def rate_hz(self) -> float:
-        return (len(self.period_s) / sum(self.period_s)) if self.period_s else 0.0
+        return (self.period_s.n / self.period_s.total) if self.period_s.total > 0 else 0.0
+
+    def add(self, work_s: float, period_s: Optional[float]) -> None:
+        self.tick_s.append(work_s)
+        if period_s is not None:
+            self.period_s.append(period_s)
+            self.jitter_s.append(abs(period_s - self.nominal_s))
 
     def summary(self, nominal_hz: float) -> Dict[str, object]:
-        jitter = [abs(p - 1.0 / nominal_hz) * 1e3 for p in self.period_s]
+        if self.nominal_s and abs(self.nominal_s - 1.0 / nominal_hz) < 1e-12:
+            jitter = self.jitter_s.summary(1e3)
+        else:  # asked about another rate than the loop ran at: from the recent periods
+            jitter = percentile_summary([abs(p - 1.0 / nominal_hz) * 1e3 for p in self.period_s.recent()])
         return {
             "ticks": self.ticks,
             "duration_s": self.duration,
             "rate_hz": self.rate_hz,
             "nominal_hz": nominal_hz,
-            "tick_us": {k: v * 1e6 for k, v in percentile_summary(self.tick_s).items()},
-            "period_jitter_ms": percentile_summary(jitter),
+            "tick_us": self.tick_s.summary(1e6),
+            "period_jitter_ms": jitter,
             "overruns": self.overruns,
+            "window_ticks": int(min(self.tick_s.n, self.tick_s.buf.size)),  # percentiles are over these
         }
 
 
@@ -66,7 +113,7 @@ class ControlLoop:
         self.period = 1.0 / rate_hz
         self.on_tick = on_tick
         self.keep_stats = keep_stats
-        self.stats = LoopStats()
+        self.stats = LoopStats(nominal_s=self.period)
         self._stop = threading.Event()
 
     def stop(self) -> None:
@@ -101,9 +148,7 @@ class ControlLoop:
                 done = clock()
                 st.ticks += 1
                 if self.keep_stats:
-                    st.tick_s.append(done - start)
-                    if last_start is not None:
-                        st.period_s.append(start - last_start)
+                    st.add(done - start, None if last_start is None else start - last_start)
                 last_start = start
                 next_t += self.period
                 if done > next_t:  # overran: skip missed deadlines rather than burst to catch up

@@ -155,17 +155,23 @@ class GripperCommand:
 
 @dataclass(frozen=True)
 class BaseCommand:
-    """Base twist (vx, vy, wz) in m/s and rad/s in base_footprint."""
+    """Base twist (vx, vy, wz) in m/s and rad/s in base_footprint.
+
+    stop: the device lost its operator (disconnect, silence): the base stops at once, not ramped down
+    like a zero twist, and moves again only after the device's input has returned to neutral."""
 
     twist: np.ndarray
     source: str
     stamp: Optional[float] = None
+    stop: bool = False
     part = "base"
 
     def __post_init__(self) -> None:
         t, _ = _meta("base", self.stamp, self.source)
         object.__setattr__(self, "stamp", t)
         object.__setattr__(self, "twist", _vector("base.twist", self.twist, 3, limit=MAX_TWIST))
+        if not isinstance(self.stop, bool) or (self.stop and np.any(self.twist != 0)):
+            raise InvalidCommand(f"base.stop: expected true or false, with a zero twist when true, got {self.stop!r}")
 
 
 @dataclass(frozen=True)

@@ -105,7 +105,8 @@ class _Builder:
                     raise ConfigError(f"{self.where(knode)}: mapping keys must be plain scalars")
                 k = self.scalar(knode)
                 if k in out:
-                    raise ConfigError(f"{self.where(knode)}: duplicate key {k!r} (first at line {self.lines[path + (k,)]})")
+                    first = self.lines[path + (k,)]
+                    raise ConfigError(f"{self.where(knode)}: duplicate key {k!r} (first at line {first})")
                 out[k] = self.build(vnode, path + (k,))
                 self.lines[path + (k,)] = knode.start_mark.line + 1  # a key's error points at the key
             return out

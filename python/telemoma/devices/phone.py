@@ -14,11 +14,13 @@ position = tracking lost) and `joy` sensor_msgs/Joy with buttons = [engage, grip
 
     params:
       port: 8443              # shared by every phone/Quest device with the same port
-      host: 0.0.0.0
-      token: ""               # if set, the page URL must carry ?token=... (printed at start)
+      host: 127.0.0.1         # loopback; an address or interface (wlan0) of this machine, 0.0.0.0 = all
+      token: ""               # "" = a random token per start (URL shown on the terminal); "none" = no token
       cert_dir: ""            # default ~/.cache/telemoma/web
       silence_ms: 300         # no message for this long disengages the arm
+      max_age_ms: 200         # a message older than this (sender's clock) when processed is dropped
       max_rate_hz: 100        # per-connection message rate limit (burst: 20)
+      max_connections: 32     # and max_connections_per_address: 8, handshake_ms: 5000 (docs/security.md)
       gain: 1.0               # and rot_gain, pose_timeout, max_jump_m, max_jump_rad (vr_mapping)
 """
 
@@ -44,8 +46,9 @@ from .vr_mapping import (
     pose_msg,
     pose_of_msg,
 )
+from .web.endpoint import Endpoint, ServerSettings, configure_endpoint, probe_web
 from .web.protocol import Message, PhonePose
-from .web.server import Endpoint, ServerSettings, WebServer, configure_endpoint, probe_web
+from .web.server import WebServer
 
 FRAME_6DOF, FRAME_ORIENTATION = "phone_world", "phone_orientation"
 BTN_ENGAGE, BTN_GRIPPER, BTN_ALIGN = range(3)
@@ -86,8 +89,7 @@ class PhoneDevice(Device, Endpoint):
     def start(self) -> None:
         load_raw_message_types()
         self.server = WebServer.acquire(self.server_settings, self)
-        self.log.info("phone for the %s arm: open %s on the phone", self.side,
-                      self.server.urls("/phone")[-1])
+        self.log.info("phone for the %s arm: open %s on the phone", self.side, self.server.how_to_open("/phone"))
 
     def stop(self) -> None:
         if self.server is not None:

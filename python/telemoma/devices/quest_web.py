@@ -12,8 +12,11 @@ menu = re-align) is the same:
   B/Y, as with Touch controllers through SteamVR (the Quest keeps its own menu button);
 - hands: grip = thumb-middle pinch, trigger = thumb-index pinch, no sticks.
 
-    params: port, host, token, cert_dir, silence_ms, max_rate_hz, burst (as the phone) + every key of
-    vr_mapping.VRMappingParams (gain, gripper_mode, base_max_vel, torso_speed, ...)
+    params: port, host, token, cert_dir, silence_ms, max_age_ms, max_rate_hz, burst, max_connections...
+    (as the phone) + every key of vr_mapping.VRMappingParams (gain, gripper_mode, base_max_vel, ...)
+
+A disconnect, silence or a late/invalid message disengages both arms and stops the base at once
+(BaseCommand.stop: not ramped down), and the base then waits for the sticks to return to neutral.
 """
 
 import math
@@ -36,8 +39,9 @@ from .vr_mapping import (
     load_raw_message_types,
     pose_msg,
 )
+from .web.endpoint import Endpoint, ServerSettings, configure_endpoint, probe_web
 from .web.protocol import Message, XRFrame, XRInput, hand_pinch
-from .web.server import Endpoint, ServerSettings, WebServer, configure_endpoint, probe_web
+from .web.server import WebServer
 
 _NAN_POS = np.full(3, math.nan)
 _NO_ROT = np.array([0.0, 0.0, 0.0, 1.0])
@@ -93,7 +97,7 @@ class QuestWebDevice(Device, Endpoint):
     def start(self) -> None:
         load_raw_message_types()
         self.server = WebServer.acquire(self.server_settings, self)
-        self.log.info("Quest: open %s in the Quest's browser and press Enter VR", self.server.urls("/quest")[-1])
+        self.log.info("Quest: open %s in the Quest's browser and press Enter VR", self.server.how_to_open("/quest"))
 
     def stop(self) -> None:
         if self.server is not None:
@@ -122,4 +126,5 @@ class QuestWebDevice(Device, Endpoint):
             for side in SIDES:
                 self.mapper.joy[side] = None  # no fresh grip: nothing re-engages until the Quest sends again
                 self.emit(self.mapper.arms[side].disengage(stamp))
-            self.emit(BaseCommand(twist=np.zeros(3), source=self.name, stamp=stamp))
+            # a lost stream is a stop, not a command to smooth: the robot zeroes the base at once
+            self.emit(BaseCommand(twist=np.zeros(3), source=self.name, stamp=stamp, stop=True))

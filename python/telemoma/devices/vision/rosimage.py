@@ -8,7 +8,6 @@ Messages are decoded without cv_bridge (not packaged in Debian); sizes are check
 """
 
 import logging
-import os
 import threading
 from typing import Any, List, Mapping, Optional, Tuple
 

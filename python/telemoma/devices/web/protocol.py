@@ -43,12 +43,13 @@ class Hello:
     arm: str
     token: str
     client: str  # free text the client says about itself (logged, truncated)
+    t: Optional[float] = None  # client clock at sending, ms (starts the clock-offset estimate)
 
 
 @dataclass(frozen=True)
 class PhonePose:
     seq: int
-    t: float  # client clock, ms (informational: the robot side stamps with its own clock)
+    t: float  # client clock at sending, ms: the server maps it to its own clock (web/clock.py)
     tracking: str  # 6dof | orientation | lost
     pose: Optional[XRPose]  # None when lost; position zeros when orientation-only
     buttons: Dict[str, bool]
@@ -139,7 +140,7 @@ def _numbers(v: Any, where: str, most: int, lo: float, hi: float) -> Tuple[float
 
 
 def _hello(d: Dict[str, Any]) -> Hello:
-    _obj(d, "hello", ("v", "type", "role"), ("arm", "token", "client"))
+    _obj(d, "hello", ("v", "type", "role"), ("arm", "token", "client", "t"))
     role, arm = d["role"], d.get("arm", "auto")
     if role not in ROLES:
         raise ProtocolError(f"hello.role: expected one of {', '.join(ROLES)}")
@@ -150,7 +151,8 @@ def _hello(d: Dict[str, Any]) -> Hello:
         raise ProtocolError("hello.token: expected a string of at most 256 characters")
     if not isinstance(client, str):
         raise ProtocolError("hello.client: expected a string")
-    return Hello(role, arm, token, client[:80])
+    t = None if d.get("t") is None else _num(d["t"], "hello.t", 0.0)
+    return Hello(role, arm, token, client[:80], t)
 
 
 def _phone_pose(d: Dict[str, Any]) -> PhonePose:
@@ -209,12 +211,18 @@ def parse_message(data: Union[str, bytes]) -> Message:
         raise ProtocolError(f"not valid JSON ({exc.msg} at character {exc.pos})") from exc  # type: ignore
     if not isinstance(d, dict):
         raise ProtocolError("a message must be a JSON object")
-    if d.get("v") != VERSION:
-        raise ProtocolError(f"unsupported protocol version {d.get('v')!r}; this server speaks v{VERSION}")
-    parser = _PARSERS.get(d.get("type"))  # type: ignore[arg-type]
+    v, kind = d.get("v"), d.get("type")
+    if type(v) is not int or v != VERSION:  # (true == 1 in Python, not in this protocol)
+        raise ProtocolError(f"unsupported protocol version {_short(v)}; this server speaks v{VERSION}")
+    parser = _PARSERS.get(kind) if isinstance(kind, str) else None
     if parser is None:
-        raise ProtocolError(f"unknown message type {d.get('type')!r}; expected one of {', '.join(_PARSERS)}")
+        raise ProtocolError(f"unknown message type {_short(kind)}; expected one of {', '.join(_PARSERS)}")
     return parser(d)
+
+
+def _short(v: Any) -> str:
+    text = repr(v)
+    return text if len(text) <= 40 else text[:37] + "..."
 
 
 def reply(kind: str, **fields: Any) -> str:

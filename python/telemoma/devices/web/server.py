@@ -4,113 +4,44 @@ One server per (host, port), shared by every device configured on that port: two
 arm) and a Quest can use one address. It serves the static pages from `static/` (a fixed list, no
 file-system paths from the network) and a WebSocket at /ws speaking protocol.py:
 
-1. the client's first message is `hello` (role phone|quest, arm left|right|auto, optional token);
-   the server checks the shared token (constant-time) and gives the connection to a free device
-   (an arm, or the Quest) — or says why not and closes;
+0. a TCP connection is admitted only under the per-address and total caps (admission.py), before
+   any TLS work; the TLS + WebSocket handshake must finish within `handshake_s`, the hello too;
+1. the client's first message is `hello` (role phone|quest, arm left|right|auto, token, its clock);
+   the server checks the token (constant-time; access.py: created at every start unless the config
+   says `token: none`) and gives the connection to a free device (an arm, or the Quest) — or says why
+   not and closes;
 2. then pose / xr messages: size-bounded (the library closes a connection that sends more), rate
    limited per connection (the excess is dropped), validated; a message that fails validation
    disengages the device's arms and is answered with an error; seq must increase;
-3. a connection that goes silent for the device's `silence_s`, or closes, disengages its arms.
+3. each message is stamped with its sender's time (clock.py); one older than the device's
+   `max_age_s` when it is processed is dropped and disengages the device, so a backlog never drives;
+4. a connection that goes silent for the device's `silence_s`, or closes, disengages its arms.
 
 The server runs its own asyncio loop in a thread; devices get callbacks on that thread.
 """
 
-import abc
 import asyncio
-import hmac
 import logging
-import os
 import ssl
 import threading
-from dataclasses import dataclass
-from http import HTTPStatus
 from typing import Any, ClassVar, Dict, List, Optional, Tuple
 
 from ...channel.schema import now
-from ..base import DeviceError, Probe
+from ..base import DeviceError
+from .access import announce, is_loopback, session_token, token_ok
+from .admission import Admission, listen
 from .certs import default_cert_dir, ensure_certificate, fingerprint, local_addresses
-from .protocol import MAX_MESSAGE_BYTES, Hello, Message, PhonePose, ProtocolError, XRFrame, parse_message, reply
+from .clock import SenderClock
+from .endpoint import Endpoint, ServerSettings
+from .pages import http_response
+from .protocol import MAX_MESSAGE_BYTES, Hello, PhonePose, ProtocolError, XRFrame, parse_message, reply
 from .ratelimit import TokenBucket
 
 log = logging.getLogger("telemoma.web")
 
-STATIC_DIR = os.path.join(os.path.dirname(os.path.abspath(__file__)), "static")
-# URL path -> (file in static/, content type). Nothing else is served.
-PAGES: Dict[str, Tuple[str, str]] = {
-    "/": ("index.html", "text/html; charset=utf-8"),
-    "/phone": ("phone.html", "text/html; charset=utf-8"),
-    "/quest": ("quest.html", "text/html; charset=utf-8"),
-    "/static/client.js": ("client.js", "text/javascript; charset=utf-8"),
-    "/static/phone.js": ("phone.js", "text/javascript; charset=utf-8"),
-    "/static/quest.js": ("quest.js", "text/javascript; charset=utf-8"),
-    "/static/style.css": ("style.css", "text/css; charset=utf-8"),
-}
-WS_PATH = "/ws"
 HELLO_TIMEOUT_S = 5.0
 MAX_CONSECUTIVE_ERRORS = 50  # then the connection is closed: a client that only sends garbage
 _LOG_EVERY = 100  # repeated per-connection problems are logged on the 1st and every 100th time
-
-
-def probe_web(kind: str, page: str) -> Probe:
-    """Can this machine serve the page? (no hardware to find: the phone/Quest connects to us)"""
-    missing = []
-    try:
-        from websockets.asyncio.server import serve  # noqa: F401
-    except ImportError:
-        missing.append("websockets>=13")
-    try:
-        import cryptography  # noqa: F401
-    except ImportError:
-        missing.append("cryptography")
-    if missing:
-        return Probe(kind, False, f"cannot serve the {page} page: install {' and '.join(missing)} "
-                                  f"(.venv/bin/pip install ...)")
-    return Probe(kind, True, f"ready: teleop serves https://<this machine>:<port>/{page} (default port 8443)")
-
-
-class Endpoint(abc.ABC):
-    """What a device offers the server: one connection at a time feeds it."""
-
-    role: str = ""  # "phone" | "quest"
-    side: Optional[str] = None  # the arm of a phone endpoint
-    silence_s: float = 0.3
-    rate_hz: float = 100.0
-    burst: float = 20.0
-
-    @abc.abstractmethod
-    def on_message(self, msg: Message, stamp: float) -> None:
-        """A validated pose/xr message (server thread). Exceptions are logged, not fatal."""
-
-    @abc.abstractmethod
-    def on_silent(self, reason: str, stamp: float) -> None:
-        """The stream stopped or broke: disengage (idempotent)."""
-
-    def describe(self) -> str:
-        return f"{self.role} {self.side}" if self.side else self.role
-
-
-@dataclass(frozen=True)
-class ServerSettings:
-    host: str = "0.0.0.0"
-    port: int = 8443
-    cert_dir: str = ""  # "" = ~/.cache/telemoma/web
-    token: str = ""  # "" = no token required
-
-    @classmethod
-    def read(cls, r: Any) -> "ServerSettings":
-        """From a device's params (a vr_mapping.ParamReader)."""
-        token = r.text("token", "") or ""
-        if token and (len(token) < 8 or len(token) > 256 or not token.isprintable() or " " in token):
-            raise DeviceError(f"device {r.device}: params.token must be 8-256 printable characters without spaces")
-        return cls(host=r.text("host", cls.host) or cls.host, port=int(r.number("port", cls.port, 0, 65535)),
-                   cert_dir=r.text("cert_dir", "") or "", token=token)
-
-
-def configure_endpoint(endpoint: Endpoint, r: Any) -> None:
-    """An endpoint's connection supervision from its device's params."""
-    endpoint.silence_s = r.number("silence_ms", 300.0, 50.0, 10000.0) / 1000.0
-    endpoint.rate_hz = r.number("max_rate_hz", 100.0, 1.0, 1000.0)
-    endpoint.burst = r.number("burst", 20.0, 1.0, 1000.0)
 
 
 class _Claim:
@@ -137,7 +68,10 @@ class WebServer:
         self._ready = threading.Event()
         self._error: Optional[str] = None
         self.cert_path = ""
-        self.stats = {"connections": 0, "messages": 0, "rejected": 0, "rate_limited": 0}
+        self.token = session_token(settings.token)  # never logged (access.announce shows it once)
+        self.admission = Admission(settings.max_per_address, settings.max_connections)
+        self.url_file = ""
+        self.stats = {"connections": 0, "messages": 0, "rejected": 0, "rate_limited": 0, "late": 0}
 
     # ------------------------------------------------------------------ sharing between devices
     @classmethod
@@ -182,11 +116,19 @@ class WebServer:
         if claim is not None and claim.ws is not None and self._loop is not None:
             asyncio.run_coroutine_threadsafe(claim.ws.close(1001, "device stopped"), self._loop)
 
-    def urls(self, path: str = "/") -> List[str]:
+    def urls(self, path: str = "/", with_token: bool = False) -> List[str]:
+        """The page's URLs on this machine (without the token unless asked: these are for logs)."""
         host = self.settings.host
-        hosts = local_addresses() if host in ("0.0.0.0", "") else [host]
-        q = f"?token={self.settings.token}" if self.settings.token else ""
+        hosts = local_addresses() if host in ("0.0.0.0", "::") else [host]
+        q = f"?token={self.token}" if (with_token and self.token) else ""
         return [f"https://{h}:{self.port}{path}{q}" for h in hosts]
+
+    def how_to_open(self, path: str) -> str:
+        """What a device logs: the URL without the token, and where the token is."""
+        where = self.urls(path)[-1]
+        if not self.token:
+            return f"{where} (no token)"
+        return f"{where}?token=... (the full URL is on the terminal and in {self.url_file})"
 
     # ------------------------------------------------------------------ lifecycle
     def _start(self) -> None:
@@ -204,8 +146,18 @@ class WebServer:
             raise DeviceError(f"the teleop web server on port {self.port} did not start within 10 s")
         if self._error:
             raise DeviceError(self._error)
+        fp = fingerprint(self.cert_path)[:29] + "..."
         log.info("teleop page at %s (self-signed certificate SHA-256 %s: accept it once in the browser)",
-                 " or ".join(self.urls()), fingerprint(self.cert_path)[:29] + "...")
+                 " or ".join(self.urls()), fp)
+        if not self.token:
+            log.warning("the teleop page on %s:%d has NO token (params.token: none): anyone who can reach "
+                        "this port can drive the robot", self.settings.host, self.port)
+        if not is_loopback(self.settings.host):
+            log.warning("the teleop page is served on %s:%d, reachable from the network (caps: %d connections, "
+                        "%d per address)", self.settings.host, self.port, self.settings.max_connections,
+                        self.settings.max_per_address)
+        self.url_file = announce(self.urls("/phone") + self.urls("/quest"), self.token,
+                                 self.settings.cert_dir or default_cert_dir(), fp)
 
     def _shutdown(self) -> None:
         if self._loop is not None and self._stop is not None:
@@ -235,40 +187,22 @@ class WebServer:
         if ws_log.level == logging.NOTSET:  # the library logs every connection at INFO; ours already does
             ws_log.setLevel(logging.WARNING)
         try:
-            server = await serve(self._handle, self.settings.host, self.settings.port, ssl=ctx,
-                                 process_request=self._http, max_size=MAX_MESSAGE_BYTES, max_queue=4,
-                                 logger=ws_log)
+            sock = listen(self.settings.host, self.settings.port, self.admission)
         except OSError as exc:
             self._error = (f"cannot serve the teleop page on {self.settings.host}:{self.settings.port}: "
-                           f"{exc.strerror or exc} (another teleop running? set params.port)")
+                           f"{exc.strerror or exc} (another teleop running? set params.port, or params.host to "
+                           f"an address of this machine)")
             self._ready.set()
             return
+        # bounded memory per connection: 8 KB messages, 4 queued, 16 KB of replies buffered
+        server = await serve(self._handle, sock=sock, ssl=ctx, process_request=http_response,
+                             max_size=MAX_MESSAGE_BYTES, max_queue=4, write_limit=16384,
+                             open_timeout=self.settings.handshake_s, logger=ws_log)
         self.port = server.sockets[0].getsockname()[1] if server.sockets else self.port
         self._ready.set()
         await self._stop.wait()
         server.close()
         await server.wait_closed()
-
-    # ------------------------------------------------------------------ HTTP
-    def _http(self, connection: Any, request: Any) -> Any:
-        from websockets.datastructures import Headers
-        from websockets.http11 import Response
-
-        path = request.path.split("?", 1)[0]
-        if path == WS_PATH:
-            return None  # continue with the WebSocket handshake
-        headers = Headers()
-        headers["Cache-Control"] = "no-store"
-        headers["X-Content-Type-Options"] = "nosniff"
-        page = PAGES.get(path)
-        if page is None:
-            headers["Content-Type"] = "text/plain; charset=utf-8"
-            return Response(404, "Not Found", headers, b"not found\n")
-        with open(os.path.join(STATIC_DIR, page[0]), "rb") as f:
-            body = f.read()
-        headers["Content-Type"] = page[1]
-        headers["Content-Security-Policy"] = "default-src 'self'; connect-src 'self'; img-src 'self' data:"
-        return Response(int(HTTPStatus.OK), "OK", headers, body)
 
     # ------------------------------------------------------------------ WebSocket
     def _claim(self, hello: Hello, peer: str) -> Tuple[Optional[Endpoint], str]:
@@ -325,9 +259,10 @@ class WebServer:
             return
         except ConnectionClosed:
             return
-        token = self.settings.token
-        if token and not hmac.compare_digest(hello.token.encode(), token.encode()):
-            await self._refuse(ws, peer, "wrong or missing token (open the URL the teleop node printed)")
+        arrival = now()
+        if not token_ok(self.token, hello.token):
+            await self._refuse(ws, peer, "wrong or missing token (open the URL the teleop node showed on its "
+                                         "terminal)")
             return
         endpoint, why = self._claim(hello, peer)
         if endpoint is None:
@@ -338,8 +273,11 @@ class WebServer:
         log.info("%s connected from %s (%s)", endpoint.describe(), peer, hello.client or "unnamed client")
         await self._send(ws, reply("welcome", role=endpoint.role, arm=endpoint.side,
                                    max_rate_hz=endpoint.rate_hz, silence_ms=int(endpoint.silence_s * 1000)))
+        clock = SenderClock()
+        if hello.t is not None:
+            clock.observe(hello.t, arrival)
         try:
-            await self._receive(ws, endpoint, claim, peer)
+            await self._receive(ws, endpoint, claim, peer, clock)
         except ConnectionClosed as exc:
             code = getattr(exc.rcvd, "code", None) or getattr(exc.sent, "code", None)
             if code == 1009:
@@ -352,10 +290,10 @@ class WebServer:
                     del self._claims[id(endpoint)]
             log.info("%s disconnected (%s): its arm is disengaged", endpoint.describe(), peer)
 
-    async def _receive(self, ws: Any, endpoint: Endpoint, claim: _Claim, peer: str) -> None:
+    async def _receive(self, ws: Any, endpoint: Endpoint, claim: _Claim, peer: str, clock: SenderClock) -> None:
         bucket = TokenBucket(endpoint.rate_hz, endpoint.burst)
         last_seq = -1
-        silent = False
+        silent = late = False
         errors = consecutive = 0
         want = PhonePose if endpoint.role == "phone" else XRFrame
         name = endpoint.describe()
@@ -398,6 +336,19 @@ class WebServer:
                 continue
             consecutive = 0
             last_seq = msg.seq
+            stamp, age = clock.observe(msg.t, stamp)
+            if age > endpoint.max_age_s:  # a backlog (stall, flood): the operator has moved on since
+                self.stats["late"] += 1
+                if not late:
+                    log.warning("%s (%s): messages arrive %.0f ms after they were sent (limit %.0f ms): dropped, "
+                                "disengaged until they are fresh again", name, peer, age * 1000,
+                                endpoint.max_age_s * 1000)
+                    endpoint.on_silent("late messages", now())
+                    late = True
+                continue
+            if late:
+                log.info("%s (%s): messages are fresh again", name, peer)
+                late = False
             if silent:
                 log.info("%s (%s) is sending again", name, peer)
                 silent = False
