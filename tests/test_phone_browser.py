@@ -105,7 +105,7 @@ def test_phone_page_streams_orientation_and_the_arm_follows(browser, tmp_path):
     s = session(str(tmp_path), "phone")
     ch = s["channel"]
     try:
-        browser.get(f"https://127.0.0.1:{s['port']}/phone?arm=right")
+        browser.get(f"https://127.0.0.1:{s['port']}/phone?arm=right&token={s['device'].server.token}")
         browser.find_element(By.ID, "start").click()
         wait_for(lambda: "connected - right arm" in browser.find_element(By.ID, "status").text, 10,
                  what="the page to connect")
@@ -182,7 +182,7 @@ def test_quest_page_streams_webxr_frames_and_the_robot_follows(browser, tmp_path
     s = session(str(tmp_path), "quest")
     ch = s["channel"]
     try:
-        browser.get(f"https://127.0.0.1:{s['port']}/quest")
+        browser.get(f"https://127.0.0.1:{s['port']}/quest?token={s['device'].server.token}")
         wait_for(lambda: "WebXR" in browser.find_element(By.ID, "mode").text, 5, what="the Quest page")
         f = Follower(ch)
         browser.execute_script(QUEST_JS)

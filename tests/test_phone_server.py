@@ -61,9 +61,11 @@ devices:
     def url(self) -> str:
         return f"wss://127.0.0.1:{self.port}/ws"
 
-    def phone(self, arm: str = "auto", token: str = "") -> Any:
+    def phone(self, arm: str = "auto", token: Optional[str] = None) -> Any:
+        """A connected phone that said hello (with the server's own token unless one is given)."""
         ws = self.sockets.enter_context(connect(self.url(), ssl=_ctx(), open_timeout=5))
-        ws.send(json.dumps({"v": 1, "type": "hello", "role": "phone", "arm": arm, "token": token}))
+        ws.send(json.dumps({"v": 1, "type": "hello", "role": "phone", "arm": arm, "t": client_ms(),
+                            "token": self.server.token if token is None else token}))
         return ws
 
     def stream(self, ws: Any, *args: Any, **kw: Any) -> int:
@@ -87,9 +89,14 @@ def session(tmp_path):
     s.stop()
 
 
+def client_ms() -> float:
+    """The client's clock at sending, in ms (a page uses performance.now())."""
+    return time.monotonic() * 1000.0
+
+
 def pose(seq: int, p: List[float], engage: bool = True, q: Optional[List[float]] = None,
          gripper: bool = False, tracking: str = "6dof") -> str:
-    return json.dumps({"v": 1, "type": "pose", "seq": seq, "t": seq * 20.0, "tracking": tracking,
+    return json.dumps({"v": 1, "type": "pose", "seq": seq, "t": client_ms(), "tracking": tracking,
                        "pose": {"p": p, "q": q or IDENTITY}, "buttons": {"engage": engage, "gripper": gripper}})
 
 
@@ -255,7 +262,8 @@ def test_token_is_required_when_configured(tmp_path, caplog):
         good = s.phone("left", token="s3cret-token")
         welcome(good)
         good.close()
-        assert s.server.urls("/phone")[0].endswith("/phone?token=s3cret-token")
+        assert s.server.urls("/phone", with_token=True)[0].endswith("/phone?token=s3cret-token")
+        assert "s3cret-token" not in s.server.how_to_open("/phone")
     finally:
         s.stop()
 

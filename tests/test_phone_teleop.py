@@ -32,11 +32,15 @@ devices:
             if p.poll() is not None or time.monotonic() > deadline:
                 pytest.fail(f"teleop did not serve the page: {p.stdout.read() if p.stdout else ''}")
             time.sleep(0.2)
+    # the token is never logged: the teleop node puts the page URL (with its token) in a 0600 file
+    url_file = tmp_path / "certs" / "page-url.txt"
+    assert oct(url_file.stat().st_mode & 0o777) == "0o600"
+    token = url_file.read_text().split("?token=")[1].split()[0]
     with ws:
-        ws.send(json.dumps({"v": 1, "type": "hello", "role": "phone", "arm": "right"}))
+        ws.send(json.dumps({"v": 1, "type": "hello", "role": "phone", "arm": "right", "token": token}))
         assert json.loads(ws.recv(timeout=5))["type"] == "welcome"
         for k in range(50):  # forward 2 mm per message while engaged -> +0.098 m after the anchor frame
-            ws.send(json.dumps({"v": 1, "type": "pose", "seq": k, "t": 20.0 * k, "tracking": "6dof",
+            ws.send(json.dumps({"v": 1, "type": "pose", "seq": k, "t": time.monotonic() * 1e3, "tracking": "6dof",
                                 "pose": {"p": [0.0, 1.2, -0.002 * k], "q": [0, 0, 0, 1]},
                                 "buttons": {"engage": True}}))
             time.sleep(0.02)
@@ -44,7 +48,8 @@ devices:
         assert json.loads(ws.recv(timeout=5))["type"] == "error"
     out, _ = p.communicate(timeout=20)
     assert p.returncode == 0, out
-    assert re.search(rf"open https://[\d.]+:{port}/phone", out), out
+    assert re.search(rf"open https://127.0.0.1:{port}/phone\?token=\.\.\. ", out), out  # loopback by default
+    assert token not in out
     assert "invalid message" in out and "disconnected" in out
     xs = re.findall(r"'right': \('\w+', \[([-\d.]+),", out)
     assert xs, out

@@ -18,7 +18,7 @@ from telemoma.channel.consolidate import Channel
 from telemoma.devices.quest_web import QuestWebDevice
 from telemoma.devices.replay import start_device
 from telemoma.robots import load_profile
-from test_phone_server import _ctx, drain
+from test_phone_server import _ctx, client_ms, drain
 
 DATA = os.path.join(os.path.dirname(os.path.abspath(__file__)), "data")
 IDENT = [0.0, 0.0, 0.0, 1.0]
@@ -41,14 +41,14 @@ devices:
     with contextlib.ExitStack() as stack:
         def open_ws(role: str = "quest") -> Any:
             ws = stack.enter_context(connect(f"wss://127.0.0.1:{port}/ws", ssl=_ctx(), open_timeout=5))
-            ws.send(json.dumps({"v": 1, "type": "hello", "role": role}))
+            ws.send(json.dumps({"v": 1, "type": "hello", "role": role, "token": dev.server.token}))
             return ws
         yield dev, ch, open_ws
     dev.stop()
 
 
 def xr(seq: int, inputs: Dict[str, Any], head: Optional[Dict[str, Any]] = None) -> str:
-    msg: Dict[str, Any] = {"v": 1, "type": "xr", "seq": seq, "t": 20.0 * seq, "inputs": inputs}
+    msg: Dict[str, Any] = {"v": 1, "type": "xr", "seq": seq, "t": client_ms(), "inputs": inputs}
     if head is not None:
         msg["head"] = head
     return json.dumps(msg)

@@ -5,7 +5,6 @@ whose type or md5 is not the installed one, naming topic, type and md5."""
 
 import os
 import subprocess
-import sys
 import time
 
 import pytest

@@ -107,7 +107,8 @@ def test_assigned_parts_only():
     got: List[Any] = []
     dev._emit = got.append
     prefix = "/telemoma/raw/vr/"
-    for topic, msg, t in read_bag(os.path.join(DATA, "vr_sticks_menu.bag"), {prefix + x: ty for x, ty in VR_RAW_TOPICS.items()}):
+    topics = {prefix + x: ty for x, ty in VR_RAW_TOPICS.items()}
+    for topic, msg, t in read_bag(os.path.join(DATA, "vr_sticks_menu.bag"), topics):
         dev.handle_raw(topic[len(prefix):], msg, t)
     assert got and {s.part for s in got} == {"left_arm", "right_arm"}
 

@@ -5,8 +5,9 @@
 - A random token is created at every start and required in the client's hello, unless the config says
   `token: none` (then every start warns that anyone who reaches the port can drive the robot); a
   configured token (8-256 printable characters) is used as it is.
-- The token is never logged: the page URLs with it are shown once on the terminal (stderr, with a QR
-  code when the `segno` package is installed) and written to a file only the user can read.
+- The token is never logged: the page URLs with it are shown once on the terminal (stderr, when it is
+  a terminal; with a QR code when the `segno` package is installed) and written to
+  <cert_dir>/page-url.txt, which only the user can read (the log says where).
 """
 
 import hmac
@@ -103,6 +104,13 @@ def _qr(text: str) -> str:
     return buf.getvalue()
 
 
+def _is_terminal(stream: TextIO) -> bool:
+    try:
+        return stream.isatty()
+    except (AttributeError, ValueError):
+        return False
+
+
 def announce(urls: List[str], token: str, cert_dir: str, fingerprint: str, out: Optional[TextIO] = None) -> str:
     """Show the page URLs (with the token) once on the terminal and in <cert_dir>/page-url.txt (0600).
 
@@ -118,6 +126,8 @@ def announce(urls: List[str], token: str, cert_dir: str, fingerprint: str, out: 
     except OSError as exc:
         log.warning("cannot write %s (%s); the page URL is only on the terminal", path, exc)
     stream = out if out is not None else sys.stderr
+    if out is None and not _is_terminal(stream):
+        return path  # (roslaunch, CI: output that ends in log files) only the file has the token
     text = ["", "TeleMoMa teleop page (certificate SHA-256 " + fingerprint + "):"]
     text += ["  " + line for line in lines]
     best = next((line for line in lines if "127.0.0.1" not in line), lines[-1] if lines else "")

@@ -47,15 +47,16 @@ def _ws_latency(kind: str, n: int, cert_dir: str) -> Dict[str, Any]:
     try:
         with connect(f"wss://127.0.0.1:{dev.server.port}/ws", ssl=_ctx()) as ws:
             ws.send(json.dumps({"v": 1, "type": "hello", "role": "quest" if kind == "quest" else "phone",
-                                "arm": "right"}))
+                                "arm": "right", "token": dev.server.token, "t": time.monotonic() * 1e3}))
             ws.recv(timeout=5)
             for k in range(n):
                 p = [0.0, 1.0, -0.3 - 0.001 * k]
                 if kind == "phone":
-                    msg = {"v": 1, "type": "pose", "seq": k, "t": float(k), "tracking": "6dof",
+                    msg = {"v": 1, "type": "pose", "seq": k, "t": time.monotonic() * 1e3, "tracking": "6dof",
                            "pose": {"p": p, "q": [0, 0, 0, 1]}, "buttons": {"engage": True}}
                 else:
-                    msg = {"v": 1, "type": "xr", "seq": k, "t": float(k), "head": {"p": [0, 1.6, 0], "q": [0, 0, 0, 1]},
+                    msg = {"v": 1, "type": "xr", "seq": k, "t": time.monotonic() * 1e3,
+                           "head": {"p": [0, 1.6, 0], "q": [0, 0, 0, 1]},
                            "inputs": {"right": {"pose": {"p": p, "q": [0, 0, 0, 1]}, "buttons": [0.0, 1.0, 0, 0, 0, 0],
                                                 "axes": [0, 0, 0, 0]}}}
                 text = json.dumps(msg)

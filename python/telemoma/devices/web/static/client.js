@@ -3,6 +3,14 @@
 
 window.Telemoma = (function () {
   const query = new URLSearchParams(window.location.search);
+  // The token is in the URL the teleop node showed; keep it in memory only, off the address bar.
+  const token = query.get("token") || "";
+  if (token && window.history && window.history.replaceState) {
+    const rest = new URLSearchParams(window.location.search);
+    rest.delete("token");
+    const q = rest.toString();
+    window.history.replaceState(null, "", window.location.pathname + (q ? "?" + q : ""));
+  }
 
   class Link {
     // role: "phone" | "quest"; arm: "left" | "right" | "auto"; onStatus(text, ok)
@@ -25,9 +33,11 @@ window.Telemoma = (function () {
       this.ws = ws;
       this.onStatus("connecting...", false);
       ws.onopen = () => {
+        // t: this page's clock when sending; the server measures its offset from this and every
+        // later message's t, and drops what arrives too late (a backlog never drives the robot)
         ws.send(JSON.stringify({
-          v: 1, type: "hello", role: this.role, arm: this.arm,
-          token: query.get("token") || "", client: navigator.userAgent.slice(0, 80),
+          v: 1, type: "hello", role: this.role, arm: this.arm, t: Math.max(0, performance.now()),
+          token: token, client: navigator.userAgent.slice(0, 80),
         }));
       };
       ws.onmessage = (ev) => {
@@ -57,7 +67,7 @@ window.Telemoma = (function () {
       if (!this.ready || this.ws.readyState !== WebSocket.OPEN) { return false; }
       msg.v = 1;
       msg.seq = this.seq++;
-      msg.t = Math.max(0, performance.now());
+      msg.t = Math.max(0, performance.now());  // send time (ms): the server stamps the message with it
       this.ws.send(JSON.stringify(msg));
       this.sent++;
       return true;
