@@ -96,6 +96,17 @@ def _field(where: str, d: Any, dlc: int) -> BitField:
     return BitField(byte, bit, length, low)
 
 
+def _seconds(where: str, params: Dict[str, Any], key: str, default: float, lo: float, hi: float) -> float:
+    """A finite number of seconds in [lo, hi] (NaN would never retry, 0 would spin)."""
+    v = params.get(key, default)
+    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or not lo <= v <= hi:
+        raise DeviceError(f"{where}: {key} must be a number of seconds in [{lo}, {hi}], got {v!r}")
+    return float(v)
+
+
+BUS_ERROR_LOG_PERIOD_S = 10.0
+
+
 def parse_frames(frames: Any, where: str, where_frame: Optional[Callable[[int], str]] = None) -> List[FrameSpec]:
     """Validate a frame layout (a list of frame mappings); errors name the field (and file:line)."""
     if not isinstance(frames, list) or not frames:
@@ -218,7 +229,7 @@ class CanSafetyDevice(Device):
         self.rate = float(p.get("rate_hz", 50.0))
         if not 5.0 <= self.rate <= 1000.0:
             raise DeviceError(f"{where}: rate_hz must be in [5, 1000], got {self.rate}")
-        self.reconnect_s = float(p.get("reconnect_s", 1.0))
+        self.reconnect_s = _seconds(where, p, "reconnect_s", 1.0, 0.05, 3600.0)
         has = {s for f in self.frames for s in f.signals}
         if self.require_deadman and "deadman" not in has:
             raise DeviceError(f"{where}: deadman: true needs a frame with a 'deadman' signal")
@@ -235,7 +246,8 @@ class CanSafetyDevice(Device):
         self._logged_ids: set = set()
         self._stop = threading.Event()
         self._thread: Optional[threading.Thread] = None
-        self.counts = {"frames": 0, "malformed": 0, "unknown": 0, "latched": 0}
+        self.counts = {"frames": 0, "malformed": 0, "unknown": 0, "latched": 0, "bus_errors": 0}
+        self._bus_errors_logged = (-math.inf, 0)  # (when, count then): bus errors are logged rate-limited
         self.last_signal: Optional[SafetySignal] = None
 
     # ------------------------------------------------------------------ decoding
@@ -434,7 +446,7 @@ class CanSafetyDevice(Device):
 
     def _receive(self, msg: Any) -> None:
         if msg.is_error_frame:
-            self.log.warning("can %s: bus error frame (0x%X)", self.name, msg.arbitration_id)
+            self._bus_error(msg.arbitration_id)
             return
         if msg.is_remote_frame:
             return
@@ -442,6 +454,17 @@ class CanSafetyDevice(Device):
             self.frame(msg.arbitration_id, bool(msg.is_extended_id), bytes(msg.data[:msg.dlc]), now())
         except Exception:  # one bad frame must not stop supervision
             self.log.exception("can %s: frame 0x%X failed to decode", self.name, msg.arbitration_id)
+
+    def _bus_error(self, code: int) -> None:
+        """Count a bus-error frame; log the first and then at most one summary per BUS_ERROR_LOG_PERIOD_S."""
+        self.counts["bus_errors"] += 1
+        t = now()
+        last, seen = self._bus_errors_logged
+        if t - last >= BUS_ERROR_LOG_PERIOD_S:
+            self._bus_errors_logged = (t, self.counts["bus_errors"])
+            more = self.counts["bus_errors"] - seen - 1
+            self.log.warning("can %s: bus error frame (0x%X)%s", self.name, code,
+                             f"; {more} more since the last report" if more > 0 else "")
 
     def _close_bus(self) -> None:
         self._bus_ok = False
