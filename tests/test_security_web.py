@@ -233,3 +233,17 @@ def test_a_list_as_message_type_is_a_protocol_error_not_a_crash(default_phone):
             assert msg["type"] == "error" and "unknown message type [1]" in msg["message"]
         ws.send(pose(1, [0, 0, 0]))  # the connection is still open and served
         wait_for(lambda: srv.stats["messages"] >= 1, 5, what="the good message")
+
+
+def test_bundled_configs_are_secure_by_default_and_host_can_be_overridden():
+    from telemoma.channel.assignment import load_assignment
+    from telemoma.devices.web.endpoint import override_host
+
+    for name in ("only_phone", "only_quest_web"):
+        a = load_assignment(name)
+        for spec in a.devices.values():
+            assert spec.params.get("host", "127.0.0.1") == "127.0.0.1", name
+            assert spec.params.get("token", "") != "none", name
+        b = override_host(a, "wlan0")
+        assert all(s.params["host"] == "wlan0" for s in b.devices.values())
+        assert all(s.params.get("host", "127.0.0.1") == "127.0.0.1" for s in a.devices.values())  # a copy

@@ -128,6 +128,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--dry-run", action="store_true", help="log commands instead of talking to ROS")
     p.add_argument("--rate", type=float, default=None, help="control rate in Hz (default: the config's, 100)")
     p.add_argument("--duration", type=float, default=None, help="stop after this many seconds")
+    p.add_argument("--host", default=None, help="serve the phone/Quest page on this address or interface (e.g. "
+                   "wlan0, 0.0.0.0 = all) instead of the config's (default: 127.0.0.1, this machine only)")
     # roslaunch appends remapping arguments (__name:=..., __log:=...) to a node's command line.
     p.add_argument("ros_args", nargs="*", help=argparse.SUPPRESS)
 
@@ -147,6 +149,10 @@ def run(args: argparse.Namespace) -> int:
     try:
         profile = load_profile(args.robot)
         a = resolve_bag_paths(load_assignment(args.config))
+        if args.host:
+            from .devices.web.endpoint import override_host
+
+            a = override_host(a, args.host)
         errors, warnings = check_against_robot(a, profile)
         if errors:
             for e in errors:
@@ -175,10 +181,17 @@ def run(args: argparse.Namespace) -> int:
     except (RobotError, DeviceError) as exc:
         log.error("%s", exc)
         return 1
+    watch = None
+    if not args.dry_run:
+        from .masterwatch import MasterWatch
+
+        watch = MasterWatch().start()  # a lost master is reported within 2 s; the loop keeps running
     try:
         stats = session.run(duration=args.duration, stop=stop)
     finally:
         session.stop()  # stops the devices, then the robot: zero twist to the base
+        if watch is not None:
+            watch.stop()
     s = stats.summary(session.rate_hz)
     log.info("ran %d ticks in %.1f s (%.1f Hz)", s["ticks"], s["duration_s"], s["rate_hz"])
     return 0

@@ -77,7 +77,11 @@ def _graph() -> Tuple[Dict[str, Set[str]], Dict[str, Set[str]], Set[str]]:
     me = _node_name()
     pubs, subs, srvs = rosgraph.Master(me).getSystemState()
     mine = {me}
-    return ({t: set(n) - mine for t, n in pubs}, {t: set(n) - mine for t, n in subs}, {t for t, _ in srvs})
+    # a controller publishes something of its own (state, odometry, action status); a node that only
+    # listens (rostopic echo, rosbag record, a monitor) publishes nothing but /rosout: not a controller
+    talkers = {n for t, ns in pubs if t != "/rosout" for n in ns}
+    return ({t: set(n) - mine for t, n in pubs}, {t: (set(n) & talkers) - mine for t, n in subs},
+            {t for t, _ in srvs})
 
 
 def _node_name() -> str:

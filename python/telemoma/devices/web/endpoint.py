@@ -80,3 +80,15 @@ def configure_endpoint(endpoint: Endpoint, r: Any) -> None:
     endpoint.max_age_s = r.number("max_age_ms", 200.0, 20.0, 5000.0) / 1000.0
     endpoint.rate_hz = r.number("max_rate_hz", 100.0, 1.0, 1000.0)
     endpoint.burst = r.number("burst", 20.0, 1.0, 1000.0)
+
+
+WEB_KINDS = ("phone", "quest_web")
+
+
+def override_host(assignment: Any, host: str) -> Any:
+    """The assignment with every phone/Quest device serving on `host` (`telemoma teleop --host`)."""
+    import dataclasses
+
+    devices = {n: (dataclasses.replace(s, params=dict(s.params, host=host)) if s.kind in WEB_KINDS else s)
+               for n, s in assignment.devices.items()}
+    return dataclasses.replace(assignment, devices=devices)
