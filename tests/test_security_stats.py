@@ -13,9 +13,9 @@ from telemoma.robots.profile import load_profile
 
 
 def test_a_long_run_uses_constant_memory_and_keeps_exact_totals():
-    st = LoopStats(nominal_s=0.001)
-    for _ in range(20000):  # warm the ring up
-        st.add(1e-5, 0.001)
+    st = LoopStats()
+    for k in range(20000):  # fill the rings (with distinct float objects, as a real run does)
+        st.add(1e-5 + k * 1e-12 - k * 1e-12, 0.001 + k * 1e-15 - k * 1e-15)
     tracemalloc.start()
     before = tracemalloc.get_traced_memory()[0]
     for k in range(200_000):  # 200 s at 1 kHz (was two floats per tick forever: ~1.8 GB per 8 h)

@@ -247,3 +247,14 @@ def test_bundled_configs_are_secure_by_default_and_host_can_be_overridden():
         b = override_host(a, "wlan0")
         assert all(s.params["host"] == "wlan0" for s in b.devices.values())
         assert all(s.params.get("host", "127.0.0.1") == "127.0.0.1" for s in a.devices.values())  # a copy
+
+
+def test_wrong_token_attempts_are_logged_once_per_address_per_minute(default_phone, caplog):
+    port = default_phone["port"]
+    with caplog.at_level(logging.WARNING, logger="telemoma.web"):
+        for k in range(20):
+            with connect(f"wss://127.0.0.1:{port}/ws", ssl=_ctx(), open_timeout=5) as ws:
+                ws.send(json.dumps({"v": 1, "type": "hello", "role": "phone", "token": f"guess-{k:04d}-xxxx"}))
+                assert json.loads(ws.recv(timeout=5))["fatal"]
+    lines = [r for r in caplog.records if "refused WebSocket client" in r.getMessage()]
+    assert len(lines) == 1 and default_phone["server"].stats["rejected"] == 20

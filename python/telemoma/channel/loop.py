@@ -26,28 +26,34 @@ def percentile_summary(values: List[float]) -> Dict[str, float]:
 
 class Window:
     """The newest `size` values of a series in a fixed ring (memory does not grow with run time), plus
-    exact count, sum and max over the whole run."""
+    exact count, sum, min and max over the whole run. append() is a few list operations (no numpy)."""
 
     def __init__(self, size: int = 8192) -> None:
-        self.buf = np.zeros(int(size))
+        self.size = int(size)
+        self.buf: List[float] = [0.0] * self.size
         self.n = 0  # values seen in the whole run
         self.total = 0.0
         self.peak = -math.inf
+        self.low = math.inf
 
     def append(self, v: float) -> None:
-        self.buf[self.n % self.buf.size] = v
+        self.buf[self.n % self.size] = v
         self.n += 1
         self.total += v
         if v > self.peak:
             self.peak = v
+        if v < self.low:
+            self.low = v
 
     def __len__(self) -> int:
         return self.n
 
     def recent(self) -> np.ndarray:
         """The values in the ring (the newest min(n, size)), oldest first."""
-        k = self.n % self.buf.size
-        return self.buf[:self.n].copy() if self.n <= self.buf.size else np.concatenate([self.buf[k:], self.buf[:k]])
+        if self.n <= self.size:
+            return np.asarray(self.buf[:self.n])
+        k = self.n % self.size
+        return np.asarray(self.buf[k:] + self.buf[:k])
 
     def summary(self, scale: float = 1.0) -> Dict[str, float]:
         """median and p99 over the ring; max and mean over the whole run."""
@@ -65,9 +71,7 @@ class LoopStats:
     ended: float = 0.0
     tick_s: Window = field(default_factory=Window)  # work per tick
     period_s: Window = field(default_factory=Window)  # actual tick-to-tick period
-    jitter_s: Window = field(default_factory=Window)  # |period - nominal|
     overruns: int = 0
-    nominal_s: float = 0.0
 
     @property
     def duration(self) -> float:
@@ -81,13 +85,13 @@ class LoopStats:
         self.tick_s.append(work_s)
         if period_s is not None:
             self.period_s.append(period_s)
-            self.jitter_s.append(abs(period_s - self.nominal_s))
 
     def summary(self, nominal_hz: float) -> Dict[str, object]:
-        if self.nominal_s and abs(self.nominal_s - 1.0 / nominal_hz) < 1e-12:
-            jitter = self.jitter_s.summary(1e3)
-        else:  # asked about another rate than the loop ran at: from the recent periods
-            jitter = percentile_summary([abs(p - 1.0 / nominal_hz) * 1e3 for p in self.period_s.recent()])
+        """Jitter = |period - nominal|: median, p99 and mean over the ring, max over the whole run."""
+        nominal = 1.0 / nominal_hz
+        jitter = percentile_summary([abs(p - nominal) * 1e3 for p in self.period_s.recent()])
+        if self.period_s.n:
+            jitter["max"] = max(abs(self.period_s.peak - nominal), abs(self.period_s.low - nominal)) * 1e3
         return {
             "ticks": self.ticks,
             "duration_s": self.duration,
@@ -96,7 +100,7 @@ class LoopStats:
             "tick_us": self.tick_s.summary(1e6),
             "period_jitter_ms": jitter,
             "overruns": self.overruns,
-            "window_ticks": int(min(self.tick_s.n, self.tick_s.buf.size)),  # percentiles are over these
+            "window_ticks": int(min(self.tick_s.n, self.tick_s.size)),  # percentiles are over these
         }
 
 
@@ -113,7 +117,7 @@ class ControlLoop:
         self.period = 1.0 / rate_hz
         self.on_tick = on_tick
         self.keep_stats = keep_stats
-        self.stats = LoopStats(nominal_s=self.period)
+        self.stats = LoopStats()
         self._stop = threading.Event()
 
     def stop(self) -> None:

@@ -66,18 +66,24 @@ class Admission:
             else:
                 self.open_by_address.pop(address, None)
 
-    def note_refusal(self, address: str, why: str) -> None:
-        """Log a refused connection, at most once per address per minute (an attack must not flood the log)."""
+    def should_log(self, address: str, kind: str) -> bool:
+        """True at most once per address and kind of refusal per minute (an attack must not flood the log)."""
         t = self.clock()
+        key = f"{kind} {address}"
         with self._lock:
-            last = self._last_logged.get(address)
+            last = self._last_logged.get(key)
             if last is not None and t - last < REFUSAL_LOG_PERIOD_S:
-                return
-            self._last_logged[address] = t
+                return False
+            self._last_logged[key] = t
             if len(self._last_logged) > 4096:  # many addresses: forget those logged long ago
                 self._last_logged = {a: s for a, s in self._last_logged.items() if t - s < REFUSAL_LOG_PERIOD_S}
-        log.warning("refusing connections from %s: %s (logged once a minute per address; %d refused so far)",
-                    address, why, self.refused)
+        return True
+
+    def note_refusal(self, address: str, why: str) -> None:
+        """Log a connection refused at accept time (rate-limited per address)."""
+        if self.should_log(address, "tcp"):
+            log.warning("refusing connections from %s: %s (logged once a minute per address; %d refused so far)",
+                        address, why, self.refused)
 
 
 class _AdmittedSocket(socket.socket):

@@ -237,7 +237,10 @@ class WebServer:
 
     async def _refuse(self, ws: Any, peer: str, why: str) -> None:
         self.stats["rejected"] += 1
-        log.warning("refused WebSocket client %s: %s", peer, why)
+        address = peer.rsplit(":", 1)[0]
+        if self.admission.should_log(address, "ws"):
+            log.warning("refused WebSocket client %s: %s (%d refused so far; logged once a minute per address)",
+                        peer, why, self.stats["rejected"])
         await self._send(ws, reply("error", message=why, fatal=True))
         await ws.close(1008, why[:120])
 
