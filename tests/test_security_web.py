@@ -125,7 +125,7 @@ def test_token_none_is_explicit_and_warned_at_every_start(tmp_path, caplog):
                 s["device"].stop()
     for bad in ("short", "has space inside", ""):
         if bad:
-            with pytest.raises(DeviceError, match="params.host/token"):
+            with pytest.raises(DeviceError, match="params.token must be 8-256 printable"):
                 phone_session(str(tmp_path), f", token: '{bad}'")
 
 

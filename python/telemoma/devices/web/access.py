@@ -30,8 +30,8 @@ def check_token_setting(device: str, token: str) -> None:
     if token in ("", NO_TOKEN):
         return
     if len(token) < 8 or len(token) > 256 or not token.isprintable() or " " in token:
-        raise ValueError(f"device {device}: params.token must be 8-256 printable characters without spaces, "
-                         f"or 'none' to serve without one (not recommended)")
+        raise ValueError("params.token must be 8-256 printable characters without spaces, "
+                         "or 'none' to serve without one (not recommended)")
 
 
 def session_token(setting: str) -> str:

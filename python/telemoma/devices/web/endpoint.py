@@ -64,9 +64,12 @@ class ServerSettings:
         token = r.text("token", "") or ""
         try:
             check_token_setting(r.device, token)
+        except ValueError as exc:
+            raise DeviceError(f"device {r.device}: {exc}") from exc
+        try:
             host = resolve_host(r.text("host", cls.host) or cls.host)
         except ValueError as exc:
-            raise DeviceError(f"device {r.device}: params.host/token: {exc}") from exc
+            raise DeviceError(f"device {r.device}: params.host: {exc}") from exc
         return cls(host=host, port=int(r.number("port", cls.port, 0, 65535)),
                    cert_dir=r.text("cert_dir", "") or "", token=token,
                    max_connections=int(r.number("max_connections", cls.max_connections, 1, 10000)),
