@@ -31,6 +31,10 @@ def drive(port: int, token: str) -> dict:
         with connect(f"wss://127.0.0.1:{port}/ws", ssl=_ctx(), open_timeout=5) as ws:
             ws.send(json.dumps({"v": 1, "type": "hello", "role": "phone", "arm": "auto", "token": token,
                                 "t": time.monotonic() * 1e3}))
+            try:
+                seen.append(json.loads(ws.recv(timeout=5)))  # welcome, or the refusal
+            except TimeoutError:
+                pass
             end = time.monotonic() + 2.0
             k = 0
             while time.monotonic() < end:
