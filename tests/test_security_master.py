@@ -6,6 +6,7 @@ import os
 import signal
 import subprocess
 import sys
+import threading
 import time
 
 import pytest
@@ -98,3 +99,61 @@ def test_a_monitor_subscriber_is_not_the_controller():
     finally:
         os.killpg(echo.pid, signal.SIGINT)
         echo.wait(10)
+
+
+def test_teleop_reports_a_lost_master_within_2_s_and_keeps_commanding(tmp_path):
+    """A real teleop node (scripted device, Tiago simulator) on a private roscore: the master is killed;
+    teleop says so within 2 s, keeps running, and the simulator keeps getting commands peer-to-peer."""
+    port = free_port()
+    core = _roscore(port, str(tmp_path))
+    env = dict(os.environ, ROS_MASTER_URI=f"http://127.0.0.1:{port}", ROS_HOME=str(tmp_path), ROS_IP="127.0.0.1",
+               PYTHONUNBUFFERED="1")
+    bin_dir = os.path.dirname(sys.executable)
+    sim = subprocess.Popen([os.path.join(bin_dir, "telemoma"), "-q", "sim", "--robot", "tiago"], env=env,
+                           stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+    teleop = subprocess.Popen([os.path.join(bin_dir, "telemoma"), "teleop", "--robot", "tiago", "--config",
+                               "scripted", "--duration", "40"], env=env, stdout=subprocess.PIPE,
+                              stderr=subprocess.STDOUT, text=True, start_new_session=True)
+    lines: list = []
+
+    def reader() -> None:
+        assert teleop.stdout is not None
+        for line in teleop.stdout:
+            lines.append((time.monotonic(), line))
+
+    th = threading.Thread(target=reader, daemon=True)
+    th.start()
+    watcher = None
+    try:
+        wait_for(lambda: any("drives" in ln for _, ln in lines), 60, what="teleop to start driving")
+        # an independent observer of the simulator, started before the master goes away
+        code = ("import rospy, sys\nfrom sensor_msgs.msg import JointState\n"
+                "rospy.init_node('sec_observer', anonymous=True)\n"
+                "rospy.Subscriber('/joint_states', JointState, lambda m: print(repr(m.position[list(m.name)"
+                ".index('torso_lift_joint')]), flush=True))\nrospy.spin()\n")
+        watcher = subprocess.Popen([sys.executable, "-c", code], env=env, stdout=subprocess.PIPE,
+                                   stderr=subprocess.DEVNULL, text=True, start_new_session=True)
+        assert watcher.stdout is not None
+        first = float(watcher.stdout.readline())
+        t_kill = time.monotonic()
+        for pid in _children(core.pid):
+            os.kill(pid, signal.SIGKILL)  # the rosmaster (and rosout)
+        wait_for(lambda: any("lost the ROS master" in ln for _, ln in lines), 10, interval=0.01,
+                 what="teleop to report the lost master")
+        t_report = next(t for t, ln in lines if "lost the ROS master" in ln)
+        assert t_report - t_kill < 2.0 + 0.5, t_report - t_kill  # (0.5 s: a loaded machine's margin)
+        time.sleep(2.0)
+        assert teleop.poll() is None  # still running: the robot side is unchanged
+        later = [float(watcher.stdout.readline()) for _ in range(5)][-1]
+        assert later != first  # the torso keeps following the scripted command without a master
+    finally:
+        for p in (watcher, teleop, sim):
+            if p is not None and p.poll() is None:
+                os.killpg(p.pid, signal.SIGINT)
+                try:
+                    p.wait(15)
+                except subprocess.TimeoutExpired:
+                    os.killpg(p.pid, signal.SIGKILL)
+                    p.wait(5)
+        if core.poll() is None:
+            _kill(core)
