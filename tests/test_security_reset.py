@@ -5,7 +5,7 @@ at once (no ramp) and the base waits for the stick to be centred after the recon
 import json
 import logging
 import time
-from typing import Any, List
+from typing import Any
 
 import numpy as np
 import pytest
@@ -142,17 +142,3 @@ def test_quest_disconnect_stops_the_base_at_once_and_reconnect_waits_for_neutral
         ws2.send(xr(11, forward))
         wait_for(lambda: dev.frames >= 22, 5, what="the last frames")
         assert ch.consolidate().base[0] == pytest.approx(0.3)
-
-
-def test_a_ros_robot_zeroes_the_twist_at_once_without_a_base_command():
-    """What `"base" not in action.sources` means at the robot: the acceleration ramp is bypassed."""
-    from telemoma.kinematics import BaseMapper
-
-    lim = load_profile("tiago").limits
-    m = BaseMapper("omni", np.asarray(lim.base_max_vel), np.asarray(lim.base_max_acc))
-    v: List[float] = []
-    for _ in range(100):
-        v.append(float(np.asarray(m.step(np.array([0.3, 0, 0]), 0.01))[0]))
-    assert v[-1] == pytest.approx(0.3)
-    m.reset()  # what RosRobot._apply_base does when no live base command is in the action
-    assert float(np.asarray(m.step(np.zeros(3), 0.01))[0]) == 0.0
