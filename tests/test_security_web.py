@@ -100,8 +100,11 @@ def test_the_token_is_never_logged_and_is_shown_once(tmp_path, caplog):
                 ws.send(pose(0, [0, 0, 0]))
         finally:
             s["device"].stop()
-    assert caplog.records and all(token not in r.getMessage() for r in caplog.records)
-    assert "?token=..." in caplog.text and "page-url.txt" in caplog.text
+    # (the test's own client library may log the frames it sends at DEBUG: that is not the server)
+    server_side = [r for r in caplog.records if not r.name.startswith("websockets.client")]
+    leaked = [f"{r.name}: {r.getMessage()}" for r in server_side if token in r.getMessage()]
+    assert server_side and not leaked, leaked
+    assert "?token=..." in caplog.text and "page-url.txt" in caplog.text, caplog.text
     url_file = tmp_path / "page-url.txt"
     assert (url_file.stat().st_mode & 0o777) == 0o600 and f"?token={token}" in url_file.read_text()
     term = io.StringIO()
