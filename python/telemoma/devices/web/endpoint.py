@@ -23,7 +23,8 @@ def probe_web(kind: str, page: str) -> Probe:
     if missing:
         return Probe(kind, False, f"cannot serve the {page} page: install {' and '.join(missing)} "
                                   f"(.venv/bin/pip install ...)")
-    return Probe(kind, True, f"ready: teleop serves https://<this machine>:<port>/{page} (default port 8443)")
+    return Probe(kind, True, f"ready: teleop serves https://127.0.0.1:8443/{page}?token=... by default "
+                             f"(params.host or `teleop --host wlan0` to serve it on a network)")
 
 
 class Endpoint(abc.ABC):
