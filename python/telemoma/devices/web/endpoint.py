@@ -1,11 +1,10 @@
-"""What a phone/Quest device offers the page server (Endpoint), and the server's settings from params."""
+"""What a phone/Quest device offers the page server (Endpoint), the server's settings, and the probe."""
 
 import abc
 from dataclasses import dataclass
 from typing import Any, Optional
 
-from ..base import DeviceError, Probe
-from .access import check_token_setting, resolve_host
+from ..base import Probe
 from .protocol import Message
 
 
@@ -58,32 +57,6 @@ class ServerSettings:
     max_connections: int = 32  # open TCP connections in all (pages, sockets, pending handshakes)
     max_per_address: int = 8  # ... from one client address
     handshake_s: float = 5.0  # TLS + WebSocket handshake deadline (the hello has its own)
-
-    @classmethod
-    def read(cls, r: Any) -> "ServerSettings":
-        """From a device's params (a vr_mapping.ParamReader)."""
-        token = r.text("token", "") or ""
-        try:
-            check_token_setting(r.device, token)
-        except ValueError as exc:
-            raise DeviceError(f"device {r.device}: {exc}") from exc
-        try:
-            host = resolve_host(r.text("host", cls.host) or cls.host)
-        except ValueError as exc:
-            raise DeviceError(f"device {r.device}: params.host: {exc}") from exc
-        return cls(host=host, port=int(r.number("port", cls.port, 0, 65535)),
-                   cert_dir=r.text("cert_dir", "") or "", token=token,
-                   max_connections=int(r.number("max_connections", cls.max_connections, 1, 10000)),
-                   max_per_address=int(r.number("max_connections_per_address", cls.max_per_address, 1, 10000)),
-                   handshake_s=r.number("handshake_ms", cls.handshake_s * 1000, 100.0, 60000.0) / 1000.0)
-
-
-def configure_endpoint(endpoint: Endpoint, r: Any) -> None:
-    """An endpoint's connection supervision from its device's params."""
-    endpoint.silence_s = r.number("silence_ms", 300.0, 50.0, 10000.0) / 1000.0
-    endpoint.max_age_s = r.number("max_age_ms", 200.0, 20.0, 5000.0) / 1000.0
-    endpoint.rate_hz = r.number("max_rate_hz", 100.0, 1.0, 1000.0)
-    endpoint.burst = r.number("burst", 20.0, 1.0, 1000.0)
 
 
 WEB_KINDS = ("phone", "quest_web")
