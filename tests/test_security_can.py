@@ -1,5 +1,6 @@
 """CAN safety device faults: a bus that floods error frames does not flood the log, and a reconnect
-period that would never retry (NaN) or spin (0) is refused at load."""
+period that would never retry (NaN) or spin (0) is refused at load (by the device's declared
+parameter schema: reconnect_s in [0.05, 60])."""
 
 import logging
 
@@ -34,7 +35,7 @@ def test_bus_error_frames_are_counted_and_logged_rate_limited(request, caplog):
 
 @pytest.mark.parametrize("bad", [float("nan"), 0, -1, float("inf"), "1", True])
 def test_reconnect_period_must_be_finite_and_positive(request, bad):
-    with pytest.raises(DeviceError, match="reconnect_s must be a number of seconds"):
+    with pytest.raises(DeviceError, match=r"reconnect_s.*in \[0\.05, 60\], got"):
         CanSafetyDevice("safety", [], {"interface": "virtual", "channel": request.node.name, "frames": FRAMES,
                                        "reconnect_s": bad}, lambda s: None)
     dev = CanSafetyDevice("safety", [], {"interface": "virtual", "channel": request.node.name, "frames": FRAMES,

@@ -15,7 +15,7 @@ from conftest import wait_for
 from telemoma.channel.consolidate import Channel
 from telemoma.channel.schema import BaseCommand, GripperCommand, HeadCommand, SafetySignal, TorsoCommand
 from telemoma.devices.vr import OpenVRDevice
-from telemoma.devices.vr_mapping import joy_msg, pose_msg
+from telemoma.devices.vr_msgs import joy_msg, pose_msg
 from telemoma.robots import load_profile
 from test_phone_server import _ctx, client_ms
 from test_quest_web import pad, quest, welcome, xr  # noqa: F401 (quest is a fixture)

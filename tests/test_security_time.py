@@ -76,7 +76,8 @@ def test_backlog_after_a_stall_does_not_move_the_arm(phone):
 
 
 def test_after_a_flood_from_another_process_stops_the_arm_stops_within_the_age_limit(tmp_path):
-    s = phone_session(str(tmp_path), ", max_rate_hz: 1000, burst: 1000")
+    # (a generous handshake deadline: this test is about the flood, not about a loaded machine's TLS)
+    s = phone_session(str(tmp_path), ", max_rate_hz: 1000, burst: 1000, handshake_ms: 30000")
     ch, srv = s["channel"], s["server"]
     seen: List[Tuple[float, Any]] = []
     raw = ch.submit

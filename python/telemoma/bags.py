@@ -15,10 +15,12 @@ import os
 import re
 from typing import Any, Dict, List, Mapping, Tuple
 
+from .errors import TelemomaError
+
 _TYPE_NAME = re.compile(r"^[A-Za-z][A-Za-z0-9_]*/[A-Za-z][A-Za-z0-9_]*$")
 
 
-class BagError(ValueError):
+class BagError(TelemomaError, ValueError):
     """A bag that cannot be read safely or does not hold what the caller expects."""
 
 
