@@ -33,6 +33,7 @@ mode is decoded and exposed in `state`.
 Raw stream: `frames` (std_msgs/String), one frame per message in candump form `101#0103`.
 """
 
+import math
 import os
 import threading
 from dataclasses import dataclass, field
@@ -67,6 +68,8 @@ PARAMS = Schema(
     text("layout", None, check=load_layout, help="the frame layout in its own file (path or name in configs/devices/)"),
     anything("frames", None, check=lambda v: parse_frames(v, ""), help="or the frame layout inline"),
 ) + REPLAY_PARAMS
+
+BUS_ERROR_LOG_PERIOD_S = 10.0
 
 
 @dataclass
@@ -118,7 +121,8 @@ class CanSafetyDevice(Device):
         self._silent: List[str] = []
         self._logged_ids: set = set()
         self.worker = Worker(f"can-{self.name}", self.log)
-        self.counts = {"frames": 0, "malformed": 0, "unknown": 0, "latched": 0}
+        self.counts = {"frames": 0, "malformed": 0, "unknown": 0, "latched": 0, "bus_errors": 0}
+        self._bus_errors_logged = (-math.inf, 0)  # (when, count then): bus errors are logged rate-limited
         self.last_signal: Optional[SafetySignal] = None
 
     # ------------------------------------------------------------------ decoding
@@ -316,7 +320,7 @@ class CanSafetyDevice(Device):
 
     def _receive(self, msg: Any) -> None:
         if msg.is_error_frame:
-            self.log.warning("can %s: bus error frame (0x%X)", self.name, msg.arbitration_id)
+            self._bus_error(msg.arbitration_id)
             return
         if msg.is_remote_frame:
             return
@@ -324,6 +328,17 @@ class CanSafetyDevice(Device):
             self.frame(msg.arbitration_id, bool(msg.is_extended_id), bytes(msg.data[:msg.dlc]), now())
         except Exception:  # one bad frame must not stop supervision
             self.log.exception("can %s: frame 0x%X failed to decode", self.name, msg.arbitration_id)
+
+    def _bus_error(self, code: int) -> None:
+        """Count a bus-error frame; log the first and then at most one summary per BUS_ERROR_LOG_PERIOD_S."""
+        self.counts["bus_errors"] += 1
+        t = now()
+        last, seen = self._bus_errors_logged
+        if t - last >= BUS_ERROR_LOG_PERIOD_S:
+            self._bus_errors_logged = (t, self.counts["bus_errors"])
+            more = self.counts["bus_errors"] - seen - 1
+            self.log.warning("can %s: bus error frame (0x%X)%s", self.name, code,
+                             f"; {more} more since the last report" if more > 0 else "")
 
     def _close_bus(self) -> None:
         self._bus_ok = False
