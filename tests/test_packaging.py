@@ -46,7 +46,7 @@ def lower_bounds() -> dict:
 
 def test_runtime_dependencies_and_extras_are_declared() -> None:
     p = project()
-    assert {name_of(r) for r in p["dependencies"]} == {"numpy", "pyyaml"}
+    assert {name_of(r) for r in p["dependencies"]} == {"numpy", "pyyaml", "rosbags"}
     assert {"vision", "vr", "devices", "web", "export", "ros"} <= set(p["optional-dependencies"])
     assert p["requires-python"] == ">=3.8"
 

@@ -1,8 +1,8 @@
 """Run devices + teleoperation channel + robot interface in one node (low latency).
 
-With --check, only validate the configuration against the robot profile and exit 0 (valid) or
-1 (errors listed). With --dry-run, a built-in robot logs the consolidated commands instead of
-talking to ROS.
+With --check, only validate the configuration - its structure, the robot's parts and every
+device's params - and exit 0 (valid) or 1 (errors listed, each with file:line). With --dry-run,
+a built-in robot logs the consolidated commands instead of talking to ROS.
 """
 
 import argparse
@@ -16,7 +16,7 @@ from .channel.consolidate import Channel
 from .channel.loop import ControlLoop, LoopStats
 from .config import ConfigError
 from .devices.base import Device, DeviceError
-from .devices.registry import device_class
+from .devices.build import build_devices, check_devices
 from .devices.replay import BagReplayer, start_device
 from .robots import ROBOTS, RobotError, RobotInterface, create_robot, load_profile
 from .robots.profile import RobotProfile
@@ -42,13 +42,10 @@ class TeleopSession:
         self.replayers: List[BagReplayer] = []
         have = set(profile.parts)
         for name, spec in assignment.devices.items():
-            parts = [p for p in spec.parts if p in have]
             for p in spec.parts:
                 if p not in have:
                     log.info("%s has no %s: device %s will not drive it", profile.name, p, name)
-            cls = device_class(spec.kind)
-            self.devices[name] = cls(name, parts, spec.params, self.channel.submit,
-                                     lambda: self.channel.observation)
+        self.devices = build_devices(assignment, have, self.channel.submit, lambda: self.channel.observation)
 
     def start(self) -> None:
         self.robot.start()
@@ -110,6 +107,7 @@ def check(robot: str, config: str) -> int:
         print(f"error: {exc}")
         return 1
     errors, warnings = check_against_robot(a, profile)
+    errors += check_devices(a, set(profile.parts))  # every device's params, with file:line
     for w in warnings:
         print(f"warning: {w}")
     for e in errors:
@@ -128,6 +126,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--dry-run", action="store_true", help="log commands instead of talking to ROS")
     p.add_argument("--rate", type=float, default=None, help="control rate in Hz (default: the config's, 100)")
     p.add_argument("--duration", type=float, default=None, help="stop after this many seconds")
+    p.add_argument("--host", default=None, help="serve the phone/Quest page on this address or interface (e.g. "
+                   "wlan0, 0.0.0.0 = all) instead of the config's (default: 127.0.0.1, this machine only)")
     # roslaunch appends remapping arguments (__name:=..., __log:=...) to a node's command line.
     p.add_argument("ros_args", nargs="*", help=argparse.SUPPRESS)
 
@@ -147,6 +147,10 @@ def run(args: argparse.Namespace) -> int:
     try:
         profile = load_profile(args.robot)
         a = resolve_bag_paths(load_assignment(args.config))
+        if args.host:
+            from .devices.web.endpoint import override_host
+
+            a = override_host(a, args.host)
         errors, warnings = check_against_robot(a, profile)
         if errors:
             for e in errors:
@@ -175,10 +179,17 @@ def run(args: argparse.Namespace) -> int:
     except (RobotError, DeviceError) as exc:
         log.error("%s", exc)
         return 1
+    watch = None
+    if not args.dry_run:
+        from .masterwatch import MasterWatch
+
+        watch = MasterWatch().start()  # a lost master is reported within 2 s; the loop keeps running
     try:
         stats = session.run(duration=args.duration, stop=stop)
     finally:
         session.stop()  # stops the devices, then the robot: zero twist to the base
+        if watch is not None:
+            watch.stop()
     s = stats.summary(session.rate_hz)
     log.info("ran %d ticks in %.1f s (%.1f Hz)", s["ticks"], s["duration_s"], s["rate_hz"])
     return 0

@@ -12,6 +12,8 @@ from typing import List, Optional, Sequence, Tuple
 
 import numpy as np
 
+from telemoma.errors import TelemomaError
+
 # FollowJointTrajectoryResult error codes (control_msgs).
 SUCCESSFUL = 0
 INVALID_GOAL = -1
@@ -26,7 +28,7 @@ LIMIT_MARGIN = 1e-3  # commands this close outside a limit are clamped, not reje
 STALE_AFTER = 0.05
 
 
-class TrajectoryRejected(ValueError):
+class TrajectoryRejected(TelemomaError, ValueError):
     def __init__(self, code: int, message: str) -> None:
         super().__init__(message)
         self.code = code
@@ -147,6 +149,20 @@ class Trajectory:
         q = (2 * s3 - 3 * s2 + 1) * q0 + (s3 - 2 * s2 + s) * v0 + (-2 * s3 + 3 * s2) * q1 + (s3 - s2) * v1
         dq = ((6 * s2 - 6 * s) * q0 + (3 * s2 - 4 * s + 1) * v0 + (-6 * s2 + 6 * s) * q1 + (3 * s2 - 2 * s) * v1)
         return q, dq / h
+
+
+def truncate(traj: Trajectory, keep: int) -> Trajectory:
+    """`traj` up to (not including) its point `keep` (0 = the first point after the anchor): it ends
+    at rest on the last point kept, or holds its anchor when nothing is kept."""
+    if keep <= 0:
+        return hold(traj.start, traj.q[0])
+    times = [float(t - traj.start) for t in traj.t[1:keep + 1]]
+    vel = None
+    if traj.v is not None:
+        vel = traj.v[1:keep + 1].copy()
+        vel[-1] = 0.0  # stop there
+    return Trajectory(traj.start, traj.q[0], traj.v[0] if traj.v is not None else np.zeros_like(traj.q[0]),
+                      times, traj.q[1:keep + 1], vel, traj.previous)
 
 
 def hold(now: float, pos: np.ndarray) -> Trajectory:

@@ -1,7 +1,7 @@
 """Phone / Quest / VR input latency: WebSocket message -> channel sample over local TLS, and the VR
 raw-stream parser's cost per message. Prints JSON.
 
-    python -m telemoma.devices.web.bench [--messages 300] [--json]
+    python -m telemoma.bench.web [--messages 300] [--json]
 """
 
 import argparse
@@ -15,7 +15,7 @@ from typing import Any, Dict, List
 
 import numpy as np
 
-from ...channel.loop import percentile_summary
+from ..channel.loop import percentile_summary
 
 
 def _ctx() -> ssl.SSLContext:
@@ -29,8 +29,8 @@ def _ws_latency(kind: str, n: int, cert_dir: str) -> Dict[str, Any]:
     """Send n messages one at a time; time from send() until the device hands the arm sample over."""
     from websockets.sync.client import connect
 
-    from ..phone import PhoneDevice
-    from ..quest_web import QuestWebDevice
+    from ..devices.phone import PhoneDevice
+    from ..devices.quest_web import QuestWebDevice
 
     got = threading.Event()
 
@@ -47,15 +47,16 @@ def _ws_latency(kind: str, n: int, cert_dir: str) -> Dict[str, Any]:
     try:
         with connect(f"wss://127.0.0.1:{dev.server.port}/ws", ssl=_ctx()) as ws:
             ws.send(json.dumps({"v": 1, "type": "hello", "role": "quest" if kind == "quest" else "phone",
-                                "arm": "right"}))
+                                "arm": "right", "token": dev.server.token, "t": time.monotonic() * 1e3}))
             ws.recv(timeout=5)
             for k in range(n):
                 p = [0.0, 1.0, -0.3 - 0.001 * k]
                 if kind == "phone":
-                    msg = {"v": 1, "type": "pose", "seq": k, "t": float(k), "tracking": "6dof",
+                    msg = {"v": 1, "type": "pose", "seq": k, "t": time.monotonic() * 1e3, "tracking": "6dof",
                            "pose": {"p": p, "q": [0, 0, 0, 1]}, "buttons": {"engage": True}}
                 else:
-                    msg = {"v": 1, "type": "xr", "seq": k, "t": float(k), "head": {"p": [0, 1.6, 0], "q": [0, 0, 0, 1]},
+                    msg = {"v": 1, "type": "xr", "seq": k, "t": time.monotonic() * 1e3,
+                           "head": {"p": [0, 1.6, 0], "q": [0, 0, 0, 1]},
                            "inputs": {"right": {"pose": {"p": p, "q": [0, 0, 0, 1]}, "buttons": [0.0, 1.0, 0, 0, 0, 0],
                                                 "axes": [0, 0, 0, 0]}}}
                 text = json.dumps(msg)
@@ -72,8 +73,8 @@ def _ws_latency(kind: str, n: int, cert_dir: str) -> Dict[str, Any]:
 
 
 def _vr_parse_cost(n_rounds: int) -> Dict[str, Any]:
-    from ..vr import OpenVRDevice
-    from ..vr_mapping import joy_msg, pose_msg
+    from ..devices.vr import OpenVRDevice
+    from ..devices.vr_msgs import joy_msg, pose_msg
 
     dev = OpenVRDevice("vr", ["left_arm", "right_arm", "left_gripper", "right_gripper", "base", "torso"], {},
                        lambda s: None)
