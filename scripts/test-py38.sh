@@ -36,6 +36,9 @@ if [ ! -x "$VPY" ]; then
   say "creating .venv38 with $PY"
   "$PY" -m venv .venv38 || die "could not create .venv38 with $PY"
 fi
+SITE=$("$VPY" -c 'import sysconfig; print(sysconfig.get_paths()["purelib"])')
+# pip must not see Debian's packages while it installs and checks (the .pth is written again below).
+rm -f "$SITE/zz_debian_ros.pth"
 stamp=.venv38/.telemoma-deps
 if [ ! -f "$stamp" ] || [ requirements-oldest.txt -nt "$stamp" ] || [ pyproject.toml -nt "$stamp" ]; then
   say "installing the oldest declared dependencies into .venv38 (requirements-oldest.txt)"
@@ -51,7 +54,6 @@ say "building the C++ extension for $("$VPY" -c 'import platform; print("CPython
 # Debian's ROS 1 Python packages (ros_comm 1.15, the series Noetic ships for Python 3.8) are pure Python:
 # appended after the venv's own packages, as scripts/setup.sh does for .venv, so the device parsers can
 # be fed from recorded bags through Debian's rosbag. No roscore runs in this leg (`-m "not ros"`).
-SITE=$("$VPY" -c 'import sysconfig; print(sysconfig.get_paths()["purelib"])')
 if [ -d /usr/lib/python3/dist-packages ]; then
   echo "/usr/lib/python3/dist-packages" > "$SITE/zz_debian_ros.pth"
 fi
