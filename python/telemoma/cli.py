@@ -13,6 +13,7 @@ COMMANDS: List[Tuple[str, str, str]] = [
     ("teleop", "telemoma.teleop", "run devices + channel + robot interface (one node)"),
     ("sim", "telemoma.sim.cli", "fake-controller simulator exposing a robot's real ROS interfaces"),
     ("demo", "telemoma.demo", "the whole system on a simulated robot, driven by a recorded session"),
+    ("replay", "telemoma.replay_cli", "replay a recorded session (--offline: deterministic, commands to a bag)"),
     ("devices", "telemoma.devices.cli", "list which input devices are present and working"),
     ("vision", "telemoma.devices.vision.cli", "body tracking from a still image or a live camera"),
 ]

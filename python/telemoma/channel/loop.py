@@ -2,13 +2,14 @@
 
 import logging
 import threading
-import time
 from dataclasses import dataclass, field
 from typing import Callable, Dict, List, Optional
 
 import numpy as np
 
 from ..channel.schema import Action
+from ..clock import Clock
+from ..clock import resolve as resolve_clock
 from ..robots.base import RobotInterface
 from .consolidate import Channel
 
@@ -57,7 +58,8 @@ class ControlLoop:
     """Runs `robot.apply(channel.consolidate())` at `rate_hz` against absolute deadlines."""
 
     def __init__(self, channel: Channel, robot: RobotInterface, rate_hz: float = 100.0,
-                 on_tick: Optional[Callable[[Action], None]] = None, keep_stats: bool = True) -> None:
+                 on_tick: Optional[Callable[[Action], None]] = None, keep_stats: bool = True,
+                 clock: Optional[Clock] = None) -> None:
         if not 1.0 <= rate_hz <= 1000.0:
             raise ValueError(f"rate_hz must be in [1, 1000], got {rate_hz}")
         self.channel = channel
@@ -66,6 +68,7 @@ class ControlLoop:
         self.period = 1.0 / rate_hz
         self.on_tick = on_tick
         self.keep_stats = keep_stats
+        self.clock = resolve_clock(clock)  # deadlines: wall time live, virtual time in an offline replay
         self.stats = LoopStats()
         self._stop = threading.Event()
 
@@ -85,7 +88,7 @@ class ControlLoop:
     def run(self, duration: Optional[float] = None, max_ticks: Optional[int] = None,
             stop: Optional[threading.Event] = None) -> LoopStats:
         st = self.stats
-        clock = time.perf_counter
+        clock = self.clock.now
         st.started = clock()
         end = None if duration is None else st.started + duration
         next_t = st.started
@@ -111,7 +114,7 @@ class ControlLoop:
                     next_t = done
                 delay = next_t - clock()
                 if delay > 0:
-                    time.sleep(delay)
+                    self.clock.sleep(delay)
         finally:
             st.ended = clock()
         return st

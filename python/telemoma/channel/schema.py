@@ -7,11 +7,12 @@ raises InvalidCommand naming the field and the value, so bad values never reach 
 """
 
 import math
-import time
 from dataclasses import dataclass, field
 from typing import Dict, Optional, Sequence, Tuple, Union
 
 import numpy as np
+
+from .. import clock as _clock
 
 ARM_PARTS = ("left_arm", "right_arm")
 GRIPPER_PARTS = ("left_gripper", "right_gripper")
@@ -24,8 +25,9 @@ class InvalidCommand(ValueError):
 
 
 def now() -> float:
-    """The channel's clock: monotonic seconds (immune to wall-clock jumps)."""
-    return time.monotonic()
+    """The channel's clock: the process's current clock (telemoma.clock; monotonic seconds, immune to
+    wall-clock jumps, or virtual time in an offline replay)."""
+    return _clock.now()
 
 
 def _vector(name: str, value: Sequence[float], n: int, limit: Optional[float] = None) -> np.ndarray:

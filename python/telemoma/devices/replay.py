@@ -12,6 +12,7 @@ import threading
 import time
 from typing import Any, List, Optional, Tuple
 
+from ..clock import now
 from .base import Device, DeviceError
 
 log = logging.getLogger("telemoma.replay")
@@ -59,6 +60,22 @@ class BagReplayer:
         self.finished = threading.Event()
         self.delivered = 0
 
+    def schedule(self, clock: Any) -> None:
+        """Offline replay: deliver every message on `clock` (a clock.VirtualClock) at its recorded
+        time after now, scaled by `rate`, instead of from a thread."""
+        cut = len(self.prefix) + 1
+        t0, t0_bag = clock.now(), self.messages[0][2]
+
+        def deliver(topic: str, msg: Any) -> None:
+            try:
+                self.device.handle_raw(topic[cut:], msg, clock.now())
+            except Exception:  # one bad recorded message must not end the replay
+                log.exception("device %s rejected a recorded %s message", self.device.name, topic)
+            self.delivered += 1
+
+        for topic, msg, tb in self.messages:
+            clock.call_at(t0 + (tb - t0_bag) / self.rate, lambda topic=topic, msg=msg: deliver(topic, msg))
+
     def start(self) -> None:
         log.info("replaying %d messages (%.1f s) from %s into %s", len(self.messages), self.duration,
                  self.path, self.device.name)
@@ -82,7 +99,7 @@ class BagReplayer:
                     if delay > 0 and self._stop.wait(delay):
                         return
                     try:
-                        self.device.handle_raw(topic[cut:], msg, time.monotonic())
+                        self.device.handle_raw(topic[cut:], msg, now())
                     except Exception:  # one bad recorded message must not end the session
                         log.exception("device %s rejected a recorded %s message", self.device.name, topic)
                     self.delivered += 1

@@ -66,6 +66,18 @@ class ArmTracker:
         self.q_ref = q_meas.copy()
         self.target_pos, self.target_quat = (np.asarray(v, dtype=float) for v in self.chain.fk(q_meas))
 
+    def keep_engaged(self) -> None:
+        """Commanding from outside the arm's own input (a coupled torso): active, no hold countdown."""
+        self.active = True
+        self._hold_time = 0.0
+
+    def move_joint(self, index: int, value: float) -> None:
+        """Set one joint of the commanded configuration; the target moves with the end effector."""
+        assert self.q_ref is not None and self.target_pos is not None
+        before = np.asarray(self.chain.fk(self.q_ref)[0])
+        self.q_ref[index] = value
+        self.target_pos = self.target_pos + (np.asarray(self.chain.fk(self.q_ref)[0]) - before)
+
     def step(self, action: ArmAction, q_meas: Optional[np.ndarray], dt: float) -> Optional[np.ndarray]:
         """Joint targets (the whole chain vector) to send this tick, or None to send nothing."""
         self.base_twist = np.zeros(3)

@@ -20,19 +20,14 @@ selects `/teleop/cmd_vel` on `/cmd_vel_mux/select` when the base starts moving a
 previous input back after `mux_release_s` without base commands (`mux_select: false` disables it).
 """
 
-import dataclasses
 import logging
-import time
-from typing import Any, Optional
 
-import numpy as np
-
-from ..channel.schema import Action
-from ..frames import matrix_from_quat
-from .base import RobotError
 from .options import Spec
-from .ros_io import GripperActionWriter, Requirement, Throttled, TrajectoryActionWriter, TwistWriter
-from .ros_robot import GripperPart, RosRobot
+from .parts.base_mux import MuxBaseController, MuxService
+from .parts.cartesian import CartesianArmController
+from .rate_policy import Throttled
+from .ros_robot import RosRobot
+from .writers import GripperActionWriter, TrajectoryActionWriter, TwistWriter
 
 log = logging.getLogger("telemoma.robot.fetch")
 
@@ -65,25 +60,15 @@ class FetchRobot(RosRobot):
         "mux_release_s": (1.0, None),
     }
 
-    def __init__(self, *args: Any, **kwargs: Any) -> None:
-        super().__init__(*args, **kwargs)
-        self._select: Any = None
-        self._mux_previous: Optional[str] = None
-        self._mux_selected = False
-        self._last_live = 0.0
-        self._twist: Any = None
-        self._twist_on = False
-        self._twist_t: Optional[float] = None
-
     def _build(self, urdf: str) -> None:
         o = self.opt
+        tp = self.transport
         period = 1.0 / o["goal_rate_hz"]
         h = max(o["horizon_s"], 2.0 * period)
-
         aux = 1.0 / o["aux_goal_rate_hz"]
 
         def goals(ns: str, joints: list, every: float) -> Throttled:
-            return Throttled(TrajectoryActionWriter(ns, joints, max(h, 2.0 * every)), every)
+            return Throttled(TrajectoryActionWriter(ns, joints, max(h, 2.0 * every), tp), every)
 
         side = self.profile.arms[0]
         with_torso = o["arm_controller"] == "arm_with_torso"
@@ -94,107 +79,23 @@ class FetchRobot(RosRobot):
             if self.profile.torso:
                 self._torso_part("torso_lift_joint", coupled=side)
         elif o["arm_controller"] == "cartesian_twist":
-            self._twist = self._writer(TwistWriter(o["cartesian_topic"], stamped=True, frame_id=o["cartesian_frame"]))
-            self._add_arm(side, self._chain(urdf, "arm"), [])  # FK for the observation; no IK output
+            twist = self._writer(TwistWriter(o["cartesian_topic"], stamped=True, frame_id=o["cartesian_frame"],
+                                             transport=tp))
+            self.arms[side] = CartesianArmController(self, side, self._chain(urdf, "arm"), twist,
+                                                     o["cartesian_frame"], GRIPPER_OFFSET_M)
         else:
             self._add_arm(side, self._chain(urdf, "arm"), [(goals(o["arm_action"], ARM_JOINTS, period), ARM_JOINTS)])
         if self.profile.torso and not with_torso:
             self._torso_part("torso_lift_joint", goals(o["torso_action"], ["torso_lift_joint"], aux))
-        gw = Throttled(GripperActionWriter(o["gripper_action"], o["gripper_max_effort"]), aux)
-        self.grippers[side] = GripperPart(side, self._writer(gw), o["gripper_closed"], o["gripper_open"],
-                                          ("l_gripper_finger_joint", "r_gripper_finger_joint"))
+        gw = Throttled(GripperActionWriter(o["gripper_action"], o["gripper_max_effort"], tp), aux)
+        self._gripper_part(side, gw, o["gripper_closed"], o["gripper_open"],
+                           ("l_gripper_finger_joint", "r_gripper_finger_joint"))
         if self.profile.head:
             names = ("head_pan_joint", "head_tilt_joint")
             self._head_part(goals(o["head_action"], list(names), aux), names, "head_pan_joint", "head_tilt_joint")
-        self._base_part(o["base_topic"])
         if o["mux_select"]:
-            import rospy
-
-            from ..msgs import mux_select_srv
-
-            try:
-                srv = mux_select_srv()
-            except ImportError as exc:
-                raise RobotError(str(exc)) from exc
-            self._select = rospy.ServiceProxy(o["mux_service"], srv)
-
-    def requirements(self) -> list:
-        reqs = super().requirements()
-        if self._select is not None:
-            reqs.append(Requirement("service", self.opt["mux_service"]))
-        return reqs
-
-    def _mux(self, take: bool) -> None:
-        """Select our base input on the mux (take) or give the previous one back."""
-        topic = self.opt["base_topic"] if take else (self._mux_previous or "/cmd_vel")
-        try:
-            resp = self._select(topic)
-        except Exception as exc:  # a service failure must not stop the control loop
-            self._warn_once("mux", "could not select %s on %s: %s", topic, self.opt["mux_service"], exc)
-            return
-        if take:
-            prev = getattr(resp, "prev_topic", "")
-            self._mux_previous = prev if prev and prev != topic else self._mux_previous
-        self._mux_selected = take
-        log.info("base mux %s: %s", self.opt["mux_service"], topic)
-
-    def _apply_base(self, action: Action, extra: np.ndarray, dt: float) -> None:
-        if self._select is not None:
-            t = time.monotonic()
-            live = ("base" in action.sources and not action.estopped and bool(np.any(action.base))) or bool(
-                np.any(extra))
-            if live:
-                self._last_live = t
-                if not self._mux_selected:
-                    self._mux(True)
-            elif self._mux_selected and t - self._last_live > self.opt["mux_release_s"]:
-                self._mux(False)
-        super()._apply_base(action, extra, dt)
-
-    def apply(self, action: Action) -> None:
-        if self._twist is None:
-            super().apply(action)
-            return
-        t = action.stamp
-        dt = 0.01 if self._twist_t is None else min(0.05, max(0.002, t - self._twist_t))
-        self._twist_t = t
-        side = self.profile.arms[0]
-        act = action.arms.get(side)
-        if act is not None and act.mode == "delta" and not action.estopped and np.all(np.isfinite(act.delta)):
-            self._twist.send6(self._wrist_twist(act.delta / dt), frame_id=self.opt["cartesian_frame"])
-            self._twist_on = True
-            self._count(f"{side}_arm", act.stamp if act.stamp != self.arms[side].last_stamp else 0.0)
-            self.arms[side].last_stamp = act.stamp
-        elif self._twist_on:
-            self._twist.send6(np.zeros(6), frame_id="")  # an empty frame_id stops the controller
-            self._twist_on = False
-        held = dict(action.arms)
-        held.pop(side, None)  # the trackers stay idle: the controller does the IK
-        super().apply(dataclasses.replace(action, arms=held))
-
-    def _wrist_twist(self, v: np.ndarray) -> np.ndarray:
-        """gripper_link twist -> wrist_roll_link twist (the controller's tip), in the root frame."""
-        q = self._arm_q(self.arms[self.profile.arms[0]])
-        if q is None:
-            return np.zeros(6)
-        _, quat = self.arms[self.profile.arms[0]].chain.fk(q)
-        r = matrix_from_quat(quat) @ np.array([GRIPPER_OFFSET_M, 0.0, 0.0])  # wrist -> gripper, root frame
-        out = v.copy()
-        out[:3] = v[:3] - np.cross(v[3:], r)
-        return out
-
-    def stop(self) -> None:
-        if self._twist is not None and self._twist_on and not self._stopped:
-            try:
-                self._twist.send6(np.zeros(6), frame_id="")
-            except Exception:
-                log.debug("final Cartesian stop failed", exc_info=True)
-        if self._mux_selected and not self._stopped:
-            super().stop()  # zero twists first, on our input, then hand the mux back
-            try:
-                self._select(self._mux_previous or "/cmd_vel")
-            except Exception:
-                log.debug("mux release at stop failed", exc_info=True)
-            self._mux_selected = False
-            return
-        super().stop()
+            mux = self._writer(MuxService(tp, o["mux_service"]))
+            self._base_part(o["base_topic"], MuxBaseController, service=mux, topic=o["base_topic"],
+                            release_s=o["mux_release_s"])
+        else:
+            self._base_part(o["base_topic"])

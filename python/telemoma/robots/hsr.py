@@ -10,8 +10,8 @@ controller takes tilt first.
 """
 
 from .options import Spec
-from .ros_io import TrajectoryWriter
-from .ros_robot import GripperPart, RosRobot
+from .ros_robot import RosRobot
+from .writers import TrajectoryWriter
 
 ARM_JOINTS = ["arm_lift_joint", "arm_flex_joint", "arm_roll_joint", "wrist_flex_joint", "wrist_roll_joint"]
 
@@ -32,16 +32,16 @@ class HsrRobot(RosRobot):
     def _build(self, urdf: str) -> None:
         o = self.opt
         h = o["horizon_s"]
+        tp = self.transport
         side = self.profile.arms[0]
         chain = self._chain(urdf, "whole_body" if o["whole_body"] else "arm")
-        self._add_arm(side, chain, [(TrajectoryWriter(o["arm_topic"], ARM_JOINTS, h), ARM_JOINTS)],
+        self._add_arm(side, chain, [(TrajectoryWriter(o["arm_topic"], ARM_JOINTS, h, tp), ARM_JOINTS)],
                       torso_joint="arm_lift_joint", torso_scale=2.0)
         if self.profile.torso:
             self._torso_part("torso_lift_joint", coupled=side)
-        gw = TrajectoryWriter(o["gripper_topic"], ["hand_motor_joint"], h)
-        self.grippers[side] = GripperPart(side, self._writer(gw), o["gripper_closed"], o["gripper_open"],
-                                          ("hand_motor_joint",))
+        gw = TrajectoryWriter(o["gripper_topic"], ["hand_motor_joint"], h, tp)
+        self._gripper_part(side, gw, o["gripper_closed"], o["gripper_open"], ("hand_motor_joint",))
         if self.profile.head:
             names = ("head_tilt_joint", "head_pan_joint")
-            self._head_part(TrajectoryWriter(o["head_topic"], names, h), names, "head_pan_joint", "head_tilt_joint")
+            self._head_part(TrajectoryWriter(o["head_topic"], names, h, tp), names, "head_pan_joint", "head_tilt_joint")
         self._base_part(o["base_topic"])

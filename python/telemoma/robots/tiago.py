@@ -12,8 +12,8 @@ to the robot with its gamepad can always take over. `base_output: direct` publis
 from typing import Any
 
 from .options import Spec
-from .ros_io import TrajectoryWriter
-from .ros_robot import GripperPart, RosRobot
+from .ros_robot import RosRobot
+from .writers import TrajectoryWriter
 
 # gripper type -> (topic pattern, joint in the command, closed, open, state joints, state scale)
 GRIPPERS = {
@@ -47,30 +47,30 @@ class TiagoRobot(RosRobot):
     def _build(self, urdf: str) -> None:
         o = self.opt
         h = o["horizon_s"]
+        tp = self.transport
         wb = o["whole_body"]
         torso_writer = None
         if self.profile.torso:
             torso_writer = TrajectoryWriter(o["torso_topic"].format(command=o["torso_command"]),
-                                            ["torso_lift_joint"], h)
+                                            ["torso_lift_joint"], h, tp)
             self._torso_part("torso_lift_joint", torso_writer)
         for side in self.profile.arms:
             chain = self._chain(urdf, f"{side}_torso" if wb == side else side)
             arm_joints = [f"arm_{side}_{i}_joint" for i in range(1, 8)]
             outputs: list = [(TrajectoryWriter(o["arm_topic"].format(side=side, command=o["arm_command"]),
-                                               arm_joints, h), arm_joints)]
+                                               arm_joints, h, tp), arm_joints)]
             if wb == side and torso_writer is not None:
                 # The whole-body arm's torso joint goes to the torso controller.
                 outputs.append((torso_writer, ["torso_lift_joint"]))
             self._add_arm(side, chain, outputs, torso_joint="torso_lift_joint" if wb == side else None)
             topic, joint, closed, opened, state, scale = GRIPPERS[o["gripper"]]
-            gw = TrajectoryWriter((o["gripper_topic"] or topic).format(side=side), [joint.format(side=side)], h)
-            self.grippers[side] = GripperPart(side, self._writer(gw), closed, opened,
-                                              tuple(s.format(side=side) for s in state), scale)
+            gw = TrajectoryWriter((o["gripper_topic"] or topic).format(side=side), [joint.format(side=side)], h, tp)
+            self._gripper_part(side, gw, closed, opened, [s.format(side=side) for s in state], scale)
         if wb and self.torso is not None:
             self.torso.coupled = wb
         if self.profile.head:
             names = ("head_1_joint", "head_2_joint")
-            self._head_part(TrajectoryWriter(o["head_topic"], names, h), names, "head_1_joint", "head_2_joint")
+            self._head_part(TrajectoryWriter(o["head_topic"], names, h, tp), names, "head_1_joint", "head_2_joint")
         topic = o["twist_mux_topic"] if o["base_output"] == "twist_mux" else o["cmd_vel_topic"]
         self._base_part(topic)
 

@@ -1,0 +1,57 @@
+"""Message conversion (numpy <-> ROS) and planar pose geometry for the robot interfaces."""
+
+import math
+from typing import Optional, Sequence, Tuple
+
+import numpy as np
+
+from ..frames import yaw_from_quat
+
+
+def trajectory_msg(joint_names: Sequence[str]):
+    """A one-point JointTrajectory for `joint_names` (header stamp 0 = "start now" for ros_controllers)."""
+    from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
+
+    msg = JointTrajectory()
+    msg.joint_names = list(joint_names)
+    msg.points = [JointTrajectoryPoint()]
+    return msg
+
+
+def set_point(msg, positions: np.ndarray, horizon_s: Optional[float] = None) -> None:
+    """Positions of the one-point trajectory (and its time_from_start, when given)."""
+    pt = msg.points[0]
+    pt.positions = positions.tolist()
+    if horizon_s is not None:
+        import genpy
+
+        pt.time_from_start = genpy.Duration.from_sec(horizon_s)
+
+
+def twist_to(msg, v: np.ndarray) -> None:
+    """Write (vx, vy, wz) into a geometry_msgs/Twist."""
+    msg.linear.x, msg.linear.y, msg.linear.z = float(v[0]), float(v[1]), 0.0
+    msg.angular.x, msg.angular.y, msg.angular.z = 0.0, 0.0, float(v[2])
+
+
+def twist6_to(msg, v: np.ndarray) -> None:
+    """Write a full (vx, vy, vz, wx, wy, wz) into a geometry_msgs/Twist."""
+    msg.linear.x, msg.linear.y, msg.linear.z = (float(x) for x in v[:3])
+    msg.angular.x, msg.angular.y, msg.angular.z = (float(x) for x in v[3:])
+
+
+def odometry_to_arrays(msg) -> Tuple[np.ndarray, np.ndarray]:
+    """nav_msgs/Odometry -> (x, y, yaw) in the odom frame, (vx, vy, wz) in the child (base) frame."""
+    p, q = msg.pose.pose.position, msg.pose.pose.orientation
+    t = msg.twist.twist
+    pose = np.array([p.x, p.y, yaw_from_quat((q.x, q.y, q.z, q.w))])
+    vel = np.array([t.linear.x, t.linear.y, t.angular.z])
+    return pose, vel
+
+
+def relative_pose(origin: np.ndarray, pose: np.ndarray) -> np.ndarray:
+    """(x, y, yaw) of `pose` in the frame of `origin` (both (x, y, yaw) in the same odom frame)."""
+    c, s = math.cos(origin[2]), math.sin(origin[2])
+    dx, dy = pose[0] - origin[0], pose[1] - origin[1]
+    dyaw = (pose[2] - origin[2] + math.pi) % (2 * math.pi) - math.pi
+    return np.array([c * dx + s * dy, -s * dx + c * dy, dyaw])

@@ -1,0 +1,151 @@
+"""A rospy publisher whose publish() never blocks the control thread on a subscriber.
+
+rospy's `queue_size=None` publisher writes with a blocking `sendall` on the caller's thread, so one
+subscriber that stops reading (a node behind a congested link, a stopped `rostopic echo`) freezes
+the caller once its socket buffer is full. This wrapper serialises each message once and offers it
+to every connection with a non-blocking send: a connection that cannot take all of it keeps the
+rest (one message at most: framing stays intact) and is skipped for new messages until it has
+drained. A connection stalled for longer than `report_after_s` is reported (one warning per stall,
+one info when it reads again); the other subscribers are unaffected. Each connection's kernel send
+buffer is bounded (`SNDBUF`) so a slow reader never sees seconds-old commands.
+
+It uses rospy's publisher internals (the topic's connection list, serialize_message) of Debian's
+ros_comm; registration, the handshake and connection bookkeeping remain rospy's.
+"""
+
+import errno
+import logging
+import socket
+from io import BytesIO
+from typing import Any, Dict, List
+
+from .. import clock as _clock
+
+log = logging.getLogger("telemoma.robot.publish")
+
+SNDBUF = 32 * 1024
+
+
+class _Conn:
+    __slots__ = ("pending", "since", "skipped", "reported")
+
+    def __init__(self) -> None:
+        self.pending = b""
+        self.since = 0.0  # when the current stall began
+        self.skipped = 0
+        self.reported = False
+
+
+class NonBlockingPublisher:
+    def __init__(self, pub: Any, clock: Any = None, report_after_s: float = 1.0) -> None:
+        from rospy.msg import serialize_message
+
+        self._pub = pub
+        self._impl = pub.impl
+        self._serialize = serialize_message
+        self.clock = _clock.resolve(clock)
+        self.report_after_s = report_after_s
+        self._buf = BytesIO()
+        self._conns: Dict[int, _Conn] = {}
+        self.skipped = 0  # messages not offered to a stalled connection
+        self.stalls = 0  # stall episodes reported
+
+    @property
+    def name(self) -> str:
+        return self._pub.name
+
+    def get_num_connections(self) -> int:
+        return self._pub.get_num_connections()
+
+    def unregister(self) -> None:
+        self._pub.unregister()
+
+    def publish(self, msg: Any) -> None:
+        impl = self._impl
+        if impl.closed:
+            return
+        conns = impl.connections
+        if not conns:
+            return
+        b = self._buf
+        b.seek(0)
+        b.truncate(0)
+        impl.seq += 1
+        self._serialize(b, impl.seq, msg)
+        data = b.getvalue()
+        dead: List[Any] = []
+        for c in conns:
+            st = self._conns.get(id(c))
+            if st is None:
+                st = self._conns[id(c)] = _Conn()
+                sock = getattr(c, "socket", None)
+                if sock is not None:
+                    try:
+                        sock.setsockopt(socket.SOL_SOCKET, socket.SO_SNDBUF, SNDBUF)
+                    except OSError:
+                        pass
+            if not self._offer(c, st, data):
+                dead.append(c)
+        if dead or len(self._conns) > len(conns):
+            self._forget(conns, dead)
+
+    def _offer(self, c: Any, st: _Conn, data: bytes) -> bool:
+        """Send `data` to `c` without blocking; False if the connection is gone."""
+        sock = getattr(c, "socket", None)
+        if sock is None or getattr(c, "done", False):
+            return False
+        try:
+            if st.pending:
+                n = sock.send(st.pending, socket.MSG_DONTWAIT)
+                st.pending = st.pending[n:]
+                if st.pending:
+                    self._stalled(c, st)
+                    return True
+                self._resumed(c, st)
+            n = sock.send(data, socket.MSG_DONTWAIT)
+            if n < len(data):
+                st.pending = data[n:]
+                st.since = self.clock.now()
+        except (BlockingIOError, InterruptedError):
+            if st.pending:
+                self._stalled(c, st)
+            else:
+                st.pending, st.since = data, self.clock.now()
+        except OSError as exc:
+            if exc.errno not in (errno.EPIPE, errno.ECONNRESET, errno.EBADF, errno.ENOTCONN):
+                log.warning("%s: dropping the connection to %s: %s", self.name, _peer(c), exc)
+            return False
+        return True
+
+    def _stalled(self, c: Any, st: _Conn) -> None:
+        st.skipped += 1
+        self.skipped += 1
+        if not st.reported and self.clock.now() - st.since >= self.report_after_s:
+            st.reported = True
+            self.stalls += 1
+            log.warning("%s: subscriber %s has not read for %.1f s; its messages are skipped (the control "
+                        "loop does not wait for it, the other subscribers are unaffected)", self.name, _peer(c),
+                        self.clock.now() - st.since)
+
+    def _resumed(self, c: Any, st: _Conn) -> None:
+        if st.reported:
+            log.info("%s: subscriber %s reads again after %d skipped messages", self.name, _peer(c), st.skipped)
+        st.skipped, st.reported = 0, False
+
+    def _forget(self, conns: List[Any], dead: List[Any]) -> None:
+        for c in dead:
+            try:
+                c.close()
+            except Exception:
+                log.debug("closing %s failed", _peer(c), exc_info=True)
+            try:
+                self._impl.remove_connection(c)
+            except Exception:
+                log.debug("removing %s failed", _peer(c), exc_info=True)
+        live = {id(c) for c in conns if c not in dead}
+        for k in [k for k in self._conns if k not in live]:
+            del self._conns[k]
+
+
+def _peer(c: Any) -> str:
+    return str(getattr(c, "endpoint_id", None) or getattr(c, "callerid_pub", None) or "?")

@@ -1,0 +1,68 @@
+"""Base controller: BaseMapper (velocity + acceleration limits, diff-drive lateral policy) plus any
+base motion a whole-body chain asks for. A base whose command stream has stopped (stale, e-stop,
+deadman) is stopped at once, not ramped down: the controllers' own limits handle the rest. After a
+stop, `stop_repeats` zero twists go out, then silence (twist_mux's other inputs take over)."""
+
+from typing import Any, Optional, Sequence
+
+import numpy as np
+
+from ..conversion import relative_pose
+from . import PartController, Tick
+
+
+class BaseController(PartController):
+    name = "base"
+
+    def __init__(self, host: Any, writer: Any, mapper: Any, reader: Any) -> None:
+        self.host = host
+        self.writer = writer
+        self.mapper = mapper
+        self.reader = reader  # odometry (None: no base state)
+        self.origin: Optional[np.ndarray] = None
+        self.zeros_left = 0
+        self._vmax = np.asarray(host.profile.limits.base_max_vel)
+
+    def writers(self) -> Sequence[Any]:
+        return (self.writer,) if self.reader is None else (self.writer, self.reader)
+
+    def ready(self) -> bool:
+        return self.reader is None or self.reader.pose is not None
+
+    def start(self) -> None:
+        if self.reader is not None:
+            self.origin = self.reader.pose
+
+    def apply(self, tick: Tick) -> None:
+        action, extra = tick.action, tick.base_extra
+        live = "base" in action.sources and not action.estopped
+        if action.estopped or np.max(np.abs(extra)) < 1e-4:
+            extra = np.zeros(3)  # IK rounding noise must not keep the base "moving"
+        if live:
+            cmd = np.asarray(self.mapper.step(action.base + extra, tick.dt))
+            if self.mapper.lateral_refused:
+                self.host.warn_once("lateral", "%s: diff-drive base cannot move sideways; lateral velocity "
+                                    "refused", self.host.profile.name)
+        else:
+            # No live base command: the operator's motion stops now (never ramped down on a lost
+            # stream); only a whole-body arm's own base motion continues.
+            self.mapper.reset()
+            if not extra.any():
+                if self.zeros_left > 0:
+                    self.writer.send(np.zeros(3))
+                    self.zeros_left -= 1
+                    self.host.count("base")
+                return
+            cmd = np.clip(extra, -self._vmax, self._vmax)
+        self.writer.send(cmd)
+        self.host.count("base")
+        self.zeros_left = self.host.opt["stop_repeats"] if np.any(cmd != 0.0) else max(0, self.zeros_left - 1)
+
+    def observe(self, obs: Any) -> None:
+        r = self.reader
+        if r is None or r.pose is None or self.origin is None:
+            return
+        for m in self.host.observers:
+            m.on_base_pose(r.pose)
+        obs.base_pose = relative_pose(self.origin, r.pose)
+        obs.base_velocity = r.velocity

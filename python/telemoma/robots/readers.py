@@ -1,0 +1,140 @@
+"""State readers of the robot interfaces: the newest joint state and odometry, and the watcher that
+reports failed action results. They read through a transport (live rospy or the offline bus) and
+stamp arrival with the transport's clock."""
+
+import logging
+import threading
+from typing import Any, Dict, List, Optional, Set, Tuple
+
+import numpy as np
+
+from .conversion import odometry_to_arrays
+from .graph import Requirement
+
+log = logging.getLogger("telemoma.robot.ros")
+
+
+def _transport(transport: Any) -> Any:
+    if transport is None:
+        from .transport import RosTransport
+
+        transport = RosTransport()
+    return transport
+
+
+class JointStateReader:
+    """The newest sensor_msgs/JointState, with cached name -> index maps for fast lookups."""
+
+    def __init__(self, topic: str, transport: Any = None) -> None:
+        from sensor_msgs.msg import JointState
+
+        self.topic = topic
+        self.transport = _transport(transport)
+        self._now = self.transport.clock.now
+        self._msg = None
+        self._received = 0.0
+        self._maps: Dict[Tuple[str, ...], Tuple[object, Optional[np.ndarray]]] = {}
+        self._lock = threading.Lock()
+        self._rejected = 0
+        self._sub = self.transport.subscriber(topic, JointState, self._on_msg)
+
+    def requirement(self) -> Requirement:
+        return Requirement("state", self.topic)
+
+    def _on_msg(self, msg) -> None:
+        if len(msg.position) != len(msg.name):
+            self._rejected += 1
+            if self._rejected == 1:
+                log.warning("%s: ignoring a JointState with %d names and %d positions", self.topic,
+                            len(msg.name), len(msg.position))
+            return
+        self._msg = msg
+        self._received = self._now()
+
+    @property
+    def received(self) -> float:
+        """Clock time of the newest accepted message (0 = none yet)."""
+        return self._received
+
+    def positions(self, names: Tuple[str, ...]) -> Optional[np.ndarray]:
+        """Positions of `names` from the newest message; None if any is absent or non-finite."""
+        msg = self._msg
+        if msg is None:
+            return None
+        cached = self._maps.get(names)
+        if cached is None or cached[0] is not msg.name:
+            # Publishers normally reuse the same name order; rebuild the index map only when not.
+            index = {n: i for i, n in enumerate(msg.name)}
+            idx = np.array([index.get(n, -1) for n in names], dtype=int)
+            cached = (msg.name, None if (idx < 0).any() else idx)
+            self._maps[names] = cached
+        idx = cached[1]
+        if idx is None:
+            return None
+        q = np.asarray(msg.position, dtype=float)[idx]
+        return q if np.all(np.isfinite(q)) else None
+
+    def names(self) -> List[str]:
+        msg = self._msg
+        return [] if msg is None else list(msg.name)
+
+    def close(self) -> None:
+        self._sub.unregister()
+
+
+class OdometryReader:
+    """The newest nav_msgs/Odometry as arrays."""
+
+    def __init__(self, topic: str, transport: Any = None) -> None:
+        from nav_msgs.msg import Odometry
+
+        self.topic = topic
+        self.transport = _transport(transport)
+        self._now = self.transport.clock.now
+        self.pose: Optional[np.ndarray] = None
+        self.velocity = np.zeros(3)
+        self._received = 0.0
+        self._sub = self.transport.subscriber(topic, Odometry, self._on_msg)
+
+    def requirement(self) -> Requirement:
+        return Requirement("state", self.topic)
+
+    def _on_msg(self, msg) -> None:
+        pose, vel = odometry_to_arrays(msg)
+        if not (np.all(np.isfinite(pose)) and np.all(np.isfinite(vel))):
+            return
+        self.pose, self.velocity = pose, vel
+        self._received = self._now()
+
+    @property
+    def received(self) -> float:
+        return self._received
+
+    def close(self) -> None:
+        self._sub.unregister()
+
+
+class ResultWatch:
+    """Logs failed action results once per (action, error) so a rejected goal is never silent."""
+
+    def __init__(self, ns: str, result_class: Any, transport: Any) -> None:
+        self.ns = ns
+        self._seen: Set[Tuple[int, str]] = set()
+        self.failures = 0
+        self._sub = transport.subscriber(ns + "/result", result_class, self._on_result, queue_size=10)
+
+    def _on_result(self, msg) -> None:
+        status = msg.status.status
+        code = int(getattr(msg.result, "error_code", 0))
+        # 2 PREEMPTED / 8 RECALLED are the normal fate of a goal replaced by the next tick's.
+        if status in (2, 8) or (status == 3 and code == 0):
+            return
+        self.failures += 1
+        text = getattr(msg.result, "error_string", "") or msg.status.text
+        key = (int(status), text)
+        if key not in self._seen:
+            self._seen.add(key)
+            log.warning("%s rejected or aborted a goal (status %d, error_code %d): %s", self.ns, status, code, text)
+
+    def close(self) -> None:
+        self._sub.unregister()
