@@ -39,8 +39,8 @@ def _pct(values: Any, q: float) -> float:
 class Progress:
     """One line per second: time, ticks, rate over the last second, EE error per arm, base distance."""
 
-    def __init__(self, session: Any, robot: Any, out: Any) -> None:
-        self.session, self.robot, self.out = session, robot, out
+    def __init__(self, session: Any, metrics: Any, out: Any) -> None:
+        self.session, self.metrics, self.out = session, metrics, out
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._run, name="demo-progress", daemon=True)
 
@@ -60,15 +60,15 @@ class Progress:
             rate = (ticks - last_ticks) / (now - last_t)
             last_ticks, last_t = ticks, now
             errs = []
-            for side, e in sorted(self.robot.ee_errors.items()):
+            for side, e in sorted(self.metrics.ee_errors.items()):
                 errs.append(f"{side} {e[-1] * 1e3:5.1f} mm" if e else f"{side}    -    ")
             print(f"  t={now - t0:5.1f} s  ticks={ticks:5d}  rate={rate:6.1f} Hz  EE err: {', '.join(errs)}  "
-                  f"base {self.robot.base_distance():5.2f} m", file=self.out, flush=True)
+                  f"base {self.metrics.base_distance():5.2f} m", file=self.out, flush=True)
 
 
-def summarize(robot: Any, stats: Any, rate_hz: float, delivered: int) -> Dict[str, Any]:
+def summarize(robot: Any, metrics: Any, stats: Any, rate_hz: float, delivered: int) -> Dict[str, Any]:
     s = stats.summary(rate_hz)
-    lat = list(robot.latency_ms or [])
+    lat = list(metrics.latency_ms)
     return {
         "robot": robot.profile.name,
         "duration_s": round(s["duration_s"], 3),
@@ -77,8 +77,8 @@ def summarize(robot: Any, stats: Any, rate_hz: float, delivered: int) -> Dict[st
         "nominal_hz": rate_hz,
         "overruns": s["overruns"],
         "latency_ms": {"p50": round(_pct(lat, 50), 3), "p99": round(_pct(lat, 99), 3), "n": len(lat)},
-        "ee_tracking_error": robot.tracking_error(),
-        "base_distance_m": round(robot.base_distance(), 3),
+        "ee_tracking_error": metrics.tracking_error(),
+        "base_distance_m": round(metrics.base_distance(), 3),
         "commands_sent": dict(sorted(robot.sent.items())),
         "recorded_messages_replayed": delivered,
     }
@@ -123,7 +123,7 @@ def run(args: argparse.Namespace) -> int:
     stack = SimStack(args.robot, master=args.master, start_sim=not args.no_sim, timeout=args.timeout)
     try:
         with stack:
-            from .robots.ros_io import ensure_node
+            from .robots.graph import ensure_node
 
             ensure_node("telemoma_demo")
             try:
@@ -150,10 +150,11 @@ def run(args: argparse.Namespace) -> int:
 def _session(args: argparse.Namespace, profile: Any, assignment: Any, stack: Any, out: Any) -> Dict[str, Any]:
     from .devices.base import DeviceError
     from .robots import RobotError, create_robot
+    from .robots.metrics import CommandMetrics
     from .teleop import TeleopSession
 
     robot = create_robot(profile, connect_timeout_s=args.timeout)
-    robot.latency_ms = []
+    metrics = robot.attach(CommandMetrics())
     session = TeleopSession(assignment, profile, robot, args.rate)
     bags = ", ".join(str(s.params["bag"]) for s in assignment.devices.values() if "bag" in s.params)
     print(f"demo: {profile.name} simulator at {stack.uri}, replaying {bags}", file=out, flush=True)
@@ -162,7 +163,7 @@ def _session(args: argparse.Namespace, profile: Any, assignment: Any, stack: Any
     except (RobotError, DeviceError):
         stack.check_sim()  # a simulator that died says more than "topic did not appear"
         raise
-    progress = Progress(session, robot, out)
+    progress = Progress(session, metrics, out)
     progress.start()
     try:
         stats = session.run(duration=max(r.duration for r in session.replayers) + 1.0)
@@ -171,7 +172,7 @@ def _session(args: argparse.Namespace, profile: Any, assignment: Any, stack: Any
         delivered = sum(r.delivered for r in session.replayers)
         session.stop()  # devices first, then the robot: zero twist to the base
     stack.check_sim()
-    return summarize(robot, stats, float(args.rate or assignment.rate_hz), delivered)
+    return summarize(robot, metrics, stats, float(args.rate or assignment.rate_hz), delivered)
 
 
 def _interrupt(*_: object) -> None:

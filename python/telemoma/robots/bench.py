@@ -86,14 +86,17 @@ def _phase(robot: Any, profile: Any, rate: float, duration: float, aligned: bool
 
         feeder = threading.Thread(target=feed, name="bench-driver", daemon=True)
         feeder.start()
-    robot.latency_ms = []
+    from .metrics import CommandMetrics
+
+    metrics = CommandMetrics()
+    robot.observers[:] = [metrics]
     cpu0, pcpu0 = time.thread_time(), time.process_time()
     stats = loop.run(duration=duration)
     cpu, pcpu = time.thread_time() - cpu0, time.process_time() - pcpu0
     stop.set()
     if feeder is not None:
         feeder.join(1.0)
-    lat = np.asarray(robot.latency_ms)
+    lat = np.asarray(metrics.latency_ms)
     ticks = max(1, stats.ticks)
     return {
         "latency_ms": {"p50": float(np.percentile(lat, 50)), "p99": float(np.percentile(lat, 99)),
@@ -108,7 +111,7 @@ def _phase(robot: Any, profile: Any, rate: float, duration: float, aligned: bool
 
 def run(args: argparse.Namespace) -> int:
     from . import RobotError, create_robot, load_profile
-    from .ros_io import ensure_node
+    from .graph import ensure_node
     from .stack import SimStack
 
     if not 1.0 <= args.rate <= 1000.0 or not args.duration > 0:

@@ -95,7 +95,7 @@ class FetchRobot(RosRobot):
             self._head_part(goals(o["head_action"], list(names), aux), names, "head_pan_joint", "head_tilt_joint")
         if o["mux_select"]:
             mux = self._writer(MuxService(tp, o["mux_service"]))
-            self._base_part(o["base_topic"], MuxBaseController, service=mux, topic=o["base_topic"],
+            self._base_part(o["base_topic"], MuxBaseController, service=mux, select_topic=o["base_topic"],
                             release_s=o["mux_release_s"])
         else:
             self._base_part(o["base_topic"])

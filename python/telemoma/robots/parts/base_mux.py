@@ -38,11 +38,11 @@ class MuxService:
 
 
 class MuxBaseController(BaseController):
-    def __init__(self, host: Any, writer: Any, mapper: Any, reader: Any, service: MuxService, topic: str,
+    def __init__(self, host: Any, writer: Any, mapper: Any, reader: Any, service: MuxService, select_topic: str,
                  release_s: float) -> None:
         super().__init__(host, writer, mapper, reader)
         self.service = service
-        self.topic = topic
+        self.topic = select_topic
         self.release_s = release_s
         self.previous: Optional[str] = None
         self.selected = False
