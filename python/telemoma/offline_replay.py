@@ -34,6 +34,7 @@ def replay_offline(robot_name: str, bag: Optional[str], config: str = "demo_vr",
     from .robots import create_robot, load_profile
     from .robots.offline import OfflineTransport
     from .sim.config import load as load_sim
+    from .sim.node import urdf_path
     from .sim.offline_plant import KinematicPlant
     from .teleop import TeleopSession, resolve_bag_paths
 
@@ -51,7 +52,9 @@ def replay_offline(robot_name: str, bag: Optional[str], config: str = "demo_vr",
     vclock = _clock.VirtualClock(START_S)
     with _clock.use(vclock):
         bus = OfflineTransport(vclock)
-        plant = KinematicPlant(load_sim(robot_name), bus, vclock)
+        cfg = load_sim(robot_name)
+        with open(urdf_path(cfg), encoding="utf-8") as f:
+            plant = KinematicPlant(cfg, f.read(), bus, vclock)
         plant.start()
         robot = create_robot(profile, transport=bus)
         session = TeleopSession(a, profile, robot, rate_hz)

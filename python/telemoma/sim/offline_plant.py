@@ -11,17 +11,21 @@ import numpy as np
 
 from . import trajectory as tj
 from .base_model import BaseModel
-from .config import SimConfig, all_joint_names
+from .config import SimConfig
+from .joints import JointStore
+from .urdf_model import UrdfModel
 
 GRIPPER_MOVE_S = 0.2
 
 
 class KinematicPlant:
-    def __init__(self, cfg: SimConfig, bus: Any, clock: Any) -> None:
+    def __init__(self, cfg: SimConfig, urdf_xml: str, bus: Any, clock: Any) -> None:
         self.cfg, self.bus, self.clock = cfg, bus, clock
-        self.names: List[str] = all_joint_names(cfg)
+        store = JointStore(UrdfModel.from_string(urdf_xml), cfg.initial_positions)  # the simulator's start
+        self.model = store.model
+        self.names: List[str] = list(store.names)
         self.index = {n: i for i, n in enumerate(self.names)}
-        q0 = np.array([cfg.initial_positions.get(n, 0.0) for n in self.names])
+        q0 = store.position.copy()
         self.traj: List[Any] = [tj.hold(clock.now(), q0[i:i + 1]) for i in range(len(self.names))]
         b = cfg.base
         self.base = BaseModel(b.model, b.max_vel, b.timeout, b.max_acc)
@@ -73,7 +77,8 @@ class KinematicPlant:
         t = self.clock.now()
         o = self.base.step(t, max(0.0, t - self._last))
         self._last = t
-        js = JointState(name=list(self.names), position=self.positions(t).tolist(), velocity=[0.0] * len(self.names))
+        every = self.model.resolve_mimics(dict(zip(self.names, self.positions(t).tolist())))
+        js = JointState(name=list(every), position=list(every.values()), velocity=[0.0] * len(every))
         self.bus.deliver(self.cfg.joint_states_topic, js)
         odom = Odometry()
         odom.pose.pose.position.x, odom.pose.pose.position.y = o.x, o.y
