@@ -1,21 +1,25 @@
-"""Bag-based regression: the recorded VR session replayed through the VR parser, the channel and the
-Tiago++ interface into the simulator reproduces the recorded controller commands
-(tests/data/demo_commands_tiago.bag, made by tests/data/make_demo_commands.py)."""
+"""Bag-based regression. Offline: the recorded VR session (demo_session.bag) replayed deterministically
+through the VR parser, the channel and each robot interface's command computation, on virtual time
+(`telemoma replay --offline`), gives exactly the committed reference commands, byte for byte
+(tests/data/demo_commands_{tiago,hsr,fetch}.bag, made by tests/data/make_demo_commands.py), also
+with a CPU hog busy on every core. Live: the same session replayed on the wall clock into the
+simulator delivers commands over ROS; only transport-level facts are checked there."""
 
 import importlib.util
 import os
 import signal
 import subprocess
+import sys
+import threading
+import time
 
 import numpy as np
 import pytest
 
 from conftest import ROOT, VENV_BIN
 
-pytestmark = pytest.mark.ros
-
 DATA = os.path.join(ROOT, "tests", "data")
-REFERENCE = os.path.join(DATA, "demo_commands_tiago.bag")
+ROBOTS = ("tiago", "hsr", "fetch")
 
 
 def _maker():
@@ -25,22 +29,123 @@ def _maker():
     return mod
 
 
-def _values(msg):
-    if hasattr(msg, "points"):
-        return np.asarray(msg.points[0].positions, dtype=float)
-    return np.array([msg.linear.x, msg.linear.y, msg.angular.z])
+MAKER = _maker()
 
 
-def _series(items):
-    t = np.array([i[0] for i in items])
-    v = np.array([_values(i[1]) for i in items])
-    return t, v
+def _read(path):
+    from telemoma.robots.offline import read_bag
+
+    return read_bag(path)
 
 
-def _held(t, v, at):
-    """The command in force at each time of `at` (zero-order hold; before the first: the first)."""
-    idx = np.clip(np.searchsorted(t, at, side="right") - 1, 0, len(t) - 1)
-    return v[idx]
+def _replay(robot, out):
+    env = dict(os.environ, PYTHONHASHSEED="random")  # set iteration order must not matter either
+    p = subprocess.run(MAKER.command(robot, str(out)), cwd=ROOT, env=env, capture_output=True, text=True,
+                       timeout=600)
+    assert p.returncode == 0, p.stdout[-2000:] + p.stderr[-2000:]
+    return _read(str(out))
+
+
+def _assert_identical(ref, new, what):
+    for i, (r, n) in enumerate(zip(ref, new)):
+        assert (r.topic, r.msgtype, r.md5sum) == (n.topic, n.msgtype, n.md5sum), (what, i, r.topic, n.topic)
+        assert r.t == n.t, (what, i, r.topic, r.t, n.t)
+        assert r.data == n.data, f"{what}: message {i} on {r.topic} at t={r.t:.3f} differs from the reference"
+    assert len(ref) == len(new), (what, len(ref), len(new))
+
+
+@pytest.mark.parametrize("robot", ROBOTS)
+def test_offline_replay_reproduces_the_reference_commands_byte_for_byte(robot, tmp_path):
+    ref = _read(MAKER.reference(robot))
+    topics = {r.topic for r in ref}
+    # The reference is a real session: arms, gripper and base all commanded, hundreds of times.
+    assert sum(1 for r in ref if "arm" in r.topic) > 500 and any("gripper" in t for t in topics), topics
+    assert len(topics) >= 3, topics
+    _assert_identical(ref, _replay(robot, tmp_path / "a.bag"), robot)
+
+
+def _hog():
+    return subprocess.Popen([sys.executable, "-c", "while True: pass"], start_new_session=True)
+
+
+def _cpu_s(proc):
+    with open(f"/proc/{proc.pid}/stat") as f:
+        fields = f.read().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
+def test_offline_replay_is_identical_with_a_cpu_hog_on_every_core(tmp_path):
+    hogs = [_hog() for _ in range(os.cpu_count() or 2)]
+    try:
+        new = _replay("tiago", tmp_path / "hog.bag")
+        busy = [_cpu_s(h) for h in hogs]
+    finally:
+        for h in hogs:
+            os.killpg(h.pid, signal.SIGKILL)
+            h.wait(10)
+    assert all(b > 0.5 for b in busy), busy  # the hogs really competed for the CPU during the replay
+    _assert_identical(_read(MAKER.reference("tiago")), new, "tiago under load")
+
+
+# ------------------------------------------------------------------------------------------ live
+LIVE_RATE = 2.0  # the recording replayed at 2x on the wall clock
+
+
+def _record_live(robot_name="tiago", connect_timeout=20.0):
+    """Run the demo session on the wall clock against a running simulator; return topic -> [(t, msg)]."""
+    import dataclasses
+
+    import rospy
+    from geometry_msgs.msg import Twist
+    from trajectory_msgs.msg import JointTrajectory
+
+    from telemoma.channel.assignment import load_assignment
+    from telemoma.robots import create_robot, load_profile
+    from telemoma.teleop import TeleopSession, resolve_bag_paths
+
+    ref = _read(MAKER.reference(robot_name))
+    types = {"trajectory_msgs/JointTrajectory": JointTrajectory, "geometry_msgs/Twist": Twist}
+    topics = {r.topic: r.msgtype for r in ref}
+    out = {t: [] for t in topics}
+    lock = threading.Lock()
+    t_start = [0.0]
+
+    def keep(topic):
+        def cb(msg):
+            with lock:
+                if t_start[0] > 0:
+                    out[topic].append((time.monotonic() - t_start[0], msg))
+        return cb
+
+    subs = [rospy.Subscriber(t, types[typ], keep(t), queue_size=1000) for t, typ in topics.items()]
+    profile = load_profile(robot_name)
+    a = resolve_bag_paths(load_assignment("demo_vr"))
+    a = dataclasses.replace(a, devices={n: dataclasses.replace(s, params=dict(s.params, rate=LIVE_RATE))
+                                        for n, s in a.devices.items()})
+    robot = create_robot(profile, connect_timeout_s=connect_timeout)
+    session = TeleopSession(a, profile, robot)
+    robot.start()
+    deadline = time.monotonic() + connect_timeout
+    while any(s.get_num_connections() == 0 for s in subs) and time.monotonic() < deadline:
+        time.sleep(0.05)  # the recording subscribers must be connected before the first command
+    try:
+        with lock:
+            t_start[0] = time.monotonic()
+        session.start()
+        duration = max(r.duration for r in session.replayers) + 1.0
+        stats = session.run(duration=duration)
+    finally:
+        session.stop()
+    # Wait until every command has arrived: the counts stop changing for a while.
+    last, quiet_since = None, time.monotonic()
+    while time.monotonic() - quiet_since < 0.5:
+        now = {t: len(v) for t, v in out.items()}
+        if now != last:
+            last, quiet_since = now, time.monotonic()
+        time.sleep(0.05)
+    for s in subs:
+        s.unregister()
+    return ref, out, stats, duration
 
 
 @pytest.fixture
@@ -59,39 +164,30 @@ def tiago_sim(ros_node):
         os.killpg(proc.pid, signal.SIGKILL)
 
 
-def test_replayed_session_reproduces_the_recorded_commands(tiago_sim):
-    import rosbag
+@pytest.mark.ros
+def test_live_replay_delivers_the_commands_over_ros(tiago_sim):
+    ref, live, stats, duration = _record_live("tiago")
+    ref_msgs = {}
+    for r in ref:
+        ref_msgs.setdefault(r.topic, []).append(r)
+    for topic, items in live.items():
+        # Every topic the offline computation commands is commanded over ROS too...
+        assert items, f"nothing arrived on {topic}"
+        # ...at most once per control tick (plus the zero twists sent at stop) ...
+        assert len(items) <= stats.ticks + 10, (topic, len(items), stats.ticks)
+        # ...in the order sent, within the session, every value finite.
+        t = np.array([i[0] for i in items])
+        assert np.all(np.diff(t) >= 0) and t[-1] < duration + 5.0, topic
+        for _, msg in items:
+            if hasattr(msg, "points"):
+                assert len(msg.points) == 1 and np.all(np.isfinite(msg.points[0].positions)), topic
+                # The same joints, in the same order, as the offline commands on that topic.
+                from trajectory_msgs.msg import JointTrajectory
 
-    maker = _maker()
-    ref = {t: [] for t in maker.TOPICS}
-    with rosbag.Bag(REFERENCE) as bag:
-        for topic, msg, stamp in bag.read_messages(topics=list(maker.TOPICS)):
-            ref[topic].append((stamp.to_sec() - maker.T0, msg))
-    new = maker.record("tiago")
-    for topic in maker.TOPICS:
-        assert ref[topic], f"reference has no {topic}"
-        assert new[topic], f"the replay sent nothing on {topic}"
-        # Same amount of commanding (tick phase and thread timing shift a few messages).
-        n_ref, n_new = len(ref[topic]), len(new[topic])
-        assert abs(n_new - n_ref) <= max(10, 0.15 * n_ref), (topic, n_ref, n_new)
-        tr, vr = _series(ref[topic])
-        tn, vn = _series(new[topic])
-        # Compare the command in force over the session, on a 20 ms grid.
-        grid = np.arange(max(tr[0], tn[0]), min(tr[-1], tn[-1]), 0.02)
-        err = np.abs(_held(tr, vr, grid) - _held(tn, vn, grid))
-        if topic.endswith("safe_command") and "arm" in topic:
-            # Joint targets (rad). Thread timing shifts when a sample lands in a tick: allow +-50 ms.
-            shifted = np.min([np.abs(_held(tr, vr, grid) - _held(tn, vn, grid + s)).max(axis=1)
-                              for s in np.arange(-0.05, 0.051, 0.01)], axis=0)
-            assert np.percentile(err, 95) < 0.03 and shifted.max() < 0.03, (topic, err.max(), shifted.max())
-            assert np.abs(vr[-1] - vn[-1]).max() < 0.01, (topic, vr[-1], vn[-1])
-        elif "torso" in topic:
-            assert err.max() < 0.01 and abs(vr[-1][0] - vn[-1][0]) < 0.005, topic
-        elif "gripper" in topic:
-            shifted = np.min([np.abs(_held(tr, vr, grid) - _held(tn, vn, grid + s)).max(axis=1)
-                              for s in np.arange(-0.05, 0.051, 0.01)], axis=0)
-            assert np.percentile(shifted, 95) < 0.03 and abs(vr[-1][0] - vn[-1][0]) < 0.02, (topic, shifted.max())
-        else:  # base twist: the distance commanded agrees
-            dist_r = np.sum(np.abs(_held(tr, vr, grid)[:, 0])) * 0.02
-            dist_n = np.sum(np.abs(_held(tn, vn, grid)[:, 0])) * 0.02
-            assert abs(dist_r - dist_n) < 0.1 * dist_r + 0.01, (dist_r, dist_n)
+                first = JointTrajectory().deserialize(ref_msgs[topic][0].data)
+                assert list(msg.joint_names) == list(first.joint_names), topic
+            else:
+                assert np.all(np.isfinite([msg.linear.x, msg.linear.y, msg.angular.z])), topic
+    # The session ran for its length on the wall clock, at the loop's rate or slower under load
+    # (the bound a wide margin: a loop that ran too fast would mean a broken deadline).
+    assert stats.ticks <= duration * 100.0 * 1.05 + 5, stats.ticks

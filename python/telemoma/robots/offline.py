@@ -133,7 +133,9 @@ def write_bag(path: str, records: Sequence[Recorded]) -> None:
 
     if os.path.exists(path):
         os.remove(path)
-    with Writer(path) as w:
+    w = Writer(path)
+    w.set_compression(Writer.CompressionFormat.BZ2)  # deterministic, and small enough to commit
+    with w:
         conns: Dict[str, Any] = {}
         for r in records:
             c = conns.get(r.topic)
