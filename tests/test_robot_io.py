@@ -133,3 +133,25 @@ def test_throttled_final_value_goes_out_on_a_later_flush():
     clock[0] = 0.045
     assert w.flush() is True and sink.sent == [1.0, 2.0]
     assert w.flush() is False  # nothing pending: no duplicate goal
+
+
+def test_trajectory_codec_bytes_equal_genpy_serialisation():
+    from io import BytesIO
+
+    from telemoma.robots.conversion import TrajectoryCodec
+
+    names = ["arm_left_1_joint", "arm_left_2_joint", "x"]
+    codec = TrajectoryCodec(names, 0.05)
+    rng = np.random.default_rng(3)
+    for seq in (1, 2, 70000):
+        q = rng.normal(size=3)
+        msg = trajectory_msg(names)
+        set_point(msg, q, 0.05)
+        msg.header.seq = seq
+        buf = BytesIO()
+        msg.serialize(buf)
+        raw = codec.encode(q)
+        raw[0:4] = seq.to_bytes(4, "little")
+        assert bytes(raw) == buf.getvalue()
+    with pytest.raises(ValueError, match="expected 3 positions"):
+        codec.encode(np.zeros(2))

@@ -1,6 +1,7 @@
 """Message conversion (numpy <-> ROS) and planar pose geometry for the robot interfaces."""
 
 import math
+import struct
 from typing import Optional, Sequence, Tuple
 
 import numpy as np
@@ -26,6 +27,37 @@ def set_point(msg, positions: np.ndarray, horizon_s: Optional[float] = None) -> 
         import genpy
 
         pt.time_from_start = genpy.Duration.from_sec(horizon_s)
+
+
+class TrajectoryCodec:
+    """The wire bytes of a one-point JointTrajectory with fixed joints and horizon, made without
+    building a message: a precomputed prefix (header with seq 0, stamp 0, joint names, one point),
+    the positions, a precomputed suffix (no velocities/accelerations/efforts, time_from_start).
+    Byte-identical to genpy's serialisation of the same message (tests/test_robot_io.py)."""
+
+    def __init__(self, joint_names: Sequence[str], horizon_s: float) -> None:
+        from io import BytesIO
+
+        msg = trajectory_msg(joint_names)
+        set_point(msg, np.zeros(0), horizon_s)
+        buf = BytesIO()
+        msg.serialize(buf)
+        whole = buf.getvalue()
+        tail = 4 * 4 + 8  # positions (empty) + 3 empty arrays + duration
+        self.prefix = whole[:len(whole) - tail]  # ends before the positions' length
+        self.suffix = whole[len(whole) - tail + 4:]  # after the (empty) positions
+        self.n = len(joint_names)
+        self._count = struct.pack("<I", self.n)
+
+    def encode(self, positions: np.ndarray) -> bytearray:
+        """Serialised message (seq 0 at offset 0: the publisher sets it) with these positions."""
+        if positions.shape != (self.n,):
+            raise ValueError(f"expected {self.n} positions, got shape {positions.shape}")
+        out = bytearray(self.prefix)
+        out += self._count
+        out += np.ascontiguousarray(positions, dtype="<f8").tobytes()
+        out += self.suffix
+        return out
 
 
 def twist_to(msg, v: np.ndarray) -> None:

@@ -16,6 +16,7 @@ ros_comm; registration, the handshake and connection bookkeeping remain rospy's.
 import errno
 import logging
 import socket
+import struct
 from io import BytesIO
 from typing import Any, Dict, List
 
@@ -62,17 +63,26 @@ class NonBlockingPublisher:
 
     def publish(self, msg: Any) -> None:
         impl = self._impl
-        if impl.closed:
-            return
-        conns = impl.connections
-        if not conns:
+        if impl.closed or not impl.connections:
             return
         b = self._buf
         b.seek(0)
         b.truncate(0)
         impl.seq += 1
         self._serialize(b, impl.seq, msg)
-        data = b.getvalue()
+        self._send(b.getvalue())
+
+    def publish_raw(self, payload: bytearray) -> None:
+        """Publish an already serialised message of a type with a header (seq at offset 0)."""
+        impl = self._impl
+        if impl.closed or not impl.connections:
+            return
+        impl.seq += 1
+        struct.pack_into("<I", payload, 0, impl.seq)
+        self._send(struct.pack("<I", len(payload)) + payload)
+
+    def _send(self, data: bytes) -> None:
+        conns = self._impl.connections
         dead: List[Any] = []
         for c in conns:
             st = self._conns.get(id(c))

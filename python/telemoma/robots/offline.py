@@ -7,6 +7,7 @@ the plant publishes reaches the interface's readers the same way. Nothing here r
 or depends on thread timing: the clock is the replay's VirtualClock.
 """
 
+import struct
 from dataclasses import dataclass
 from io import BytesIO
 from typing import Any, Callable, Dict, List, Optional, Sequence
@@ -40,6 +41,12 @@ class _Port:
         buf = BytesIO()
         msg.serialize(buf)
         self.bus.sent(self.topic, self.msg_type, buf.getvalue())
+
+    def publish_raw(self, payload: bytearray) -> None:
+        """An already serialised message of a type with a header (seq at offset 0)."""
+        self.seq += 1
+        struct.pack_into("<I", payload, 0, self.seq)
+        self.bus.sent(self.topic, self.msg_type, bytes(payload))
 
     def get_num_connections(self) -> int:
         return 1  # the bus is always listening

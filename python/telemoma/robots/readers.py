@@ -32,10 +32,12 @@ class JointStateReader:
         self.transport = _transport(transport)
         self._now = self.transport.clock.now
         self._msg = None
+        self._arr: Optional[np.ndarray] = None
         self._received = 0.0
         self._maps: Dict[Tuple[str, ...], Tuple[object, Optional[np.ndarray]]] = {}
         self._lock = threading.Lock()
         self._rejected = 0
+        self._arr_of: Any = None
         self._sub = self.transport.subscriber(topic, JointState, self._on_msg)
 
     def requirement(self) -> Requirement:
@@ -49,6 +51,7 @@ class JointStateReader:
                             len(msg.name), len(msg.position))
             return
         self._msg = msg
+        self._arr = None  # the positions as an array: made once per message, on first use
         self._received = self._now()
 
     @property
@@ -71,8 +74,12 @@ class JointStateReader:
         idx = cached[1]
         if idx is None:
             return None
-        q = np.asarray(msg.position, dtype=float)[idx]
-        return q if np.all(np.isfinite(q)) else None
+        arr = self._arr
+        if arr is None or self._arr_of is not msg:
+            arr = np.asarray(msg.position, dtype=float)
+            self._arr, self._arr_of = arr, msg
+        q = arr[idx]
+        return q if np.isfinite(q).all() else None
 
     def names(self) -> List[str]:
         msg = self._msg

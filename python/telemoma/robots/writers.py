@@ -13,7 +13,7 @@ from typing import Any, Optional, Sequence
 import numpy as np
 
 from .base import RobotError
-from .conversion import set_point, trajectory_msg, twist6_to, twist_to
+from .conversion import TrajectoryCodec, set_point, trajectory_msg, twist6_to, twist_to
 from .graph import Requirement
 from .readers import ResultWatch, _transport
 
@@ -53,8 +53,15 @@ class TrajectoryWriter(_TopicWriter):
         self.horizon_s = horizon_s
         self._msg = trajectory_msg(joint_names)
         set_point(self._msg, np.zeros(len(self.joint_names)), horizon_s)  # the horizon is fixed: set once
+        # Publishers that take serialised bytes skip building and serialising a message every tick.
+        self._raw = getattr(self._pub, "publish_raw", None)
+        self._codec = TrajectoryCodec(joint_names, horizon_s) if self._raw is not None else None
 
     def send(self, positions: np.ndarray) -> None:
+        if self._raw is not None:
+            self._raw(self._codec.encode(positions))
+            self.sent += 1
+            return
         set_point(self._msg, positions)
         self._publish()
 
