@@ -1,5 +1,6 @@
 """Rotations and rigid transforms (numpy). Quaternions are (x, y, z, w), as in ROS messages."""
 
+import math
 from typing import Sequence, Tuple
 
 import numpy as np
@@ -17,17 +18,25 @@ def as_vector(value: Sequence[float], n: int, name: str = "value") -> np.ndarray
     return arr
 
 
+# The per-tick quaternion helpers below work on Python floats (math): for 4-vectors that is several
+# times faster than numpy's per-call overhead, and libm's results do not depend on numpy's SIMD paths.
+
+
+def _floats(v: Sequence[float]) -> list:
+    return v.tolist() if isinstance(v, np.ndarray) else [float(x) for x in v]
+
+
 def quat_normalize(q: Sequence[float]) -> np.ndarray:
-    q = np.asarray(q, dtype=np.float64)
-    n = float(np.linalg.norm(q))
-    if not np.isfinite(n) or n < 1e-9:
-        raise ValueError(f"quaternion {np.asarray(q).tolist()} has no direction (norm {n})")
-    return q / n
+    x, y, z, w = _floats(q)
+    n = math.sqrt(x * x + y * y + z * z + w * w)
+    if not math.isfinite(n) or n < 1e-9:
+        raise ValueError(f"quaternion {[x, y, z, w]} has no direction (norm {n})")
+    return np.array([x / n, y / n, z / n, w / n])
 
 
 def quat_multiply(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    ax, ay, az, aw = a
-    bx, by, bz, bw = b
+    ax, ay, az, aw = _floats(a)
+    bx, by, bz, bw = _floats(b)
     return np.array(
         [
             aw * bx + ax * bw + ay * bz - az * by,
@@ -43,14 +52,15 @@ def quat_conjugate(q: np.ndarray) -> np.ndarray:
 
 
 def quat_from_rotvec(rv: Sequence[float]) -> np.ndarray:
-    rv = np.asarray(rv, dtype=np.float64)
-    angle = float(np.linalg.norm(rv))
+    x, y, z = _floats(rv)
+    angle = math.sqrt(x * x + y * y + z * z)
+    if not math.isfinite(angle):
+        return np.full(4, math.nan)  # as numpy's sin/cos give it; callers reject non-finite values
     if angle < _EPS:
         # second-order accurate for tiny rotations
-        return quat_normalize(np.array([rv[0] / 2, rv[1] / 2, rv[2] / 2, 1.0]))
-    axis = rv / angle
-    s = np.sin(angle / 2)
-    return np.array([axis[0] * s, axis[1] * s, axis[2] * s, np.cos(angle / 2)])
+        return quat_normalize([x / 2, y / 2, z / 2, 1.0])
+    s = math.sin(angle / 2)
+    return np.array([x / angle * s, y / angle * s, z / angle * s, math.cos(angle / 2)])
 
 
 def rotvec_from_quat(q: Sequence[float]) -> np.ndarray:
