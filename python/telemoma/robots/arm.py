@@ -99,7 +99,7 @@ class ArmTracker:
                 self.anchor(q_meas)
             self.active = True
         assert self.q_ref is not None and self.target_pos is not None and self.target_quat is not None
-        if mode == "delta" and not np.all(np.isfinite(action.delta)):
+        if mode == "delta" and not np.isfinite(action.delta).all():
             # The channel validates samples; this guards the robot against any other caller.
             self._warn_once("nan", "%s arm: non-finite delta %s ignored", self.side, action.delta)
             return None
@@ -110,7 +110,7 @@ class ArmTracker:
             self.target_pos, self.target_quat = action.pose[:3].copy(), action.pose[3:].copy()
         elif mode == "joints" and action.joints is not None:
             return self._joints(action.joints)
-        if np.max(np.abs(self.q_ref - q_meas)) > self.s.resync_rad:
+        if float(np.abs(self.q_ref - q_meas).max()) > self.s.resync_rad:
             # The controller is not following (blocked, stopped, preempted): do not run away from it.
             self.resyncs += 1
             self._warn_once("resync", "%s arm: the controller is not following the commands; restarting "

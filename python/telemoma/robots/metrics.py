@@ -30,7 +30,8 @@ class CommandMetrics:
         err = self.ee_errors.get(side)
         if err is None:
             err = self.ee_errors[side] = deque(maxlen=self.keep)
-        err.append(float(np.linalg.norm(target_pos - pos)))
+        d = (target_pos - pos).tolist()
+        err.append(math.sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]))
 
     def on_base_pose(self, pose: np.ndarray) -> None:
         last = self._last_pose

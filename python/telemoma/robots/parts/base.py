@@ -36,7 +36,7 @@ class BaseController(PartController):
     def apply(self, tick: Tick) -> None:
         action, extra = tick.action, tick.base_extra
         live = "base" in action.sources and not action.estopped
-        if action.estopped or np.max(np.abs(extra)) < 1e-4:
+        if action.estopped or float(np.abs(extra).max()) < 1e-4:
             extra = np.zeros(3)  # IK rounding noise must not keep the base "moving"
         if live:
             cmd = np.asarray(self.mapper.step(action.base + extra, tick.dt))
@@ -56,7 +56,7 @@ class BaseController(PartController):
             cmd = np.clip(extra, -self._vmax, self._vmax)
         self.writer.send(cmd)
         self.host.count("base")
-        self.zeros_left = self.host.opt["stop_repeats"] if np.any(cmd != 0.0) else max(0, self.zeros_left - 1)
+        self.zeros_left = self.host.opt["stop_repeats"] if cmd.any() else max(0, self.zeros_left - 1)
 
     def observe(self, obs: Any) -> None:
         r = self.reader

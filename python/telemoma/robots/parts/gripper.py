@@ -33,8 +33,8 @@ class GripperController(PartController):
     def opening(self, state: Optional[np.ndarray]) -> float:
         if state is None:
             return 1.0 if self.last is None else self.last
-        v = float(np.sum(state)) * self.state_scale
-        return float(np.clip((v - self.closed) / (self.opened - self.closed), 0.0, 1.0))
+        v = float(state.sum()) * self.state_scale
+        return min(1.0, max(0.0, (v - self.closed) / (self.opened - self.closed)))
 
     def apply(self, tick: Tick) -> None:
         opening = tick.action.grippers.get(self.side)

@@ -63,7 +63,7 @@ class TorsoController(PartController):
             return
         # Continue from the last command while the arm is where we sent it (the measured joints lag
         # the command by the controller's horizon); re-anchor only when it is not.
-        if tr.q_ref is None or (not tr.active and np.max(np.abs(tr.q_ref - q_meas)) > 0.02):
+        if tr.q_ref is None or (not tr.active and float(np.abs(tr.q_ref - q_meas).max()) > 0.02):
             tr.anchor(q_meas)
         tr.keep_engaged()
         s = a.torso_scale
