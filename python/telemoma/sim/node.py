@@ -147,11 +147,11 @@ class SimNode:
     def spin(self) -> None:
         """Tick at rate_hz until rospy shuts down."""
         period = 1.0 / self.cfg.rate_hz
-        last = rospy.get_time()
+        last = self.ctx.now()
         next_wall = time.monotonic()
         while not rospy.is_shutdown():
             next_wall += period
-            now = rospy.get_time()
+            now = self.ctx.now()
             dt = min(max(now - last, 0.0), 5 * period)  # a stalled process does not teleport the robot
             last = now
             try:

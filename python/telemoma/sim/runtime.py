@@ -13,13 +13,15 @@ from typing import Callable, Deque, List, Optional
 
 import rospy
 
+from ..clock import Clock, RosClock
 from .action_server import STATUS_PERIOD_S
 from .joints import JointStore
 
 
 class SimContext:
-    def __init__(self, store: JointStore, tick_s: float = 0.01) -> None:
+    def __init__(self, store: JointStore, tick_s: float = 0.01, clock: Optional[Clock] = None) -> None:
         self.store = store
+        self.clock: Clock = RosClock() if clock is None else clock  # the integrators' time source
         self.tick_s = tick_s  # the node's integration period
         self.lock = threading.RLock()
         self._deferred: Deque[Callable[[], None]] = deque()
@@ -28,9 +30,8 @@ class SimContext:
         self._stop = threading.Event()
         self._thread: Optional[threading.Thread] = None
 
-    @staticmethod
-    def now() -> float:
-        return rospy.get_time()
+    def now(self) -> float:
+        return self.clock.now()
 
     def due(self, now: float, last: float, period: float) -> bool:
         """A `period` publication is due on the tick nearest its time: a 50 Hz topic on 100 Hz ticks goes
