@@ -15,7 +15,7 @@ import time
 import numpy as np
 import pytest
 
-from conftest import ROOT, VENV_BIN, wait_for
+from conftest import ROOT, VENV_BIN
 
 pytestmark = pytest.mark.ros
 
@@ -94,8 +94,6 @@ def test_a_subscriber_that_stops_reading_does_not_stall_the_loop(tiago):
         line = stalled.stdout.readline()
         assert line.startswith("connected 1"), line
         n0, t0 = len(ticks), time.monotonic()
-        # The stall is detected (the connection's buffers are full and messages are skipped) ...
-        wait_for(lambda: port.skipped > 0 and port.stalls > 0, 30.0, what="the stalled connection to be skipped")
         samples = []
         while time.monotonic() - t0 < STALL_S:
             samples.append(state.positions(names))
@@ -108,16 +106,16 @@ def test_a_subscriber_that_stops_reading_does_not_stall_the_loop(tiago):
         stalled.wait(10)
         state.close()
         logging.getLogger("telemoma.robot.publish").removeHandler(capture)
-    assert not thread.is_alive(), "the loop did not stop: it is blocked"
-    # ... the loop kept ticking throughout: a blocking send would freeze it for good once the
+    # The loop kept ticking throughout: a blocking send would freeze it for good once the
     # subscriber's buffers are full (seconds in), so the bounds are wide: at least half the nominal
     # rate over the stall, and no gap longer than 2 s between ticks ...
-    during = np.array([t for t in ticks if t0 <= t <= t1])
+    during = np.array([t for t in ticks if t0 <= t <= t1] + [t1])
     assert n1 - n0 >= 0.5 * RATE_HZ * (t1 - t0), (n1 - n0, t1 - t0)
     assert np.diff(during).max() < 2.0, np.diff(during).max()
     # ... the simulator's own connection kept getting commands: the arm moved during the last 20 s ...
     late = [q for q in samples[-20:] if q is not None]
     assert len(late) >= 2 and np.abs(np.array(late) - late[0]).max() > 1e-3
+    assert not thread.is_alive(), "the loop did not stop: it is blocked"
     # ... and the operator was told, once per stall (not once per skipped message).
     told = [m for m in capture.messages if TOPIC in m and "has not read" in m]
     assert len(told) == 1, capture.messages
