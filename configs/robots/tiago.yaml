@@ -36,5 +36,5 @@ interface:                   # robots/tiago.py; every key is optional (the defau
   # head_topic: /head_controller/command
   # gripper_topic: ""        # default: the gripper type's controller
   # cmd_vel_topic: /mobile_base_controller/cmd_vel
-  # publish: sync            # `queued`: rospy writer threads (slower, never blocks on a stalled link)
+  # publish: nonblocking     # never waits on a subscriber (one that stops reading is skipped and reported); `threads`: rospy writer threads
   # connect_timeout_s: 5.0
