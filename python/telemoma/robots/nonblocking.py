@@ -72,13 +72,14 @@ class NonBlockingPublisher:
         self._serialize(b, impl.seq, msg)
         self._send(b.getvalue())
 
-    def publish_raw(self, payload: bytearray) -> None:
-        """Publish an already serialised message of a type with a header (seq at offset 0)."""
+    def publish_raw(self, payload: bytearray, header: bool = True) -> None:
+        """Publish an already serialised message (of a type with a header: its seq is at offset 0)."""
         impl = self._impl
         if impl.closed or not impl.connections:
             return
         impl.seq += 1
-        struct.pack_into("<I", payload, 0, impl.seq)
+        if header:
+            struct.pack_into("<I", payload, 0, impl.seq)
         self._send(struct.pack("<I", len(payload)) + payload)
 
     def _send(self, data: bytes) -> None:

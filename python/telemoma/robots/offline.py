@@ -42,10 +42,11 @@ class _Port:
         msg.serialize(buf)
         self.bus.sent(self.topic, self.msg_type, buf.getvalue())
 
-    def publish_raw(self, payload: bytearray) -> None:
-        """An already serialised message of a type with a header (seq at offset 0)."""
+    def publish_raw(self, payload: bytearray, header: bool = True) -> None:
+        """An already serialised message (of a type with a header: its seq is at offset 0)."""
         self.seq += 1
-        struct.pack_into("<I", payload, 0, self.seq)
+        if header:
+            struct.pack_into("<I", payload, 0, self.seq)
         self.bus.sent(self.topic, self.msg_type, bytes(payload))
 
     def get_num_connections(self) -> int:

@@ -8,6 +8,7 @@ a new goal every tick replaces the previous one, so no client-side goal bookkeep
 """
 
 import itertools
+import struct
 from typing import Any, Optional, Sequence
 
 import numpy as np
@@ -16,6 +17,8 @@ from .base import RobotError
 from .conversion import TrajectoryCodec, set_point, trajectory_msg, twist6_to, twist_to
 from .graph import Requirement
 from .readers import ResultWatch, _transport
+
+_TWIST = struct.Struct("<6d")  # geometry_msgs/Twist on the wire: linear xyz, angular xyz
 
 
 class _TopicWriter:
@@ -143,10 +146,17 @@ class TwistWriter(_TopicWriter):
         super().__init__(topic, TwistStamped if stamped else Twist, transport)
         self.stamped = stamped
         self._msg = TwistStamped() if stamped else Twist()
+        raw = getattr(self._pub, "publish_raw", None)
+        self._raw = None if stamped else raw  # a plain Twist is 6 float64: packed directly
         if stamped:
             self._msg.header.frame_id = frame_id
 
     def send(self, v: np.ndarray) -> None:
+        if self._raw is not None:
+            x, y, w = v.tolist() if isinstance(v, np.ndarray) else (float(a) for a in v)
+            self._raw(bytearray(_TWIST.pack(x, y, 0.0, 0.0, 0.0, w)), False)
+            self.sent += 1
+            return
         if self.stamped:
             self._msg.header.stamp = self.transport.stamp()
             twist_to(self._msg.twist, v)
