@@ -191,3 +191,19 @@ def test_live_replay_delivers_the_commands_over_ros(tiago_sim):
     # The session ran for its length on the wall clock, at the loop's rate or slower under load
     # (the bound a wide margin: a loop that ran too fast would mean a broken deadline).
     assert stats.ticks <= duration * 100.0 * 1.05 + 5, stats.ticks
+
+
+def test_replay_cli_refuses_bad_input_clearly(tmp_path):
+    def run(*args):
+        return subprocess.run([sys.executable, "-m", "telemoma.cli", "replay", *args], cwd=ROOT, capture_output=True,
+                              text=True, timeout=120)
+
+    out = tmp_path / "c.bag"
+    p = run(str(tmp_path / "nope.bag"), "--offline", "--commands-out", str(out))
+    assert p.returncode == 1 and "does not exist" in p.stderr and not out.exists()
+    p = run(MAKER.SESSION, "--offline")
+    assert p.returncode == 2 and "--commands-out" in p.stderr
+    p = run(MAKER.SESSION, "--commands-out", str(out))
+    assert p.returncode == 2 and "--offline" in p.stderr and not out.exists()
+    p = run(MAKER.SESSION, "--offline", "--commands-out", str(out), "--config", "only_keyboard")
+    assert p.returncode == 1 and "source: bag" in p.stderr and not out.exists(), p.stderr
