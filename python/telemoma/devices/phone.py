@@ -24,12 +24,11 @@ position = tracking lost) and `joy` sensor_msgs/Joy with buttons = [engage, grip
 
 import math
 import threading
-import time
 from typing import Any, Optional
 
 import numpy as np
 
-from ..channel.schema import SIDES, GripperCommand
+from ..channel.schema import SIDES, GripperCommand, now
 from .base import Device, DeviceError, Probe
 from .vr_mapping import (
     REPLAY_PARAMS,
@@ -93,7 +92,7 @@ class PhoneDevice(Device, Endpoint):
         if self.server is not None:
             self.server.release(self)
             self.server = None
-        self.on_silent("stopped", time.monotonic())
+        self.on_silent("stopped", now())
 
     # ------------------------------------------------------------------ network -> raw stream
     def on_message(self, msg: Message, stamp: float) -> None:

@@ -18,12 +18,11 @@ menu = re-align) is the same:
 
 import math
 import threading
-import time
 from typing import Any, List, Optional, Tuple
 
 import numpy as np
 
-from ..channel.schema import ARM_PARTS, GRIPPER_PARTS, SIDES, BaseCommand
+from ..channel.schema import ARM_PARTS, GRIPPER_PARTS, SIDES, BaseCommand, now
 from .base import Device, Probe
 from .vr_mapping import (
     REPLAY_PARAMS,
@@ -99,7 +98,7 @@ class QuestWebDevice(Device, Endpoint):
         if self.server is not None:
             self.server.release(self)
             self.server = None
-        self.on_silent("stopped", time.monotonic())
+        self.on_silent("stopped", now())
 
     def handle_raw(self, topic: str, msg: Any, stamp: float) -> None:
         with self._lock:
