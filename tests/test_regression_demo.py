@@ -16,7 +16,7 @@ import time
 import numpy as np
 import pytest
 
-from conftest import ROOT, VENV_BIN
+from conftest import ROOT
 
 DATA = os.path.join(ROOT, "tests", "data")
 ROBOTS = ("tiago", "hsr", "fetch")
@@ -149,19 +149,12 @@ def _record_live(robot_name="tiago", connect_timeout=20.0):
 
 
 @pytest.fixture
-def tiago_sim(ros_node):
+def tiago_sim(ros_node, procs):
     import rospy
 
     if rospy.has_param("/robot_description"):
         rospy.delete_param("/robot_description")
-    proc = subprocess.Popen([os.path.join(VENV_BIN, "telemoma"), "-q", "sim", "--robot", "tiago"],
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
-    yield proc
-    os.killpg(proc.pid, signal.SIGINT)
-    try:
-        proc.wait(10)
-    except subprocess.TimeoutExpired:
-        os.killpg(proc.pid, signal.SIGKILL)
+    return procs.telemoma("-q", "sim", "--robot", "tiago", stdout=subprocess.DEVNULL)
 
 
 @pytest.mark.ros

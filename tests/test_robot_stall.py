@@ -15,7 +15,7 @@ import time
 import numpy as np
 import pytest
 
-from conftest import ROOT, VENV_BIN
+from conftest import ROOT
 
 pytestmark = pytest.mark.ros
 
@@ -34,30 +34,22 @@ class _Capture(logging.Handler):
 
 
 @pytest.fixture
-def tiago(ros_node):
+def tiago(ros_node, procs):
     import rospy
+
+    from telemoma.robots import create_robot, load_profile
 
     if rospy.has_param("/robot_description"):
         rospy.delete_param("/robot_description")
-    sim = subprocess.Popen([os.path.join(VENV_BIN, "telemoma"), "-q", "sim", "--robot", "tiago"],
-                           stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
-    from telemoma.robots import create_robot, load_profile
-
+    procs.telemoma("-q", "sim", "--robot", "tiago", stdout=subprocess.DEVNULL)
     profile = load_profile("tiago")
     robot = create_robot(profile, connect_timeout_s=30.0)
-    try:
-        robot.start()
-        yield robot, profile
-    finally:
-        robot.stop()
-        os.killpg(sim.pid, signal.SIGINT)
-        try:
-            sim.wait(10)
-        except subprocess.TimeoutExpired:
-            os.killpg(sim.pid, signal.SIGKILL)
+    robot.start()
+    yield robot, profile
+    robot.stop()
 
 
-def test_a_subscriber_that_stops_reading_does_not_stall_the_loop(tiago):
+def test_a_subscriber_that_stops_reading_does_not_stall_the_loop(tiago, procs):
     from trajectory_msgs.msg import JointTrajectory
 
     from telemoma.channel.consolidate import Channel
@@ -84,9 +76,8 @@ def test_a_subscriber_that_stops_reading_does_not_stall_the_loop(tiago):
     stop = threading.Event()
     thread = threading.Thread(target=loop.run, kwargs={"stop": stop}, daemon=True)
     thread.start()
-    stalled = subprocess.Popen([sys.executable, os.path.join(ROOT, "tests", "data", "stalled_subscriber.py"), TOPIC,
-                                JointTrajectory._type, JointTrajectory._md5sum], stdout=subprocess.PIPE, text=True,
-                               start_new_session=True)
+    stalled = procs.start([sys.executable, os.path.join(ROOT, "tests", "data", "stalled_subscriber.py"), TOPIC,
+                           JointTrajectory._type, JointTrajectory._md5sum])
     state = JointStateReader("/joint_states")
     names = tuple(f"arm_left_{i}_joint" for i in range(1, 8))
     port = robot.arms["left"].outputs[0][0]._pub

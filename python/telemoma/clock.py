@@ -86,20 +86,14 @@ class VirtualClock:
         return len(self._queue)
 
 
-class RosClock:
+class RosClock(WallClock):
     """ROS time (rospy.get_time: wall time, or /clock under use_sim_time): the simulator's integrators
     and stamps; pacing still sleeps on the wall clock."""
-
-    virtual = False
 
     def now(self) -> float:
         import rospy
 
         return rospy.get_time()
-
-    def sleep(self, seconds: float) -> None:
-        if seconds > 0:
-            time.sleep(seconds)
 
 
 _current: Clock = WallClock()
