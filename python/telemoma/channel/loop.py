@@ -7,11 +7,11 @@ from typing import Callable, Dict, List, Optional
 
 import numpy as np
 
-from ..channel.schema import Action
 from ..clock import Clock
 from ..clock import resolve as resolve_clock
-from ..robots.base import RobotInterface
 from .consolidate import Channel
+from .robot import RobotInterface
+from .schema import Action
 
 log = logging.getLogger("telemoma.loop")
 
