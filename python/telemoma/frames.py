@@ -64,14 +64,14 @@ def quat_from_rotvec(rv: Sequence[float]) -> np.ndarray:
 
 
 def rotvec_from_quat(q: Sequence[float]) -> np.ndarray:
-    q = quat_normalize(q)
-    if q[3] < 0:  # shortest rotation
-        q = -q
-    s = float(np.linalg.norm(q[:3]))
+    x, y, z, w = quat_normalize(q).tolist()
+    if w < 0:  # shortest rotation
+        x, y, z, w = -x, -y, -z, -w
+    s = math.sqrt(x * x + y * y + z * z)
     if s < _EPS:
-        return 2.0 * q[:3]
-    angle = 2.0 * np.arctan2(s, q[3])
-    return q[:3] / s * angle
+        return np.array([2.0 * x, 2.0 * y, 2.0 * z])
+    k = 2.0 * math.atan2(s, w) / s
+    return np.array([x * k, y * k, z * k])
 
 
 def matrix_from_quat(q: Sequence[float]) -> np.ndarray:
