@@ -7,7 +7,7 @@ cd "$(dirname "$0")/.."
 ROBOT=${1:-tiago}
 SECONDS_=${2:-8}
 OUT=/tmp/telemoma-tick.txt
-.venv/bin/py-spy record --rate 250 --gil --threads --format raw --nonblocking -o "$OUT" -- \
+.venv/bin/py-spy record --rate 1000 --gil --threads --format raw --nonblocking -o "$OUT" -- \
   .venv/bin/python -m telemoma.cli -q bench loop --robot "$ROBOT" --duration "$SECONDS_" >/dev/null
 .venv/bin/python - "$OUT" <<'PY'
 import collections

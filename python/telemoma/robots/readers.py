@@ -38,6 +38,7 @@ class JointStateReader:
         self._lock = threading.Lock()
         self._rejected = 0
         self._arr_of: Any = None
+        self._last: Dict[Tuple[str, ...], Tuple[Any, Optional[np.ndarray]]] = {}  # names -> (message, result)
         self._sub = self.transport.subscriber(topic, JointState, self._on_msg)
 
     def requirement(self) -> Requirement:
@@ -60,10 +61,13 @@ class JointStateReader:
         return self._received
 
     def positions(self, names: Tuple[str, ...]) -> Optional[np.ndarray]:
-        """Positions of `names` from the newest message; None if any is absent or non-finite."""
+        """Positions of `names` from the newest message (read-only); None if any is absent or non-finite."""
         msg = self._msg
         if msg is None:
             return None
+        hit = self._last.get(names)
+        if hit is not None and hit[0] is msg:
+            return hit[1]  # the same message asked again this tick: the same (read-only) array
         cached = self._maps.get(names)
         if cached is None or cached[0] is not msg.name:
             # Publishers normally reuse the same name order; rebuild the index map only when not.
@@ -79,7 +83,12 @@ class JointStateReader:
             arr = np.asarray(msg.position, dtype=float)
             self._arr, self._arr_of = arr, msg
         q = arr[idx]
-        return q if np.isfinite(q).all() else None
+        if not np.isfinite(q).all():
+            q = None
+        else:
+            q.setflags(write=False)
+        self._last[names] = (msg, q)
+        return q
 
     def names(self) -> List[str]:
         msg = self._msg
