@@ -33,6 +33,7 @@ PROFILE = Schema(
     section("limits", schema_of(Limits), cls=Limits, help="per-tick and velocity limits"),
     section("timeouts", schema_of(Timeouts), cls=Timeouts, help="staleness timeouts (s)"),
     mapping("interface", help="robot-interface options (robots/<robot>.py SPEC)"),
+    mapping("collision", help="self-collision shapes, pairs and margin (telemoma.kinematics.collision)"),
 )
 _REQUIRED = {"arms": "a non-empty list of distinct sides from ('left', 'right')", "base": "'omni' or 'diff'",
              "torso": "true or false", "head": "true or false"}
@@ -55,6 +56,10 @@ def parse_profile(robot: str, y: LoadedYaml) -> RobotProfile:
         if key in _ERRORS and len(exc.keys) == 1:  # the profile's own wording for its top-level keys
             raise y.error(f"{key}: {_ERRORS[key]}, got {d.get(key)!r}", key) from exc
         raise y.error(str(exc), *exc.keys) from exc
+    if d.get("collision") is not None:  # checked here too, so that a bad section fails at load (file:line)
+        from ..kinematics.collision import parse_collision
+
+        parse_collision(y, d["collision"])
     return RobotProfile(name=str(v["name"] or robot), arms=tuple(v["arms"]), base=v["base"], torso=v["torso"],
                         head=v["head"], limits=v["limits"], timeouts=v["timeouts"],
                         interface=dict(v["interface"] or {}), path=y.path)

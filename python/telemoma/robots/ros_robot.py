@@ -18,6 +18,7 @@ import numpy as np
 
 from .. import clock as _clock
 from ..channel.schema import Action, Observation
+from .arm_collision import arm_collisions
 from .base import RobotError, RobotInterface
 from .description import build_chain, load_description
 from .graph import Requirement
@@ -75,6 +76,7 @@ class RosRobot(RobotInterface):
         self.joints: Optional[JointStateReader] = None
         self.urdf = ""
         self.observers: List[Any] = []
+        self.collisions: Dict[str, Any] = {}  # side -> (SelfCollision, environment) for the arm trackers
         self.sent: Dict[str, int] = {}
         self._closers: List[Any] = []
         self._throttled: List[Throttled] = []
@@ -182,6 +184,7 @@ class RosRobot(RobotInterface):
             self._close()
             raise
         self._started = True  # before the parts start: they read the (now fresh) state
+        self.collisions = arm_collisions(self.profile.name, self.arms, self.urdf, self.joints)
         for p in self._order:
             p.start()
         self._stopped = False

@@ -23,6 +23,7 @@ class SimContext:
         self.store = store
         self.clock: Clock = RosClock() if clock is None else clock  # the integrators' time source
         self.tick_s = tick_s  # the node's integration period
+        self.collision: Optional[object] = None  # safe_command check (sim/collision_check.py), or None
         self.lock = threading.RLock()
         self._deferred: Deque[Callable[[], None]] = deque()
         self._servers: List[object] = []

@@ -45,9 +45,11 @@ class ArmController(PartController):
         o = self.host.opt
         q0 = self.host.arm_q(self)
         assert q0 is not None
-        ik = TrackingIK(self.chain, self.weights, q0)  # posture: the configuration the robot started in
+        sc, env = self.host.collisions.get(self.side, (None, None))  # self-collision model, if the profile has one
+        ik = TrackingIK(self.chain, self.weights, q0, collision=sc)  # posture: the configuration the robot started in
         self.tracker = ArmTracker(self.side, self.chain, ik, ArmSettings(max_lead_m=o["max_lead_m"],
-                                                                         max_lead_rad=o["max_lead_rad"]))
+                                                                         max_lead_rad=o["max_lead_rad"]),
+                                  environment=env)
 
     def apply(self, tick: Tick) -> None:
         action = tick.action
@@ -84,6 +86,8 @@ class ArmController(PartController):
         pos = np.asarray(pos)
         obs.arms[self.side] = ArmState(pos, np.asarray(quat), opening, frame=self.chain.base)
         tr = self.tracker
+        if tr is not None and tr.clamped:
+            obs.clamped[self.name] = tr.clamped
         if tr is not None and tr.active and tr.target_pos is not None:
             for m in self.host.observers:
                 m.on_arm(self.side, tr.target_pos, pos)
