@@ -15,6 +15,7 @@ COMMANDS: List[Tuple[str, str, str]] = [
     ("demo", "telemoma.demo", "the whole system on a simulated robot, driven by a recorded session"),
     ("devices", "telemoma.devices.cli", "list which input devices are present and working"),
     ("vision", "telemoma.devices.vision.cli", "body tracking from a still image or a live camera"),
+    ("remote", "telemoma.remote.cli", "remote teleoperation: the robot side's server (remote serve)"),
 ]
 
 # telemoma bench <what>
@@ -24,6 +25,7 @@ BENCHES: List[Tuple[str, str, str]] = [
     ("loop", "telemoma.robots.bench", "device-to-command latency against the simulator"),
     ("vision", "telemoma.devices.vision.bench", "vision pipeline frame rate, jitter and lag"),
     ("vr", "telemoma.devices.web.bench", "phone/Quest WebSocket latency and VR parser cost"),
+    ("remote", "telemoma.remote.bench", "remote link: action round trip, camera frame latency, bandwidth"),
 ]
 
 

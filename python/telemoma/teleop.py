@@ -122,12 +122,15 @@ def check(robot: str, config: str) -> int:
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--robot", required=True, choices=ROBOTS, help="robot to drive")
+    p.add_argument("--robot", choices=ROBOTS, help="robot to drive (required unless --remote)")
     p.add_argument("--config", required=True, help="device assignment: a name in configs/ or a YAML path")
     p.add_argument("--check", action="store_true", help="validate the config against the robot and exit")
     p.add_argument("--dry-run", action="store_true", help="log commands instead of talking to ROS")
     p.add_argument("--rate", type=float, default=None, help="control rate in Hz (default: the config's, 100)")
     p.add_argument("--duration", type=float, default=None, help="stop after this many seconds")
+    from .remote.operator import add_remote_arguments
+
+    add_remote_arguments(p)  # --remote, --console, ...
     # roslaunch appends remapping arguments (__name:=..., __log:=...) to a node's command line.
     p.add_argument("ros_args", nargs="*", help=argparse.SUPPRESS)
 
@@ -141,6 +144,13 @@ def run(args: argparse.Namespace) -> int:
     err = _check_ros_args(args)
     if err:
         log.error("%s", err)
+        return 2
+    if getattr(args, "remote", "") and not args.check:
+        from .remote.operator import run_remote
+
+        return run_remote(args)
+    if not args.robot:
+        log.error("--robot is required (unless --remote)")
         return 2
     if args.check:
         return check(args.robot, args.config)
@@ -175,10 +185,17 @@ def run(args: argparse.Namespace) -> int:
     except (RobotError, DeviceError) as exc:
         log.error("%s", exc)
         return 1
+    console = None
+    if getattr(args, "console", None) not in (None, "off"):
+        from .remote.console import start_local_console
+
+        console = start_local_console(session, args.console)
     try:
         stats = session.run(duration=args.duration, stop=stop)
     finally:
         session.stop()  # stops the devices, then the robot: zero twist to the base
+        if console is not None:
+            console.stop()
     s = stats.summary(session.rate_hz)
     log.info("ran %d ticks in %.1f s (%.1f Hz)", s["ticks"], s["duration_s"], s["rate_hz"])
     return 0

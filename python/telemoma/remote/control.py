@@ -1,0 +1,164 @@
+"""Who controls the robot: one controlling operator, others wait; every change is logged.
+
+Control passes only when the controller releases it, when the robot side's operator approves a
+waiting operator, or when the controller's link is gone and it has not come back within the reserve
+time (the same operator, known by its client id, gets control back on reconnect). A new controller,
+a reconnect and a lost link all require each arm to be released and engaged again before it moves.
+"""
+
+import logging
+from dataclasses import dataclass, field
+from typing import Any, Dict, List, Optional, Set
+
+from ..channel.schema import ArmCommand, BaseCommand, Sample
+
+log = logging.getLogger("telemoma.remote")
+
+
+@dataclass
+class Operator:
+    """One authenticated connection."""
+
+    peer: str
+    client_id: str
+    name: str
+    ws: Any = None
+    role: str = "waiting"  # controller | waiting
+    last_pong: float = 0.0  # when it last answered a ping (server clock)
+    counts: Dict[str, int] = field(default_factory=lambda: {"actions": 0, "late": 0, "invalid": 0,
+                                                             "rate_limited": 0, "replayed": 0, "ignored": 0})
+
+    @property
+    def label(self) -> str:
+        return f"{self.name} ({self.peer})"
+
+
+class ControlArbiter:
+    """Controller / waiting list / reservation. Called on the server's event loop only."""
+
+    def __init__(self, arms: List[str], reserve_s: float = 10.0) -> None:
+        self.arms = list(arms)
+        self.reserve_s = reserve_s
+        self.controller: Optional[Operator] = None
+        self.waiting: List[Operator] = []
+        self.reserved_for = ""  # client id of a controller whose link dropped
+        self.reserved_until = 0.0
+        self.need_release: Set[str] = set()
+        self.events: List[str] = []  # recent control changes, for the status line
+
+    def _event(self, msg: str, *args: object) -> None:
+        text = msg % args
+        log.warning("%s", text)
+        self.events = (self.events + [text])[-5:]
+
+    def join(self, op: Operator, t: float) -> str:
+        """The new connection's role."""
+        reserved = self.reserved_for and t < self.reserved_until and self.reserved_for != op.client_id
+        if self.controller is not None and self.controller.client_id == op.client_id:
+            old = self.controller
+            self._event("operator %s reconnected from %s: its old connection (%s) is closed", op.name, op.peer,
+                        old.peer)
+            self._make_controller(op)
+            return "replaced:" + old.peer
+        if self.controller is None and not reserved:
+            self._make_controller(op)
+            log.info("operator %s has control", op.label)
+            return "controller"
+        holder = self.controller.label if self.controller else f"the operator whose link dropped ({self.reserved_for})"
+        self.waiting.append(op)
+        op.role = "waiting"
+        self._event("operator %s waits: control is held by %s (it passes when that operator releases it "
+                    "or the robot operator approves)", op.label, holder)
+        return "waiting"
+
+    def _make_controller(self, op: Operator) -> None:
+        if op in self.waiting:
+            self.waiting.remove(op)
+        self.controller = op
+        op.role = "controller"
+        self.reserved_for = ""
+        self.need_release = set(self.arms)
+
+    def leave(self, op: Operator, t: float) -> bool:
+        """A connection closed; True if it was the controller (the robot must stop now)."""
+        if op in self.waiting:
+            self.waiting.remove(op)
+            return False
+        if self.controller is not op:
+            return False
+        self.controller = None
+        self.reserved_for, self.reserved_until = op.client_id, t + self.reserve_s
+        self.need_release = set(self.arms)
+        log.warning("controlling operator %s disconnected: base stopped, arms hold; control is kept for it "
+                    "for %.0f s", op.label, self.reserve_s)
+        return True
+
+    def release(self, op: Operator, by: str) -> Optional[Operator]:
+        """The controller gives control up (or the robot operator approves the next one)."""
+        if self.controller is not op:
+            return None
+        nxt = self.waiting[0] if self.waiting else None
+        self.controller = None
+        self.reserved_for = ""
+        op.role = "waiting"
+        self.waiting.append(op)  # still connected: it may get control back the same way
+        if nxt is not None:
+            self._make_controller(nxt)
+            self._event("take-over (%s): control passes from %s to %s", by, op.label, nxt.label)
+        else:
+            self.need_release = set(self.arms)
+            self._event("operator %s released control (%s); nobody has it now", op.label, by)
+        return nxt
+
+    def approve(self, t: float) -> Optional[Operator]:
+        """The robot operator hands control to the first waiting operator."""
+        if not self.waiting:
+            log.warning("approve: no operator is waiting for control")
+            return None
+        if self.controller is not None:
+            return self.release(self.controller, "approved")
+        nxt = self.waiting[0]
+        self._make_controller(nxt)
+        self._event("take-over (approved by the robot operator): %s has control", nxt.label)
+        return nxt
+
+    def take(self, op: Operator, t: float) -> bool:
+        """A waiting operator asks for control that nobody holds."""
+        reserved = self.reserved_for and t < self.reserved_until and self.reserved_for != op.client_id
+        if self.controller is not None or reserved or op not in self.waiting:
+            return False
+        self._make_controller(op)
+        self._event("operator %s took control (nobody held it)", op.label)
+        return True
+
+    def expire(self, t: float) -> Optional[Operator]:
+        """A reservation that ran out hands control to the first waiting operator."""
+        if self.controller is None and self.reserved_for and t >= self.reserved_until:
+            self.reserved_for = ""
+            if self.waiting:
+                nxt = self.waiting[0]
+                self._make_controller(nxt)
+                self._event("take-over: the previous operator did not come back within %.0f s; %s has control",
+                            self.reserve_s, nxt.label)
+                return nxt
+        return None
+
+    def gate(self, samples: List[Sample]) -> List[Sample]:
+        """Arms that must be released first are held until their operator sends a release."""
+        if not self.need_release:
+            return samples
+        out: List[Sample] = []
+        for s in samples:
+            if isinstance(s, ArmCommand) and s.side in self.need_release:
+                if s.engaged:
+                    s = ArmCommand(s.side, s.source, delta=[0.0] * 6, engaged=False, stamp=s.stamp)
+                else:
+                    self.need_release.discard(s.side)
+            out.append(s)
+        return out
+
+    def stop_samples(self, source: str, t: float) -> List[Sample]:
+        """What makes the robot stop at once: zero twist, every arm disengaged."""
+        out: List[Sample] = [BaseCommand([0.0, 0.0, 0.0], source, stamp=t)]
+        out += [ArmCommand(side, source, delta=[0.0] * 6, engaged=False, stamp=t) for side in self.arms]
+        return out

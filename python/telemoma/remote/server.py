@@ -1,0 +1,444 @@
+"""The robot side's WebSocket server: authenticates operators, feeds the channel, sends state back.
+
+It runs its own asyncio loop in a thread; the control loop (ControlLoop, another thread) never waits
+on it. Per connection: a nonce challenge answered with HMAC(token) within HELLO_TIMEOUT_S; then only
+the controlling operator's actions reach the channel (control.py), each one size-capped (the library
+closes a connection that sends more), rate-capped (token bucket; the excess is dropped), validated
+into channel samples (protocol.py), checked for an increasing seq and a fresh timestamp (the clock
+offset to the client is measured by pings; a command older than max_age_s is dropped, never replayed)
+and stamped with its arrival time, so the channel's staleness timeouts measure link silence. A
+closed link stops the robot at once; a silent one stops it after the staleness timeout; a link whose
+pings go unanswered for link_timeout_s is closed.
+"""
+
+import asyncio
+import logging
+import ssl
+import threading
+from dataclasses import dataclass
+from typing import Any, Callable, Dict, List, Optional, Tuple
+
+from ..channel.consolidate import Channel
+from ..channel.schema import Action, Observation, SafetySignal, now
+from ..devices.web.ratelimit import TokenBucket
+from . import DEFAULT_PORT, auth
+from .clock import ClockSync
+from .control import ControlArbiter, Operator
+from .protocol import (
+    MAX_MESSAGE_BYTES,
+    VERSION,
+    ProtocolError,
+    dumps,
+    encode_observation,
+    loads,
+    number,
+    parse_action,
+    text,
+)
+from .streams import LinkStreams
+
+log = logging.getLogger("telemoma.remote")
+
+HELLO_TIMEOUT_S = 5.0
+MAX_CONSECUTIVE_ERRORS = 50
+_LOG_EVERY = 100
+
+
+@dataclass(frozen=True)
+class ServerSettings:
+    host: str = "127.0.0.1"
+    port: int = DEFAULT_PORT
+    tls: bool = True
+    cert_dir: str = ""  # "" = the phone page's ~/.cache/telemoma/web
+    max_rate_hz: float = 200.0  # actions per second per connection (the operator loop sends 100)
+    burst: float = 50.0
+    max_age_s: float = 0.25  # older commands are dropped
+    ping_hz: float = 5.0
+    obs_hz: float = 20.0
+    link_timeout_s: float = 1.0  # no pong for this long: the link is dead, close it
+    reserve_s: float = 10.0
+    max_connections: int = 8
+    connect_rate_hz: float = 2.0  # new connections per second per address (burst 10)
+
+
+class RemoteServer:
+    def __init__(self, settings: ServerSettings, token: str, channel: Channel, robot_name: str,
+                 arms: List[str], observe: Callable[[], Tuple[Optional[Observation], Optional[Action]]],
+                 joints: Callable[[], Dict[str, float]] = dict, streams: Optional[LinkStreams] = None) -> None:
+        self.settings = settings
+        self._token = token
+        self.channel = channel
+        self.robot_name = robot_name
+        self.arbiter = ControlArbiter(arms, settings.reserve_s)
+        self.observe = observe
+        self.joints = joints
+        self.streams = streams or LinkStreams(None)
+        self.port = settings.port
+        self.cert_path = ""
+        self._ops: Dict[int, Operator] = {}
+        self._syncs: Dict[int, ClockSync] = {}
+        self._conn_buckets: Dict[str, TokenBucket] = {}
+        self._open = 0
+        self._loop: Optional[asyncio.AbstractEventLoop] = None
+        self._stop: Optional[asyncio.Event] = None
+        self._thread: Optional[threading.Thread] = None
+        self._ready = threading.Event()
+        self._error = ""
+        self.stats = {"connections": 0, "refused": 0, "actions": 0, "late": 0, "invalid": 0, "rate_limited": 0}
+        self.refusals: List[str] = []  # recent refusal reasons with peers (tests, status)
+
+    # ------------------------------------------------------------------ lifecycle
+    def start(self) -> None:
+        ctx = None
+        if self.settings.tls:
+            from ..devices.web.certs import default_cert_dir, ensure_certificate, fingerprint
+
+            self.cert_path, key = ensure_certificate(self.settings.cert_dir or default_cert_dir())
+            ctx = ssl.SSLContext(ssl.PROTOCOL_TLS_SERVER)
+            ctx.minimum_version = ssl.TLSVersion.TLSv1_2
+            ctx.load_cert_chain(self.cert_path, key)
+            self.fingerprint = fingerprint(self.cert_path)
+        self._thread = threading.Thread(target=self._main, args=(ctx,), name="remote-server", daemon=True)
+        self._thread.start()
+        if not self._ready.wait(10.0) or self._error:
+            raise RuntimeError(self._error or "the remote server did not start within 10 s")
+        scheme = "wss" if ctx else "ws"
+        log.info("remote server for %s at %s://%s:%d%s", self.robot_name, scheme, self.settings.host, self.port,
+                 f" (certificate SHA-256 {self.fingerprint})" if ctx else " WITHOUT TLS")
+
+    def stop(self) -> None:
+        if self._loop is not None and self._stop is not None:
+            self._loop.call_soon_threadsafe(self._stop.set)
+        if self._thread is not None:
+            self._thread.join(timeout=5.0)
+            self._thread = None
+
+    def call(self, fn: Callable[[], Any]) -> None:
+        """Run fn on the server loop (from any thread)."""
+        if self._loop is not None:
+            self._loop.call_soon_threadsafe(fn)
+
+    def approve(self) -> None:
+        """The robot side's operator hands control to the first waiting operator."""
+        self.call(lambda: self._after_change(self.arbiter.approve(now())))
+
+    def _main(self, ctx: Optional[ssl.SSLContext]) -> None:
+        loop = asyncio.new_event_loop()
+        self._loop = loop
+        try:
+            loop.run_until_complete(self._serve(ctx))
+        finally:
+            loop.close()
+
+    async def _serve(self, ctx: Optional[ssl.SSLContext]) -> None:
+        from websockets.asyncio.server import serve
+
+        self._stop = asyncio.Event()
+        ws_log = logging.getLogger("telemoma.remote.ws")
+        if ws_log.level == logging.NOTSET:
+            ws_log.setLevel(logging.ERROR)  # handshake failures of hostile clients are ours to log
+        try:
+            server = await serve(self._handle, self.settings.host, self.settings.port, ssl=ctx,
+                                 process_request=self._admit, max_size=MAX_MESSAGE_BYTES, max_queue=16,
+                                 ping_interval=None, logger=ws_log, compression=None)
+        except OSError as exc:
+            self._error = f"cannot listen on {self.settings.host}:{self.settings.port}: {exc.strerror or exc}"
+            self._ready.set()
+            return
+        self.port = server.sockets[0].getsockname()[1] if server.sockets else self.port
+        self._ready.set()
+        ticker = asyncio.ensure_future(_guard(self._tick(), "state sender"))
+        await self._stop.wait()
+        ticker.cancel()
+        server.close()
+        await server.wait_closed()
+
+    # ------------------------------------------------------------------ admission and auth
+    def _refused(self, peer: str, why: str) -> None:
+        self.stats["refused"] += 1
+        n = self.stats["refused"]
+        self.refusals = (self.refusals + [f"{peer}: {why}"])[-50:]
+        if n <= 20 or n % _LOG_EVERY == 0:
+            log.warning("refused %s: %s%s", peer, why, f" ({n} refusals so far)" if n > 20 else "")
+
+    def _admit(self, connection: Any, request: Any) -> Any:
+        """Before the WebSocket handshake: per-address connection rate and the connection cap."""
+        addr = connection.remote_address[0] if connection.remote_address else "?"
+        peer = _peer(connection)
+        bucket = self._conn_buckets.get(addr)
+        if bucket is None:
+            if len(self._conn_buckets) > 1000:
+                self._conn_buckets.clear()
+            bucket = self._conn_buckets[addr] = TokenBucket(self.settings.connect_rate_hz, 10.0)
+        if not bucket.allow():
+            self._refused(peer, "too many connection attempts")
+            return connection.respond(429, "too many connection attempts\n")
+        if self._open >= self.settings.max_connections:
+            self._refused(peer, f"{self._open} connections already open")
+            return connection.respond(503, "too many connections\n")
+        return None
+
+    async def _refuse(self, ws: Any, peer: str, why: str, code: int = 1008) -> None:
+        self._refused(peer, why)
+        try:
+            await ws.send(dumps({"type": "error", "message": why, "fatal": True}))
+            await asyncio.wait_for(ws.close(code, why[:100]), 1.0)
+        except Exception:
+            pass
+
+    async def _hello(self, ws: Any, peer: str) -> Optional[Operator]:
+        from websockets.exceptions import ConnectionClosed
+
+        nonce = auth.new_nonce()
+        await ws.send(dumps({"type": "challenge", "v": VERSION, "nonce": nonce, "robot": self.robot_name}))
+        try:
+            msg = loads(await asyncio.wait_for(ws.recv(), HELLO_TIMEOUT_S))
+            if msg["type"] != "hello":
+                raise ProtocolError("the first message must be a hello")
+            if msg.get("v") != VERSION:
+                raise ProtocolError(f"protocol version {msg.get('v')!r}; this robot speaks {VERSION}")
+            cid, name = text(msg, "id", "hello", 64), text(msg, "name", "hello", 64, "operator")
+            mac = text(msg, "mac", "hello", 64, "")
+        except asyncio.TimeoutError:
+            await self._refuse(ws, peer, f"no hello within {HELLO_TIMEOUT_S:.0f} s")
+            return None
+        except ProtocolError as exc:
+            await self._refuse(ws, peer, f"bad hello: {exc}")
+            return None
+        except ConnectionClosed as exc:
+            if _close_code(exc) == 1009:
+                self._refused(peer, f"hello larger than {MAX_MESSAGE_BYTES} bytes")
+            return None
+        if not mac or not auth.verify(self._token, nonce, cid, mac):
+            await self._refuse(ws, peer, "missing or wrong token" if mac else "no token given")
+            return None
+        return Operator(peer=peer, client_id=cid, name=name or "operator", ws=ws, last_pong=now())
+
+    # ------------------------------------------------------------------ connections
+    async def _handle(self, ws: Any) -> None:
+        from websockets.exceptions import ConnectionClosed
+
+        peer = _peer(ws)
+        self._open += 1
+        self.stats["connections"] += 1
+        op: Optional[Operator] = None
+        try:
+            op = await self._hello(ws, peer)
+            if op is None:
+                return
+            t = now()
+            role = self.arbiter.join(op, t)
+            if role.startswith("replaced:"):
+                for key, other in list(self._ops.items()):
+                    if other.peer == role.split(":", 1)[1] and other is not op:
+                        self._ops.pop(key, None)
+                        asyncio.ensure_future(_abort(other.ws, "replaced by a new connection of the same operator"))
+                self._stop_robot(f"remote:{op.name}")
+            self._ops[id(op)] = op
+            self._syncs[id(op)] = sync = ClockSync()
+            log.info("operator %s connected from %s as %s", op.name, peer, op.role)
+            await ws.send(dumps({"type": "welcome", "robot": self.robot_name, "role": op.role,
+                                 "arms": self.arbiter.arms, "cameras": self.streams.names(),
+                                 "max_rate_hz": self.settings.max_rate_hz,
+                                 "max_age_ms": self.settings.max_age_s * 1e3}))
+            pinger = asyncio.ensure_future(_guard(self._pinger(op, sync), "pinger"))
+            try:
+                await self._receive(op, sync)
+            finally:
+                pinger.cancel()
+                self.streams.close(id(op))
+        except ConnectionClosed as exc:
+            if _close_code(exc) == 1009 and op is not None:
+                self._refused(peer, f"message larger than {MAX_MESSAGE_BYTES} bytes: connection closed")
+        finally:
+            self._open -= 1
+            if op is not None and self._ops.pop(id(op), None) is not None:
+                self._syncs.pop(id(op), None)
+                if self.arbiter.leave(op, now()):
+                    self._stop_robot(f"remote:{op.name}")
+                log.info("operator %s (%s) disconnected", op.name, peer)
+
+    def _stop_robot(self, source: str) -> None:
+        for s in self.arbiter.stop_samples(source, now()):
+            self.channel.submit(s)
+
+    def _after_change(self, new: Optional[Operator]) -> None:
+        """Tell every operator its role after control moved; the robot stops for the hand-over."""
+        if new is None:
+            return
+        self._stop_robot(f"remote:{new.name}")
+        for op in self._ops.values():
+            asyncio.ensure_future(_send(op.ws, dumps({"type": "role", "role": op.role})))
+
+    async def _receive(self, op: Operator, sync: ClockSync) -> None:
+        s = self.settings
+        bucket = TokenBucket(s.max_rate_hz, s.burst)
+        last_seq, consecutive, flood = -1, 0, 0
+        source = f"remote:{op.name}"
+        async for raw in op.ws:
+            t = now()
+            if not bucket.allow():
+                self.stats["rate_limited"] += 1
+                op.counts["rate_limited"] += 1
+                flood += 1
+                if flood % _LOG_EVERY == 1:
+                    log.warning("operator %s sends faster than %.0f messages/s: dropping the excess (%d so far)",
+                                op.label, s.max_rate_hz, op.counts["rate_limited"])
+                if flood > 4 * s.max_rate_hz:
+                    await self._refuse(op.ws, op.peer, "flooding: message rate far above the cap")
+                    return
+                continue
+            flood = 0
+            try:
+                msg = loads(raw)
+                kind = msg["type"]
+                if kind == "action":
+                    seq, tc, samples, estop = parse_action(msg, source, t, self.arbiter.arms)
+                    if seq <= last_seq:
+                        op.counts["replayed"] += 1
+                        raise ProtocolError(f"seq {seq} after {last_seq}: replayed or reordered action dropped")
+                    last_seq = seq
+                    self._on_action(op, sync, seq, tc, samples, estop, t)
+                elif kind == "pong":
+                    if sync.add(number(msg, "ts", "pong"), number(msg, "tc", "pong"), t) is not None:
+                        op.last_pong = t
+                elif kind == "estop":
+                    self.channel.submit(SafetySignal(source=source, estop=True))
+                elif kind == "reset" and op.role == "controller":
+                    self.channel.submit(SafetySignal(source=source, reset=True))
+                elif kind == "release":
+                    self._after_change(self.arbiter.release(op, "released"))
+                elif kind == "take":
+                    if self.arbiter.take(op, t):
+                        self._after_change(op)
+                elif kind == "video":
+                    self.streams.request(id(op), op.ws, msg)
+                elif kind == "bye":
+                    return
+                else:
+                    raise ProtocolError(f"unknown or not allowed message type {kind!r}")
+                consecutive = 0
+            except (ProtocolError, TypeError, ValueError) as exc:
+                consecutive += 1
+                self.stats["invalid"] += 1
+                op.counts["invalid"] += 1
+                if op.counts["invalid"] % _LOG_EVERY == 1:
+                    log.warning("operator %s: invalid message dropped (%s); %d so far", op.label, exc,
+                                op.counts["invalid"])
+                await _send(op.ws, dumps({"type": "error", "message": str(exc)[:300]}))
+                if consecutive >= MAX_CONSECUTIVE_ERRORS:
+                    await self._refuse(op.ws, op.peer, f"{consecutive} invalid messages in a row")
+                    return
+
+    def _on_action(self, op: Operator, sync: ClockSync, seq: int, tc: float, samples: List[Any],
+                   estop: bool, t: float) -> None:
+        if estop:  # any authenticated operator may stop the robot
+            self.channel.submit(SafetySignal(source=f"remote:{op.name}", estop=True))
+        if op.role != "controller":
+            op.counts["ignored"] += 1
+            if op.counts["ignored"] == 1:
+                log.warning("operator %s sends actions but does not have control: ignored", op.label)
+            return
+        if not sync.ready:
+            return  # no clock offset yet: its age cannot be judged
+        age = t - (tc - sync.offset)
+        if age > self.settings.max_age_s or age < -max(0.05, sync.rtt):
+            self.stats["late"] += 1
+            op.counts["late"] += 1
+            if op.counts["late"] % _LOG_EVERY == 1:
+                log.warning("operator %s: action %d is %.0f ms old (limit %.0f ms): dropped (%d so far)", op.label,
+                            seq, age * 1e3, self.settings.max_age_s * 1e3, op.counts["late"])
+            return
+        for s in self.arbiter.gate(samples):
+            self.channel.submit(s)
+        self.stats["actions"] += 1
+        op.counts["actions"] += 1
+        asyncio.ensure_future(_send(op.ws, dumps({"type": "ack", "seq": seq, "t": tc})))
+
+    async def _pinger(self, op: Operator, sync: ClockSync) -> None:
+        period = 1.0 / self.settings.ping_hz
+        k = 0
+        while True:
+            t = now()
+            k += 1
+            status = sync.summary()
+            await _send(op.ws, dumps({"type": "ping", "id": k, "ts": t, "role": op.role,
+                                      "offset_ms": status["offset_ms"], "rtt_ms": status["rtt_p50_ms"],
+                                      "counts": op.counts, "events": self.arbiter.events[-3:],
+                                      "reengage": sorted(self.arbiter.need_release)}))
+            await asyncio.sleep(period)
+            silent = now() - op.last_pong
+            if silent > self.settings.link_timeout_s:
+                log.warning("operator %s: no answer to pings for %.1f s: link considered lost", op.label, silent)
+                await _abort(op.ws, "link lost")
+                return
+
+    async def _tick(self) -> None:
+        """State to every operator at obs_hz; reservations that ran out."""
+        period = 1.0 / self.settings.obs_hz
+        while True:
+            await asyncio.sleep(period)
+            self._after_change(self.arbiter.expire(now()))
+            if not self._ops:
+                continue
+            obs, action = self.observe()
+            if obs is None:
+                continue
+            msg = encode_observation(obs, self.joints())
+            msg["parts"] = _part_state(action, self.arbiter)
+            msg["estop"] = bool(action.estopped) if action is not None else False
+            msg["controller"] = self.arbiter.controller.label if self.arbiter.controller else ""
+            raw = dumps(msg)
+            for op in list(self._ops.values()):
+                asyncio.ensure_future(_send(op.ws, raw))
+
+
+def _part_state(action: Optional[Action], arbiter: ControlArbiter) -> Dict[str, Dict[str, Any]]:
+    if action is None:
+        return {}
+    out: Dict[str, Dict[str, Any]] = {}
+    for side, a in action.arms.items():
+        out[f"{side}_arm"] = {"engaged": a.engaged, "clamped": a.clamped, "stale": f"{side}_arm" in action.stale,
+                              "reengage": side in arbiter.need_release, "src": a.source}
+    out["base"] = {"live": "base" in action.sources, "stale": "base" in action.stale,
+                   "cmd": [round(float(x), 4) for x in action.base], "src": action.sources.get("base", "")}
+    for p in ("torso", "head", "left_gripper", "right_gripper"):
+        if p in action.sources or p in action.stale:
+            out[p] = {"live": p in action.sources, "stale": p in action.stale, "src": action.sources.get(p, "")}
+    return out
+
+
+def _peer(conn: Any) -> str:
+    a = getattr(conn, "remote_address", None)
+    return f"{a[0]}:{a[1]}" if a else "?"
+
+
+def _close_code(exc: Any) -> Optional[int]:
+    return getattr(getattr(exc, "rcvd", None), "code", None) or getattr(getattr(exc, "sent", None), "code", None)
+
+
+async def _send(ws: Any, data: Any) -> None:
+    try:
+        await ws.send(data)
+    except Exception:  # the peer is gone; the receive loop handles the close
+        pass
+
+
+async def _abort(ws: Any, why: str) -> None:
+    try:
+        await asyncio.wait_for(ws.close(1011, why), 0.5)
+    except Exception:
+        pass
+    transport = getattr(ws, "transport", None)
+    if transport is not None:
+        transport.abort()
+
+
+async def _guard(coro: Any, what: str) -> None:
+    """A background task whose failure is logged, not lost."""
+    try:
+        await coro
+    except asyncio.CancelledError:
+        raise
+    except Exception:
+        log.exception("remote server: the %s failed", what)
