@@ -68,6 +68,7 @@ class RemoteLink:
         self.fatal = ""  # a refusal that reconnecting will not fix (wrong token, changed certificate)
         self.observation: Optional[Observation] = None
         self.parts: Dict[str, Any] = {}
+        self.targets: Dict[str, Tuple[str, List[float]]] = {}  # side -> (arm base link, commanded xyz)
         self.robot_estopped = False
         self.controller = ""
         self.status: Dict[str, Any] = {}
@@ -93,7 +94,10 @@ class RemoteLink:
         self._thread.start()
 
     def stop(self) -> None:
-        self._stopping = True
+        """Sign off (the robot side stops the robot and frees control) and close."""
+        self._stopping = True  # the sender sends what is queued (the bye), then closes
+        if self.connected:
+            self.send_control("bye")
         self._kick()
         if self._thread is not None:
             self._thread.join(timeout=3.0)
@@ -174,6 +178,9 @@ class RemoteLink:
                     return
                 if self.connected or self.disconnected_at is None:
                     log.warning("remote link to %s: %s", self.s.url, _why(exc))
+            if self.connected and self._stopping:
+                self.connected = False
+                return
             if self.connected:
                 self.connected = False
                 self.disconnected_at = now()
@@ -256,6 +263,7 @@ class RemoteLink:
         elif kind == "obs":
             self.observation = decode_observation(msg, t)
             self.parts = msg.get("parts", {})
+            self.targets = _targets(msg.get("targets"))
             self.robot_estopped = bool(msg.get("estop", False))
             self.controller = str(msg.get("controller", ""))
         elif kind == "role":
@@ -279,7 +287,11 @@ class RemoteLink:
             await self._wake.wait()
             self._wake.clear()
             while self._control:
-                await ws.send(self._control.popleft())
+                await ws.send(self._control[0])
+                self._control.popleft()
+            if self._stopping:
+                await ws.close(1000, "operator signed off")
+                return
             with _lock:
                 msg, self._pending = self._pending, None
             if msg is None:
@@ -295,6 +307,16 @@ class RemoteLink:
 
 
 _lock = threading.Lock()
+
+
+def _targets(v: Any) -> Dict[str, Tuple[str, List[float]]]:
+    out: Dict[str, Tuple[str, List[float]]] = {}
+    if isinstance(v, dict):
+        for side, t in v.items():
+            if side in ("left", "right") and isinstance(t, list) and len(t) == 2 and isinstance(t[0], str) \
+                    and isinstance(t[1], list) and len(t[1]) == 3 and all(isinstance(x, (int, float)) for x in t[1]):
+                out[side] = (t[0][:128], [float(x) for x in t[1]])
+    return out
 
 
 def _why(exc: BaseException) -> str:

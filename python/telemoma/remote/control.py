@@ -25,6 +25,7 @@ class Operator:
     ws: Any = None
     role: str = "waiting"  # controller | waiting
     last_pong: float = 0.0  # when it last answered a ping (server clock)
+    signed_off: bool = False
     counts: Dict[str, int] = field(default_factory=lambda: {"actions": 0, "late": 0, "invalid": 0,
                                                              "rate_limited": 0, "replayed": 0, "ignored": 0})
 
@@ -79,16 +80,20 @@ class ControlArbiter:
         self.reserved_for = ""
         self.need_release = set(self.arms)
 
-    def leave(self, op: Operator, t: float) -> bool:
-        """A connection closed; True if it was the controller (the robot must stop now)."""
+    def leave(self, op: Operator, t: float, signed_off: bool = False) -> bool:
+        """A connection closed; True if it was the controller (the robot must stop now). Control is
+        kept for a controller whose link dropped, not for one that signed off."""
         if op in self.waiting:
             self.waiting.remove(op)
             return False
         if self.controller is not op:
             return False
         self.controller = None
-        self.reserved_for, self.reserved_until = op.client_id, t + self.reserve_s
         self.need_release = set(self.arms)
+        if signed_off:
+            log.info("controlling operator %s signed off: base stopped, arms hold; control is free", op.label)
+            return True
+        self.reserved_for, self.reserved_until = op.client_id, t + self.reserve_s
         log.warning("controlling operator %s disconnected: base stopped, arms hold; control is kept for it "
                     "for %.0f s", op.label, self.reserve_s)
         return True

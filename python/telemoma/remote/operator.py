@@ -30,9 +30,7 @@ class RemoteRobot(RobotInterface):
         pass  # the link is up before the session is built (it tells which robot this is)
 
     def stop(self) -> None:
-        if self.link.connected:
-            self.link.send_control("bye")
-        self.link.stop()
+        self.link.stop()  # signs off: the robot side stops the robot
 
     def observe(self) -> Optional[Observation]:
         return self.link.observation

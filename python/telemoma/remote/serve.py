@@ -19,6 +19,7 @@ from ..channel.loop import ControlLoop
 from ..channel.schema import Action, SafetySignal
 from ..config import ConfigError
 from . import DEFAULT_PORT, auth
+from .console_sources import robot_targets
 from .server import RemoteServer, ServerSettings
 from .streams import LinkStreams
 from .video import CameraHub
@@ -138,7 +139,7 @@ def run(args: argparse.Namespace) -> int:
     settings = ServerSettings(host=args.host, port=args.port, tls=not args.no_tls, cert_dir=args.cert_dir,
                               max_age_s=args.max_age_ms / 1e3, link_timeout_s=args.link_timeout_ms / 1e3)
     server = RemoteServer(settings, token, channel, profile.name, list(profile.arms), observe, joints,
-                          streams=LinkStreams(hub))
+                          streams=LinkStreams(hub), targets=lambda: robot_targets(robot))
     stop = threading.Event()
     for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
         signal.signal(sig, lambda *_: stop.set())

@@ -64,7 +64,8 @@ class ServerSettings:
 class RemoteServer:
     def __init__(self, settings: ServerSettings, token: str, channel: Channel, robot_name: str,
                  arms: List[str], observe: Callable[[], Tuple[Optional[Observation], Optional[Action]]],
-                 joints: Callable[[], Dict[str, float]] = dict, streams: Optional[LinkStreams] = None) -> None:
+                 joints: Callable[[], Dict[str, float]] = dict, streams: Optional[LinkStreams] = None,
+                 targets: Callable[[], Dict[str, Any]] = dict) -> None:
         self.settings = settings
         self._token = token
         self.channel = channel
@@ -72,6 +73,7 @@ class RemoteServer:
         self.arbiter = ControlArbiter(arms, settings.reserve_s)
         self.observe = observe
         self.joints = joints
+        self.targets = targets
         self.streams = streams or LinkStreams(None)
         self.port = settings.port
         self.cert_path = ""
@@ -254,7 +256,7 @@ class RemoteServer:
             self._open -= 1
             if op is not None and self._ops.pop(id(op), None) is not None:
                 self._syncs.pop(id(op), None)
-                if self.arbiter.leave(op, now()):
+                if self.arbiter.leave(op, now(), op.signed_off):
                     self._stop_robot(f"remote:{op.name}")
                 log.info("operator %s (%s) disconnected", op.name, peer)
 
@@ -314,6 +316,7 @@ class RemoteServer:
                 elif kind == "video":
                     self.streams.request(id(op), op.ws, msg)
                 elif kind == "bye":
+                    op.signed_off = True
                     return
                 else:
                     raise ProtocolError(f"unknown or not allowed message type {kind!r}")
@@ -386,6 +389,7 @@ class RemoteServer:
                 continue
             msg = encode_observation(obs, self.joints())
             msg["parts"] = _part_state(action, self.arbiter)
+            msg["targets"] = self.targets()
             msg["estop"] = bool(action.estopped) if action is not None else False
             msg["controller"] = self.arbiter.controller.label if self.arbiter.controller else ""
             raw = dumps(msg)

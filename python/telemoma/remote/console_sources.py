@@ -1,0 +1,200 @@
+"""What the operator console shows and where its buttons go: a remote link, or a local session."""
+
+import logging
+import math
+import threading
+from typing import Any, Dict, List, Optional, Sequence, Tuple
+
+import numpy as np
+
+from ..channel.schema import SafetySignal, now
+
+log = logging.getLogger("telemoma.remote")
+
+FrameItem = Tuple[Any, bytes, Dict[str, Any]]  # (change key, jpeg, header)
+Targets = Dict[str, Tuple[str, Sequence[float]]]
+
+
+def _finite(x: Any) -> Any:
+    """JSON without NaN: NaN/inf become None, recursively."""
+    if isinstance(x, float):
+        return x if math.isfinite(x) else None
+    if isinstance(x, dict):
+        return {k: _finite(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_finite(v) for v in x]
+    return x
+
+
+class ConsoleSource:
+    robot = ""
+
+    def __init__(self, session: Any) -> None:
+        self.session = session
+        self.robot = session.profile.name
+        self._rates: List[float] = []
+
+    def loop_rate(self) -> Optional[float]:
+        p = self.session.loop.stats.period_s
+        recent = p[-100:]
+        return (len(recent) / sum(recent)) if recent and sum(recent) > 0 else None
+
+    def operator_parts(self) -> Dict[str, Dict[str, Any]]:
+        """Per part: the device that owns it here, and this side's engaged/stale/clamped."""
+        a = self.session.assignment
+        act = getattr(self.session.robot, "last_action", None) or getattr(self.session, "last_action", None)
+        out: Dict[str, Dict[str, Any]] = {}
+        for part in self.session.profile.parts:
+            d: Dict[str, Any] = {"owner": a.owner.get(part, "")}
+            if act is not None:
+                d["live"] = part in act.sources
+                d["stale"] = part in act.stale
+                side = part.split("_")[0]
+                if part.endswith("_arm") and side in act.arms:
+                    d["engaged"], d["clamped"] = act.arms[side].engaged, act.arms[side].clamped
+            out[part] = d
+        return out
+
+    def estop(self) -> None:
+        self.session.channel.emergency_stop("console")
+
+    def reset(self) -> None:
+        self.session.channel.submit(SafetySignal(source="console", reset=True))
+
+    def control(self, kind: str) -> None:
+        pass
+
+    def video(self, req: Dict[str, Any]) -> None:
+        pass
+
+    def record(self, what: str) -> None:
+        log.warning("console: recording controls are not available in this build (%s ignored)", what)
+
+    def recording(self) -> Dict[str, Any]:
+        return {"available": False, "note": "no recorder in this build"}
+
+    def state(self) -> Dict[str, Any]:
+        raise NotImplementedError
+
+    def frames(self) -> Dict[str, FrameItem]:
+        return {}
+
+    def scene(self) -> Tuple[Dict[str, float], Sequence[float], Targets]:
+        raise NotImplementedError
+
+
+class RemoteConsoleSource(ConsoleSource):
+    def __init__(self, session: Any, link: Any) -> None:
+        super().__init__(session)
+        self.link = link
+
+    def estop(self) -> None:
+        super().estop()
+        self.link.send_control("estop")  # at once, not only with the next tick's action
+
+    def reset(self) -> None:
+        super().reset()
+        self.link.send_control("reset")
+
+    def control(self, kind: str) -> None:
+        self.link.send_control(kind)
+
+    def video(self, req: Dict[str, Any]) -> None:
+        allowed = {"camera", "width", "height", "quality", "fps", "adaptive"}
+        self.link.send_control("video", **{k: v for k, v in req.items() if k in allowed})
+
+    def state(self) -> Dict[str, Any]:
+        ln = self.link
+        obs = ln.observation
+        parts = self.operator_parts()
+        for p, d in (ln.parts or {}).items():
+            parts.setdefault(p, {}).update({f"robot_{k}": v for k, v in d.items()})
+        return _finite({"robot": self.robot, "mode": "remote", "url": ln.s.url, "link": ln.summary(),
+                        "parts": parts, "estop_here": self.session.channel.estopped,
+                        "estop_robot": ln.robot_estopped, "controller": ln.controller,
+                        "loop_hz": self.loop_rate(), "recording": self.recording(),
+                        "base_velocity": None if obs is None else [float(x) for x in obs.base_velocity],
+                        "cameras": {c: {"age_ms": f.age_s * 1e3, "w": f.header.get("w"), "h": f.header.get("h"),
+                                        "q": f.header.get("q"), "dropped": f.header.get("dropped")}
+                                    for c, f in ln.frames.items()}})
+
+    def frames(self) -> Dict[str, FrameItem]:
+        out = {}
+        for cam, f in list(self.link.frames.items()):
+            h = dict(f.header, age_ms=f.age_s * 1e3)
+            out[cam] = (f.header.get("seq"), f.jpeg, h)
+        return out
+
+    def scene(self) -> Tuple[Dict[str, float], Sequence[float], Targets]:
+        obs = self.link.observation
+        if obs is None:
+            return {}, (0.0, 0.0, 0.0), {}
+        targets = self.link.targets if hasattr(self.link, "targets") else {}
+        return dict(obs.joints), [float(x) for x in obs.base_pose], targets
+
+
+class LocalConsoleSource(ConsoleSource):
+    """A one-node teleop session: ROS cameras and joint states read here, encoded for the page."""
+
+    def __init__(self, session: Any) -> None:
+        super().__init__(session)
+        from .video import CameraHub
+
+        self.hub = CameraHub()
+        self._closers: List[Any] = []
+        self._jpeg: Dict[str, FrameItem] = {}
+        self._lock = threading.Lock()
+        self.joints: Any = dict
+        try:
+            from .sources import JointStates, RosCameras, profile_cameras
+
+            self.joints = JointStates(str(session.profile.interface.get("joint_states", "/joint_states")))
+            self._closers += [self.joints, RosCameras(self.hub, profile_cameras(session.profile))]
+        except ImportError:  # dry run without ROS: state only
+            pass
+
+    def state(self) -> Dict[str, Any]:
+        obs = self.session.channel.observation
+        cams = {}
+        for name, (_, _, h) in self.frames().items():
+            cams[name] = {"age_ms": h["age_ms"], "w": h["w"], "h": h["h"], "q": h["q"], "dropped": 0}
+        return _finite({"robot": self.robot, "mode": "local", "parts": self.operator_parts(),
+                        "estop_here": self.session.channel.estopped, "estop_robot": self.session.channel.estopped,
+                        "loop_hz": self.loop_rate(), "recording": self.recording(), "link": None,
+                        "base_velocity": None if obs is None else [float(x) for x in obs.base_velocity],
+                        "cameras": cams})
+
+    def frames(self) -> Dict[str, FrameItem]:
+        from .video import encode_jpeg
+
+        out = {}
+        for name in self.hub.names:
+            f = self.hub.latest(name)
+            if f is None:
+                continue
+            with self._lock:
+                item = self._jpeg.get(name)
+                if item is None or item[0] != f.seq:
+                    h, w = f.rgb.shape[:2]
+                    item = (f.seq, encode_jpeg(f.rgb, w, h, 70),
+                            {"camera": name, "t": f.stamp, "w": w, "h": h, "q": 70})
+                    self._jpeg[name] = item
+            out[name] = (item[0], item[1], dict(item[2], age_ms=(now() - f.stamp) * 1e3))
+        return out
+
+    def scene(self) -> Tuple[Dict[str, float], Sequence[float], Targets]:
+        obs = self.session.channel.observation
+        base = [0.0, 0.0, 0.0] if obs is None else [float(x) for x in obs.base_pose]
+        return self.joints(), base, robot_targets(self.session.robot)
+
+
+def robot_targets(robot: Any) -> Targets:
+    """Commanded end-effector targets of a ROS robot interface (side -> (arm base link, xyz))."""
+    out: Targets = {}
+    for side, a in (getattr(robot, "arms", None) or {}).items():
+        tr = getattr(a, "tracker", None)
+        pos = getattr(tr, "target_pos", None)
+        if tr is not None and getattr(tr, "active", False) and pos is not None:
+            out[side] = (str(getattr(a.chain, "base", "")), [float(x) for x in np.asarray(pos)])
+    return out
+
