@@ -251,8 +251,8 @@ class RemoteLink:
         msg = loads(raw)
         kind = msg["type"]
         if kind == "ping":
-            asyncio.ensure_future(ws.send(dumps({"type": "pong", "id": msg.get("id"), "ts": msg.get("ts"),
-                                                 "tc": t})))
+            asyncio.ensure_future(_send(ws, dumps({"type": "pong", "id": msg.get("id"), "ts": msg.get("ts"),
+                                                   "tc": t})))
             self.offset_s = float(msg.get("offset_ms", 0.0)) / 1e3
             self.role = str(msg.get("role", self.role))
             self.status = msg
@@ -317,6 +317,13 @@ def _targets(v: Any) -> Dict[str, Tuple[str, List[float]]]:
                     and isinstance(t[1], list) and len(t[1]) == 3 and all(isinstance(x, (int, float)) for x in t[1]):
                 out[side] = (t[0][:128], [float(x) for x in t[1]])
     return out
+
+
+async def _send(ws: Any, data: str) -> None:
+    try:
+        await ws.send(data)
+    except Exception:  # closed: the receive loop handles it
+        pass
 
 
 def _why(exc: BaseException) -> str:

@@ -54,6 +54,7 @@ class ConsoleServer:
         self._error = ""
         self.clients = 0
         self.estops = 0
+        self.estop_at = 0.0  # monotonic time the last console e-stop arrived
 
     @property
     def url(self) -> str:
@@ -159,6 +160,9 @@ class ConsoleServer:
     def _command(self, msg: Dict[str, Any]) -> None:
         kind = msg["type"]
         if kind == "estop":
+            import time
+
+            self.estop_at = time.monotonic()
             self.estops += 1
             log.error("EMERGENCY STOP from the operator console")
             self.source.estop()

@@ -3,7 +3,7 @@ from its URDF with viser (which serves its own bundled web client, offline).
 
 Link poses come from the URDF's joint tree (telemoma.sim.urdf_model, pure Python) at the measured
 joint positions, placed at the measured base pose; each link's <visual> boxes, cylinders and spheres
-are drawn as viser primitives. Targets are spheres in their arm base frame.
+are drawn as viser primitives. Targets are spheres in their arm base frame. The view is robot-centred (see update()).
 """
 
 import logging
@@ -60,7 +60,7 @@ def visuals(urdf_xml: str) -> Dict[str, List[Dict[str, Any]]]:
             xyz = _floats(o.get("xyz") if o is not None else None, 3)
             rpy = _floats(o.get("rpy") if o is not None else None, 3)
             mat = v.find("material")
-            rgba = (0.7, 0.7, 0.75, 1.0)
+            rgba = (0.35, 0.4, 0.5, 1.0)
             if mat is not None:
                 c = mat.find("color")
                 rgba = _floats(c.get("rgba"), 4) if c is not None else colors.get(mat.get("name"), rgba)
@@ -104,8 +104,20 @@ class RobotScene:
         self.visuals = visuals(xml)
         self.server = viser.ViserServer(host=host, port=port, verbose=False)
         self.port = self.server.get_port() if hasattr(self.server, "get_port") else port
+        self.server.gui.configure_theme(show_share_button=False, show_logo=False)
+        self.server.gui.main_panel.minimize()
+        self.server.scene.set_up_direction("+z")
+
+        cam = self.server.initial_camera
+        cam.position, cam.look_at = (2.0, 1.4, 1.5), (0.0, 0.0, 0.7)
+
+        @self.server.on_client_connect
+        def _view(client: Any) -> None:  # looking at the robot from its front left
+            client.camera.up_direction = (0.0, 0.0, 1.0)
+            client.camera.position = (2.0, 1.4, 1.5)
+            client.camera.look_at = (0.0, 0.0, 0.7)
         sc = self.server.scene
-        sc.add_grid("/grid", width=6.0, height=6.0, cell_size=0.5)
+        self.grid = sc.add_grid("/grid", width=8.0, height=8.0, cell_size=0.5)
         self.frames: Dict[str, Any] = {}
         for link, items in self.visuals.items():
             f = sc.add_frame(f"/robot/{link}", show_axes=False)
@@ -121,6 +133,7 @@ class RobotScene:
                     sc.add_icosphere(name, radius=it["size"][0], color=it["rgb"], position=pos, wxyz=wxyz)
         self.targets = {s: sc.add_icosphere(f"/targets/{s}", radius=0.03, color=(255, 40, 200), visible=False)
                         for s in ("left", "right")}
+        self._last: Any = None
         self.update({}, np.zeros(3), {})
 
     @property
@@ -130,9 +143,16 @@ class RobotScene:
     def update(self, joints: Dict[str, float], base_pose: Sequence[float],
                targets: Dict[str, Tuple[str, Sequence[float]]]) -> None:
         """Measured joints + base pose (x, y, yaw); targets: side -> (arm base link, xyz in it)."""
+        key = (tuple(sorted((k, round(v, 4)) for k, v in joints.items())), tuple(round(float(x), 4) for x in base_pose),
+               tuple(sorted((k, v[0], tuple(round(x, 4) for x in v[1])) for k, v in targets.items())))
+        if key == self._last:
+            return  # nothing moved: send nothing
+        self._last = key
+        # robot-centred: the robot stays at the origin (turned by its yaw) and the floor grid slides
+        # under it, so the view never loses the robot however far it drives
         yaw = float(base_pose[2])
-        base = (np.array([float(base_pose[0]), float(base_pose[1]), 0.0]),
-                np.array([0.0, 0.0, math.sin(yaw / 2), math.cos(yaw / 2)]))
+        base = (np.zeros(3), np.array([0.0, 0.0, math.sin(yaw / 2), math.cos(yaw / 2)]))
+        self.grid.position = (-(float(base_pose[0]) % 0.5), -(float(base_pose[1]) % 0.5), 0.0)
         poses = link_poses(self.model, joints, base)
         with self.server.atomic():
             for link, f in self.frames.items():

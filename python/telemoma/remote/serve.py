@@ -41,8 +41,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--rate", type=float, default=100.0, help="control rate in Hz (default 100)")
     p.add_argument("--max-age-ms", type=float, default=250.0,
                    help="drop commands older than this on arrival (default 250)")
-    p.add_argument("--link-timeout-ms", type=float, default=1000.0,
-                   help="close a link whose pings go unanswered this long (default 1000)")
+    p.add_argument("--link-timeout-ms", type=float, default=3000.0,
+                   help="close a link whose pings go unanswered this long (default 3000; the robot has "
+                        "stopped long before, at the staleness timeout)")
     p.add_argument("--camera", action="append", default=[], metavar="NAME=TOPIC",
                    help="camera to stream (repeatable; default: the robot profile's head camera)")
     p.add_argument("--no-cameras", action="store_true", help="stream no camera")

@@ -55,7 +55,7 @@ class ServerSettings:
     max_age_s: float = 0.25  # older commands are dropped
     ping_hz: float = 5.0
     obs_hz: float = 20.0
-    link_timeout_s: float = 1.0  # no pong for this long: the link is dead, close it
+    link_timeout_s: float = 3.0  # no pong for this long: the link is dead, close it
     reserve_s: float = 10.0
     max_connections: int = 8
     connect_rate_hz: float = 2.0  # new connections per second per address (burst 10)

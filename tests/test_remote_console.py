@@ -1,0 +1,157 @@
+"""The operator console in Debian's headless Chromium (Selenium + the Debian chromedriver), against a
+real remote link: `telemoma sim --camera` and `telemoma remote serve` are child processes, the
+operator side (devices, channel, RemoteRobot, console) runs in the test process."""
+
+import os
+import shutil
+import threading
+import time
+
+import numpy as np
+import pytest
+
+from conftest import ROOT, Processes, free_port, wait_for
+from remote_rig import Odometry, RobotSide, start_sim
+
+CHROMIUM, CHROMEDRIVER = shutil.which("chromium"), shutil.which("chromedriver")
+pytestmark = pytest.mark.skipif(not (CHROMIUM and CHROMEDRIVER),
+                                reason="needs Debian's chromium and chromium-driver (apt-get install ...)")
+SCRIPT = """
+devices:
+  script:
+    type: scripted
+    parts: [base]
+    params: {rate_hz: 50, base_twist: [0.15, 0.0, 0.0]}
+"""
+
+
+@pytest.fixture(scope="module")
+def browser():
+    from selenium import webdriver
+    from selenium.webdriver.chrome.service import Service
+
+    os.environ["SE_OFFLINE"] = "true"  # never let selenium-manager fetch anything
+    opts = webdriver.ChromeOptions()
+    opts.binary_location = CHROMIUM
+    for a in ("--headless=new", "--no-sandbox", "--disable-dev-shm-usage", "--window-size=1500,1000",
+              "--use-angle=swiftshader", "--enable-unsafe-swiftshader", "--force-device-scale-factor=1"):
+        opts.add_argument(a)
+    driver = webdriver.Chrome(service=Service(executable_path=CHROMEDRIVER), options=opts)
+    driver.set_script_timeout(20)
+    yield driver
+    driver.quit()
+
+
+@pytest.fixture(scope="module")
+def operator(ros_node, tmp_path_factory):
+    pytest.importorskip("viser")
+    from telemoma.channel.assignment import parse_assignment
+    from telemoma.remote.console import ConsoleServer, RemoteConsoleSource
+    from telemoma.remote.operator import RemoteRobot
+    from telemoma.robots import load_profile
+    from telemoma.teleop import TeleopSession
+
+    procs = Processes()
+    tmp = str(tmp_path_factory.mktemp("console"))
+    stop = threading.Event()
+    try:
+        start_sim(procs, camera=True)
+        side = RobotSide(procs, tmp)
+        odom = Odometry()
+        link = side.link("console-op", video=[{"camera": "*", "width": 320, "height": 240, "fps": 5}])
+        profile = load_profile(link.robot)
+        session = TeleopSession(parse_assignment(SCRIPT), profile, RemoteRobot(profile, link), 100.0)
+        console = ConsoleServer(RemoteConsoleSource(session, link), f"127.0.0.1:{free_port()}")
+        console.start()
+        session.start()
+        th = threading.Thread(target=session.run, kwargs={"stop": stop}, daemon=True)
+        th.start()
+        yield {"console": console, "odom": odom, "link": link, "session": session, "tmp": tmp}
+        stop.set()
+        th.join(5)
+        session.stop()
+        console.stop()
+        odom.close()
+    finally:
+        procs.stop_all()
+
+
+def _png(driver):
+    import cv2
+
+    return cv2.imdecode(np.frombuffer(driver.get_screenshot_as_png(), np.uint8), cv2.IMREAD_COLOR)
+
+
+def _crop(img, rect):
+    x, y, w, h = (int(rect[k]) for k in ("x", "y", "width", "height"))
+    return img[y:y + h, x:x + w].astype(np.int16)
+
+
+def test_console_shows_camera_robot_and_its_estop_stops_the_base(browser, operator):
+    from selenium.webdriver.common.by import By
+
+    console, odom = operator["console"], operator["odom"]
+    browser.get(console.url)
+    wait_for(lambda: browser.find_element(By.ID, "robot").text == "tiago", 20, what="the page to load")
+    # a camera frame from the simulator's head camera
+    wait_for(lambda: browser.execute_script(
+        "const i = document.getElementById('cam-head'); return i && +(i.dataset.frames || 0) >= 2 && i.naturalWidth;"),
+        30, what="a camera frame in the page")
+    assert browser.execute_script("return document.getElementById('cam-head').naturalWidth") == 320
+    # the 3-D view draws the robot: the view with the robot differs from the view without it
+    frame = browser.find_element(By.ID, "view3d")
+    rect = frame.rect
+    wait_for(lambda: console.scene.server.get_clients(), 30, what="the 3-D view to connect")
+    art = os.environ.get("TELEMOMA_ARTIFACTS") or operator["tmp"]
+    os.makedirs(art, exist_ok=True)
+
+    def robot_pixels():
+        """Share of the view's pixels that change when the robot is hidden (the software renderer on a
+        busy machine takes a while to draw the first frames: retried until the deadline)."""
+        browser.save_screenshot(os.path.join(art, "remote_console_view.png"))
+        with_robot = _crop(_png(browser), rect)
+        for f in console.scene.frames.values():
+            f.visible = False
+        time.sleep(1.5)
+        without = _crop(_png(browser), rect)
+        for f in console.scene.frames.values():
+            f.visible = True
+        time.sleep(1.5)
+        return float(np.mean(np.abs(with_robot - without).max(axis=2) > 30))
+
+    changed = wait_for(lambda: robot_pixels() > 0.01, 60, interval=0.5, what="the robot drawn in the 3-D view")
+    browser.save_screenshot(os.path.join(art, "remote_console_view.png"))
+    changed = robot_pixels()
+    print(f"3-D view: {changed * 100:.1f} % of its pixels are the robot")
+    assert changed > 0.01, "the robot is not drawn in the 3-D view"
+    wait_for(lambda: "connected" in browser.find_element(By.ID, "link").text, 10, what="the link state")
+    wait_for(lambda: odom.vx() > 0.1, 20, what="the base to move (scripted 0.15 m/s)")
+    browser.save_screenshot(os.path.join(art, "remote_console.png"))
+    if os.environ.get("TELEMOMA_UPDATE_DOCS"):
+        shutil.copy(os.path.join(art, "remote_console.png"), os.path.join(ROOT, "docs", "remote_console.png"))
+    # the e-stop button stops the simulated base, and the latch holds
+    t0 = time.monotonic()
+    browser.find_element(By.ID, "estop").click()
+    wait_for(lambda: odom.stopped_since(t0) is not None and time.monotonic() - t0 > 0.8, 5, what="the stop")
+    t_press = console.estop_at  # when the page's press reached the console (the browser's own event latency
+    assert t_press >= t0          # under software WebGL on a busy machine is not the system's)
+    stop_s = odom.stopped_since(t_press)
+    print(f"console e-stop: click -> console {(t_press - t0) * 1e3:.0f} ms, console -> base at rest at the "
+          f"odometry {stop_s * 1e3:.0f} ms")
+    assert stop_s <= 0.25 + 0.02  # the goal, plus one odometry period of measurement resolution
+    assert operator["session"].channel.estopped
+    wait_for(lambda: "EMERGENCY STOP" in browser.find_element(By.ID, "banner").text, 5, what="the latch shown")
+    time.sleep(0.5)
+    assert abs(odom.vx()) < 1e-3
+
+
+def test_console_refuses_a_websocket_without_its_key(operator):
+    from websockets.exceptions import InvalidStatus
+    from websockets.sync.client import connect
+
+    console = operator["console"]
+    with pytest.raises(InvalidStatus):
+        connect(f"ws://127.0.0.1:{console.port}/ws?key=wrong", open_timeout=5)
+    with pytest.raises(InvalidStatus):
+        connect(f"ws://127.0.0.1:{console.port}/ws?key={console.key}", open_timeout=5,
+                origin="http://evil.example")
