@@ -33,6 +33,7 @@ from .protocol import (
 log = logging.getLogger("telemoma.remote")
 
 MAX_BACKOFF_S = 2.0
+SILENCE_S = 2.0  # the server sends state at 20 Hz: this long without anything, the link is dead
 
 
 @dataclass
@@ -231,7 +232,14 @@ class RemoteLink:
                     await ws.send(dumps(dict(v, type="video", camera=cam)))
         sender = asyncio.ensure_future(self._guarded_sender(ws))
         try:
-            async for raw in ws:
+            while True:
+                try:
+                    raw = await asyncio.wait_for(ws.recv(), SILENCE_S)
+                except asyncio.TimeoutError:
+                    log.warning("nothing from the robot for %.1f s: link considered lost", SILENCE_S)
+                    if ws.transport is not None:
+                        ws.transport.abort()  # a dead link: no closing handshake to wait for
+                    return
                 self._on_message(ws, raw)
         finally:
             sender.cancel()

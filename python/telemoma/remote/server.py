@@ -356,25 +356,25 @@ class RemoteServer:
             self.channel.submit(s)
         self.stats["actions"] += 1
         op.counts["actions"] += 1
-        asyncio.ensure_future(_send(op.ws, dumps({"type": "ack", "seq": seq, "t": tc})))
+        _post(op.ws, dumps({"type": "ack", "seq": seq, "t": tc}))
 
     async def _pinger(self, op: Operator, sync: ClockSync) -> None:
+        """Pings at ping_hz; never waits on a send (a dead link's buffer fills up and send blocks)."""
         period = 1.0 / self.settings.ping_hz
         k = 0
         while True:
-            t = now()
-            k += 1
-            status = sync.summary()
-            await _send(op.ws, dumps({"type": "ping", "id": k, "ts": t, "role": op.role,
-                                      "offset_ms": status["offset_ms"], "rtt_ms": status["rtt_p50_ms"],
-                                      "counts": op.counts, "events": self.arbiter.events[-3:],
-                                      "reengage": sorted(self.arbiter.need_release)}))
-            await asyncio.sleep(period)
             silent = now() - op.last_pong
             if silent > self.settings.link_timeout_s:
                 log.warning("operator %s: no answer to pings for %.1f s: link considered lost", op.label, silent)
                 await _abort(op.ws, "link lost")
                 return
+            k += 1
+            status = sync.summary()
+            _post(op.ws, dumps({"type": "ping", "id": k, "ts": now(), "role": op.role,
+                                "offset_ms": status["offset_ms"], "rtt_ms": status["rtt_p50_ms"],
+                                "counts": op.counts, "events": self.arbiter.events[-3:],
+                                "reengage": sorted(self.arbiter.need_release)}))
+            await asyncio.sleep(period)
 
     async def _tick(self) -> None:
         """State to every operator at obs_hz; reservations that ran out."""
@@ -394,7 +394,7 @@ class RemoteServer:
             msg["controller"] = self.arbiter.controller.label if self.arbiter.controller else ""
             raw = dumps(msg)
             for op in list(self._ops.values()):
-                asyncio.ensure_future(_send(op.ws, raw))
+                _post(op.ws, raw)
 
 
 def _part_state(action: Optional[Action], arbiter: ControlArbiter) -> Dict[str, Dict[str, Any]]:
@@ -426,6 +426,17 @@ async def _send(ws: Any, data: Any) -> None:
         await ws.send(data)
     except Exception:  # the peer is gone; the receive loop handles the close
         pass
+
+
+MAX_BUFFERED_BYTES = 512 * 1024
+
+
+def _post(ws: Any, data: str) -> None:
+    """Send without waiting; dropped when the link is far behind (a dead or choked link)."""
+    transport = getattr(ws, "transport", None)
+    if transport is not None and transport.get_write_buffer_size() > MAX_BUFFERED_BYTES:
+        return
+    asyncio.ensure_future(_send(ws, data))
 
 
 async def _abort(ws: Any, why: str) -> None:

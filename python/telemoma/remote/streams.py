@@ -11,7 +11,8 @@ from .video import Adapter, CameraHub, VideoRequest, encode_jpeg
 
 log = logging.getLogger("telemoma.remote")
 
-MAX_BUFFERED_BYTES = 96 * 1024  # more than this still unsent: the link is behind, drop the frame
+MAX_BUFFERED_BYTES = 96 * 1024
+POLL_S = 0.004  # more than this still unsent: the link is behind, drop the frame
 
 
 class LinkStreams:
@@ -54,19 +55,18 @@ class LinkStreams:
             self._pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="jpeg")
         loop = asyncio.get_event_loop()
         period = 1.0 / a.req.fps
-        next_t = loop.time()
+        last_sent = -1e9
         last_seq = -1
         transport = getattr(ws, "transport", None)
         while True:
-            next_t += period
-            delay = next_t - loop.time()
-            if delay < -period:
-                next_t = loop.time()
-            await asyncio.sleep(max(0.0, delay))
+            # a new frame goes out as soon as it is there (no waiting for a fixed send tick), but at most
+            # fps frames per second
+            await asyncio.sleep(POLL_S)
             f = self.hub.latest(a.req.camera)
-            if f is None or f.seq == last_seq:
+            if f is None or f.seq == last_seq or loop.time() - last_sent < 0.75 * period:
                 continue
             if transport is not None and transport.get_write_buffer_size() > MAX_BUFFERED_BYTES:
+                last_seq = f.seq  # this frame is dropped (once), the next one may fit
                 a.on_drop()
                 continue
             w, h = a.size()
@@ -82,4 +82,5 @@ class LinkStreams:
             except Exception:
                 return
             last_seq = f.seq
+            last_sent = loop.time()
             a.on_sent()

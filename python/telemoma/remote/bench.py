@@ -1,0 +1,179 @@
+"""Remote link figures: action round trip, camera frame latency and bandwidth at 640x480, 15 fps.
+
+The robot side is a real `telemoma remote serve` process (dry-run robot, synthetic 640x480 camera);
+the operator side sends 100 actions/s and asks for the camera stream, in this process on loopback.
+With --netem (root, iproute2 and a kernel with sch_netem), the operator side also runs in a network
+namespace behind a veth pair with 50 ms of netem delay each way.
+"""
+
+import argparse
+import json
+import logging
+import os
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+from typing import Any, Dict, List, Optional
+
+import numpy as np
+
+log = logging.getLogger("telemoma.remote.bench")
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--json", action="store_true", help="print JSON only")
+    p.add_argument("--seconds", type=float, default=10.0, help="measurement time per setting (default 10)")
+    p.add_argument("--netem", action="store_true", help="also measure through a veth pair with 50 ms netem delay")
+    p.add_argument("--quality", type=int, default=70, help="JPEG quality (default 70)")
+    p.add_argument("--client-only", default="", help=argparse.SUPPRESS)  # URL: the measuring side only
+    p.add_argument("--token-file", default="", help=argparse.SUPPRESS)
+    p.add_argument("--known-hosts", default="", help=argparse.SUPPRESS)
+    p.add_argument("--base", type=float, default=0.0, help=argparse.SUPPRESS)  # vx the client commands
+
+
+def _pct(values: List[float]) -> Dict[str, Optional[float]]:
+    if not values:
+        return {"p50": None, "p99": None}
+    a = np.asarray(values) * 1e3
+    return {"p50": round(float(np.percentile(a, 50)), 2), "p99": round(float(np.percentile(a, 99)), 2)}
+
+
+def measure(url: str, token_file: str, known_hosts: str, seconds: float, quality: int = 70,
+            base_vx: float = 0.0) -> Dict[str, Any]:
+    """The operator side of one measurement (this process)."""
+    from ..channel.schema import Action, ArmAction
+    from .auth import read_token
+    from .client import ClientSettings, RemoteLink
+
+    s = ClientSettings(url=url, token=read_token(token_file), name="bench", known_hosts=known_hosts,
+                       video=[{"camera": "*", "width": 640, "height": 480, "fps": 15, "quality": quality,
+                               "adaptive": False}])
+    link = RemoteLink(s)
+    link.start()
+    if not link.welcomed.wait(20) or link.fatal:
+        link.stop()
+        raise RuntimeError(link.fatal or f"no welcome from {url}")
+    stop = threading.Event()
+
+    def send() -> None:
+        nxt = time.monotonic()
+        while not stop.is_set():
+            a = Action(stamp=time.monotonic(), arms={"left": ArmAction(), "right": ArmAction()},
+                       grippers={"left": None, "right": None}, base=np.array([base_vx, 0.0, 0.0]),
+                       sources={"base": "bench"} if base_vx else {})
+            link.send_action(a)
+            nxt += 0.01
+            stop.wait(max(0.0, nxt - time.monotonic()))
+
+    th = threading.Thread(target=send, daemon=True)
+    th.start()
+    nbytes = [0]
+    frames: List[float] = []
+
+    def on_frame(f: Any) -> None:
+        nbytes[0] += len(f.jpeg)
+        frames.append(f.age_s)
+
+    time.sleep(1.5)  # connection, clock offset, first frames
+    link.rtts.clear()
+    link.on_frame = on_frame
+    t0 = time.monotonic()
+    time.sleep(seconds)
+    elapsed = time.monotonic() - t0
+    link.on_frame = None
+    rtts = list(link.rtts)
+    stop.set()
+    th.join(2)
+    link.stop()
+    return {"action_rtt_ms": _pct(rtts), "frame_latency_ms": _pct(frames),
+            "mb_per_s": round(nbytes[0] / elapsed / 1e6, 3), "frames_per_s": round(len(frames) / elapsed, 2),
+            "actions_acked_per_s": round(len(rtts) / elapsed, 1), "quality": quality, "size": [640, 480]}
+
+
+def _serve(tmp: str, host: str, port: int) -> subprocess.Popen:
+    exe = os.path.join(os.path.dirname(sys.executable), "telemoma")
+    args = [exe, "-q", "remote", "serve", "--robot", "tiago", "--dry-run", "--synthetic-camera", "640x480@15",
+            "--host", host, "--port", str(port), "--token-file", os.path.join(tmp, "token"),
+            "--cert-dir", os.path.join(tmp, "certs")]
+    env = dict(os.environ, XDG_CONFIG_HOME=tmp)
+    p = subprocess.Popen(args, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                         start_new_session=True)
+    assert p.stdout is not None
+    deadline = time.monotonic() + 60
+    for line in p.stdout:
+        if "listening on" in line:
+            break
+        if time.monotonic() > deadline:
+            break
+    threading.Thread(target=lambda: [None for _ in p.stdout], daemon=True).start()  # type: ignore[union-attr]
+    return p
+
+
+def _free_port(host: str = "127.0.0.1") -> int:
+    import socket
+
+    with socket.socket() as s:
+        s.bind((host, 0))
+        return int(s.getsockname()[1])
+
+
+def _stop(p: subprocess.Popen) -> None:
+    import signal
+
+    if p.poll() is None:
+        os.killpg(p.pid, signal.SIGINT)
+        try:
+            p.wait(10)
+        except subprocess.TimeoutExpired:
+            os.killpg(p.pid, signal.SIGKILL)
+
+
+def _netem_figures(tmp: str, seconds: float, quality: int) -> Dict[str, Any]:
+    from . import netns
+
+    why = netns.netem_available()
+    if why:
+        return {"skipped": why}
+    with netns.NetnsPair() as n:
+        n.netem(delay_ms=50.0)
+        port = _free_port()
+        srv = _serve(tmp, netns.SERVER_ADDR, port)
+        try:
+            cmd = n.exec_prefix() + [sys.executable, "-m", "telemoma.cli", "bench", "remote", "--json",
+                                     "--seconds", str(seconds), "--quality", str(quality),
+                                     "--client-only", f"wss://{netns.SERVER_ADDR}:{port}",
+                                     "--token-file", os.path.join(tmp, "token"),
+                                     "--known-hosts", os.path.join(tmp, "known_netem")]
+            r = subprocess.run(cmd, capture_output=True, text=True, timeout=seconds + 90)
+            if r.returncode != 0:
+                return {"skipped": f"client in the namespace failed: {r.stdout[-300:]} {r.stderr[-300:]}"}
+            out = json.loads(r.stdout.strip().splitlines()[-1])
+            out["netem_delay_ms_each_way"] = 50.0
+            return out
+        finally:
+            _stop(srv)
+
+
+def run(args: argparse.Namespace) -> int:
+    if args.client_only:
+        print(json.dumps(measure(args.client_only, args.token_file, args.known_hosts, args.seconds, args.quality,
+                                 args.base)))
+        return 0
+    with tempfile.TemporaryDirectory(prefix="telemoma-bench-remote-") as tmp:
+        port = _free_port()
+        srv = _serve(tmp, "127.0.0.1", port)
+        try:
+            out = measure(f"wss://127.0.0.1:{port}", os.path.join(tmp, "token"), os.path.join(tmp, "known"),
+                          args.seconds, args.quality)
+        finally:
+            _stop(srv)
+        out["transport"] = "websockets over TLS (loopback)"
+        if args.netem:
+            out["netem_50ms"] = _netem_figures(tmp, args.seconds, args.quality)
+    if args.json:
+        print(json.dumps(out))
+    else:
+        print(json.dumps(out, indent=2))
+    return 0
