@@ -10,7 +10,7 @@ import logging
 from dataclasses import dataclass, field
 from typing import Any, Dict, List, Optional, Set
 
-from ..channel.schema import ArmCommand, BaseCommand, Sample
+from ..channel.schema import Action, ArmCommand, BaseCommand, Sample
 
 log = logging.getLogger("telemoma.remote")
 
@@ -167,3 +167,18 @@ class ControlArbiter:
         out: List[Sample] = [BaseCommand([0.0, 0.0, 0.0], source, stamp=t)]
         out += [ArmCommand(side, source, delta=[0.0] * 6, engaged=False, stamp=t) for side in self.arms]
         return out
+
+
+def part_state(action: Optional[Action], arbiter: ControlArbiter) -> Dict[str, Dict[str, Any]]:
+    if action is None:
+        return {}
+    out: Dict[str, Dict[str, Any]] = {}
+    for side, a in action.arms.items():
+        out[f"{side}_arm"] = {"engaged": a.engaged, "clamped": a.clamped, "stale": f"{side}_arm" in action.stale,
+                              "reengage": side in arbiter.need_release, "src": a.source}
+    out["base"] = {"live": "base" in action.sources, "stale": "base" in action.stale,
+                   "cmd": [round(float(x), 4) for x in action.base], "src": action.sources.get("base", "")}
+    for p in ("torso", "head", "left_gripper", "right_gripper"):
+        if p in action.sources or p in action.stale:
+            out[p] = {"live": p in action.sources, "stale": p in action.stale, "src": action.sources.get(p, "")}
+    return out

@@ -22,8 +22,9 @@ from ..channel.consolidate import Channel
 from ..channel.schema import Action, Observation, SafetySignal, now
 from ..devices.web.ratelimit import TokenBucket
 from . import DEFAULT_PORT, auth
+from .aio import abort, close_code, guard, peer_of, post, send
 from .clock import ClockSync
-from .control import ControlArbiter, Operator
+from .control import ControlArbiter, Operator, part_state
 from .protocol import (
     MAX_MESSAGE_BYTES,
     VERSION,
@@ -149,7 +150,7 @@ class RemoteServer:
             return
         self.port = server.sockets[0].getsockname()[1] if server.sockets else self.port
         self._ready.set()
-        ticker = asyncio.ensure_future(_guard(self._tick(), "state sender"))
+        ticker = asyncio.ensure_future(guard(self._tick(), "state sender"))
         await self._stop.wait()
         ticker.cancel()
         server.close()
@@ -166,7 +167,7 @@ class RemoteServer:
     def _admit(self, connection: Any, request: Any) -> Any:
         """Before the WebSocket handshake: per-address connection rate and the connection cap."""
         addr = connection.remote_address[0] if connection.remote_address else "?"
-        peer = _peer(connection)
+        peer = peer_of(connection)
         bucket = self._conn_buckets.get(addr)
         if bucket is None:
             if len(self._conn_buckets) > 1000:
@@ -208,7 +209,7 @@ class RemoteServer:
             await self._refuse(ws, peer, f"bad hello: {exc}")
             return None
         except ConnectionClosed as exc:
-            if _close_code(exc) == 1009:
+            if close_code(exc) == 1009:
                 self._refused(peer, f"hello larger than {MAX_MESSAGE_BYTES} bytes")
             return None
         if not mac or not auth.verify(self._token, nonce, cid, mac):
@@ -220,7 +221,7 @@ class RemoteServer:
     async def _handle(self, ws: Any) -> None:
         from websockets.exceptions import ConnectionClosed
 
-        peer = _peer(ws)
+        peer = peer_of(ws)
         self._open += 1
         self.stats["connections"] += 1
         op: Optional[Operator] = None
@@ -234,7 +235,7 @@ class RemoteServer:
                 for key, other in list(self._ops.items()):
                     if other.peer == role.split(":", 1)[1] and other is not op:
                         self._ops.pop(key, None)
-                        asyncio.ensure_future(_abort(other.ws, "replaced by a new connection of the same operator"))
+                        asyncio.ensure_future(abort(other.ws, "replaced by a new connection of the same operator"))
                 self._stop_robot(f"remote:{op.name}")
             self._ops[id(op)] = op
             self._syncs[id(op)] = sync = ClockSync()
@@ -243,14 +244,14 @@ class RemoteServer:
                                  "arms": self.arbiter.arms, "cameras": self.streams.names(),
                                  "max_rate_hz": self.settings.max_rate_hz,
                                  "max_age_ms": self.settings.max_age_s * 1e3}))
-            pinger = asyncio.ensure_future(_guard(self._pinger(op, sync), "pinger"))
+            pinger = asyncio.ensure_future(guard(self._pinger(op, sync), "pinger"))
             try:
                 await self._receive(op, sync)
             finally:
                 pinger.cancel()
                 self.streams.close(id(op))
         except ConnectionClosed as exc:
-            if _close_code(exc) == 1009 and op is not None:
+            if close_code(exc) == 1009 and op is not None:
                 self._refused(peer, f"message larger than {MAX_MESSAGE_BYTES} bytes: connection closed")
         finally:
             self._open -= 1
@@ -270,7 +271,7 @@ class RemoteServer:
             return
         self._stop_robot(f"remote:{new.name}")
         for op in self._ops.values():
-            asyncio.ensure_future(_send(op.ws, dumps({"type": "role", "role": op.role})))
+            asyncio.ensure_future(send(op.ws, dumps({"type": "role", "role": op.role})))
 
     async def _receive(self, op: Operator, sync: ClockSync) -> None:
         s = self.settings
@@ -328,7 +329,7 @@ class RemoteServer:
                 if op.counts["invalid"] % _LOG_EVERY == 1:
                     log.warning("operator %s: invalid message dropped (%s); %d so far", op.label, exc,
                                 op.counts["invalid"])
-                await _send(op.ws, dumps({"type": "error", "message": str(exc)[:300]}))
+                await send(op.ws, dumps({"type": "error", "message": str(exc)[:300]}))
                 if consecutive >= MAX_CONSECUTIVE_ERRORS:
                     await self._refuse(op.ws, op.peer, f"{consecutive} invalid messages in a row")
                     return
@@ -356,7 +357,7 @@ class RemoteServer:
             self.channel.submit(s)
         self.stats["actions"] += 1
         op.counts["actions"] += 1
-        _post(op.ws, dumps({"type": "ack", "seq": seq, "t": tc}))
+        post(op.ws, dumps({"type": "ack", "seq": seq, "t": tc}))
 
     async def _pinger(self, op: Operator, sync: ClockSync) -> None:
         """Pings at ping_hz; never waits on a send (a dead link's buffer fills up and send blocks)."""
@@ -366,11 +367,11 @@ class RemoteServer:
             silent = now() - op.last_pong
             if silent > self.settings.link_timeout_s:
                 log.warning("operator %s: no answer to pings for %.1f s: link considered lost", op.label, silent)
-                await _abort(op.ws, "link lost")
+                await abort(op.ws, "link lost")
                 return
             k += 1
             status = sync.summary()
-            _post(op.ws, dumps({"type": "ping", "id": k, "ts": now(), "role": op.role,
+            post(op.ws, dumps({"type": "ping", "id": k, "ts": now(), "role": op.role,
                                 "offset_ms": status["offset_ms"], "rtt_ms": status["rtt_p50_ms"],
                                 "counts": op.counts, "events": self.arbiter.events[-3:],
                                 "reengage": sorted(self.arbiter.need_release)}))
@@ -388,72 +389,10 @@ class RemoteServer:
             if obs is None:
                 continue
             msg = encode_observation(obs, self.joints())
-            msg["parts"] = _part_state(action, self.arbiter)
+            msg["parts"] = part_state(action, self.arbiter)
             msg["targets"] = self.targets()
             msg["estop"] = bool(action.estopped) if action is not None else False
             msg["controller"] = self.arbiter.controller.label if self.arbiter.controller else ""
             raw = dumps(msg)
             for op in list(self._ops.values()):
-                _post(op.ws, raw)
-
-
-def _part_state(action: Optional[Action], arbiter: ControlArbiter) -> Dict[str, Dict[str, Any]]:
-    if action is None:
-        return {}
-    out: Dict[str, Dict[str, Any]] = {}
-    for side, a in action.arms.items():
-        out[f"{side}_arm"] = {"engaged": a.engaged, "clamped": a.clamped, "stale": f"{side}_arm" in action.stale,
-                              "reengage": side in arbiter.need_release, "src": a.source}
-    out["base"] = {"live": "base" in action.sources, "stale": "base" in action.stale,
-                   "cmd": [round(float(x), 4) for x in action.base], "src": action.sources.get("base", "")}
-    for p in ("torso", "head", "left_gripper", "right_gripper"):
-        if p in action.sources or p in action.stale:
-            out[p] = {"live": p in action.sources, "stale": p in action.stale, "src": action.sources.get(p, "")}
-    return out
-
-
-def _peer(conn: Any) -> str:
-    a = getattr(conn, "remote_address", None)
-    return f"{a[0]}:{a[1]}" if a else "?"
-
-
-def _close_code(exc: Any) -> Optional[int]:
-    return getattr(getattr(exc, "rcvd", None), "code", None) or getattr(getattr(exc, "sent", None), "code", None)
-
-
-async def _send(ws: Any, data: Any) -> None:
-    try:
-        await ws.send(data)
-    except Exception:  # the peer is gone; the receive loop handles the close
-        pass
-
-
-MAX_BUFFERED_BYTES = 512 * 1024
-
-
-def _post(ws: Any, data: str) -> None:
-    """Send without waiting; dropped when the link is far behind (a dead or choked link)."""
-    transport = getattr(ws, "transport", None)
-    if transport is not None and transport.get_write_buffer_size() > MAX_BUFFERED_BYTES:
-        return
-    asyncio.ensure_future(_send(ws, data))
-
-
-async def _abort(ws: Any, why: str) -> None:
-    try:
-        await asyncio.wait_for(ws.close(1011, why), 0.5)
-    except Exception:
-        pass
-    transport = getattr(ws, "transport", None)
-    if transport is not None:
-        transport.abort()
-
-
-async def _guard(coro: Any, what: str) -> None:
-    """A background task whose failure is logged, not lost."""
-    try:
-        await coro
-    except asyncio.CancelledError:
-        raise
-    except Exception:
-        log.exception("remote server: the %s failed", what)
+                post(op.ws, raw)
