@@ -174,6 +174,6 @@ def test_video_settings_are_validated_and_adapted_to_the_link():
     assert a.quality == Adapter.MIN_QUALITY and a.size() == (640, 480)
     a.on_drop()
     assert a.size()[0] < 640  # quality first, then resolution
-    for _ in range(200):
+    for _ in range(1000):  # about a minute without a drop at 15 fps
         a.on_sent()
     assert a.size() == (640, 480) and a.quality == 80
