@@ -155,3 +155,43 @@ def test_console_refuses_a_websocket_without_its_key(operator):
     with pytest.raises(InvalidStatus):
         connect(f"ws://127.0.0.1:{console.port}/ws?key={console.key}", open_timeout=5,
                 origin="http://evil.example")
+
+
+def test_local_teleop_serves_the_console_and_its_estop_latches(procs):
+    """`telemoma teleop --console` (one node, dry-run robot): the page, its state and its e-stop."""
+    import json
+    import re
+    import urllib.request
+
+    from websockets.sync.client import connect
+
+    port = free_port()
+    p = procs.telemoma("teleop", "--robot", "tiago", "--config", "scripted", "--dry-run", "--console",
+                       f"127.0.0.1:{port}", "--duration", "60")
+    lines = []
+
+    def url():
+        line = p.stdout.readline()
+        lines.append(line)
+        m = re.search(r"operator console: (http://\S+)", line)
+        return m.group(1) if m else None
+
+    page = wait_for(url, 60, interval=0.0, what="the console URL")
+    html = urllib.request.urlopen(page, timeout=10).read().decode()
+    assert "E-STOP" in html and "console.js" in html
+    key = page.split("key=")[1]
+    with connect(f"ws://127.0.0.1:{port}/ws?key={key}", open_timeout=10) as ws:
+        st = json.loads(ws.recv(10))
+        assert st["type"] == "state" and st["mode"] == "local" and st["robot"] == "tiago"
+        assert st["parts"]["base"]["owner"] == "script" and not st["estop_here"]
+        ws.send(json.dumps({"type": "estop"}))
+        deadline = time.monotonic() + 10
+        while not st.get("estop_here") and time.monotonic() < deadline:
+            m = ws.recv(10)
+            st = json.loads(m) if isinstance(m, str) else st
+        assert st["estop_here"]
+    out = []
+    deadline = time.monotonic() + 10
+    while time.monotonic() < deadline and not any("estop=True" in ln for ln in out):
+        out.append(p.stdout.readline())
+    assert any("estop=True" in ln for ln in out), "".join(lines + out)[-2000:]

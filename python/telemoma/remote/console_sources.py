@@ -146,6 +146,10 @@ class LocalConsoleSource(ConsoleSource):
         self._lock = threading.Lock()
         self.joints: Any = dict
         try:
+            import rospy
+
+            if not rospy.core.is_initialized():
+                raise ImportError("no ROS node (dry run)")
             from .sources import JointStates, RosCameras, profile_cameras
 
             self.joints = JointStates(str(session.profile.interface.get("joint_states", "/joint_states")))
