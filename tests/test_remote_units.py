@@ -177,3 +177,17 @@ def test_video_settings_are_validated_and_adapted_to_the_link():
     for _ in range(1000):  # about a minute without a drop at 15 fps
         a.on_sent()
     assert a.size() == (640, 480) and a.quality == 80
+
+
+def test_vision_overlays_become_console_frames_encoded_once_per_new_image():
+    import types
+
+    from telemoma.remote.console_sources import ConsoleSource
+
+    dev = types.SimpleNamespace(overlay=np.full((48, 64, 3), 200, np.uint8))
+    c = ConsoleSource(types.SimpleNamespace(profile=types.SimpleNamespace(name="tiago"), devices={"cam": dev}))
+    first = c.overlay_frames()["vision:cam"]
+    assert first[1][:2] == b"\xff\xd8" and (first[2]["w"], first[2]["h"]) == (64, 48)
+    assert c.overlay_frames()["vision:cam"][1] is first[1]  # same image: not encoded again
+    dev.overlay = np.zeros((48, 64, 3), np.uint8)
+    assert c.overlay_frames()["vision:cam"][1] != first[1]

@@ -55,6 +55,25 @@ class ConsoleSource:
             out[part] = d
         return out
 
+    def overlay_frames(self) -> Dict[str, FrameItem]:
+        """The vision devices' operator overlays (skeleton, hands, engagement), as extra 'cameras'."""
+        from .video import encode_jpeg
+
+        out: Dict[str, FrameItem] = {}
+        cache = self.__dict__.setdefault("_overlays", {})
+        for name, dev in getattr(self.session, "devices", {}).items():
+            img = getattr(dev, "overlay", None)
+            if not isinstance(img, np.ndarray) or img.ndim != 3:
+                continue
+            item = cache.get(name)
+            if item is None or item[0] != id(img):
+                h, w = img.shape[:2]
+                item = (id(img), encode_jpeg(img, w, h, 70), {"camera": f"vision:{name}", "w": w, "h": h, "q": 70,
+                                                               "age_ms": None})
+                cache[name] = item
+            out[f"vision:{name}"] = item
+        return out
+
     def estop(self) -> None:
         self.session.channel.emergency_stop("console")
 
@@ -119,7 +138,7 @@ class RemoteConsoleSource(ConsoleSource):
                                     for c, f in ln.frames.items()}})
 
     def frames(self) -> Dict[str, FrameItem]:
-        out = {}
+        out = self.overlay_frames()
         for cam, f in list(self.link.frames.items()):
             h = dict(f.header, age_ms=f.age_s * 1e3)
             out[cam] = (f.header.get("seq"), f.jpeg, h)
@@ -161,6 +180,8 @@ class LocalConsoleSource(ConsoleSource):
         obs = self.session.channel.observation
         cams = {}
         for name, (_, _, h) in self.frames().items():
+            if name.startswith("vision:"):
+                continue
             cams[name] = {"age_ms": h["age_ms"], "w": h["w"], "h": h["h"], "q": h["q"], "dropped": 0}
         return _finite({"robot": self.robot, "mode": "local", "parts": self.operator_parts(),
                         "estop_here": self.session.channel.estopped, "estop_robot": self.session.channel.estopped,
@@ -171,7 +192,7 @@ class LocalConsoleSource(ConsoleSource):
     def frames(self) -> Dict[str, FrameItem]:
         from .video import encode_jpeg
 
-        out = {}
+        out = self.overlay_frames()
         for name in self.hub.names:
             f = self.hub.latest(name)
             if f is None:
