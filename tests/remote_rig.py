@@ -21,9 +21,10 @@ class RobotSide:
 
     def __init__(self, procs: Any, tmp: str, robot: str = "tiago", extra: Sequence[str] = (),
                  port: Optional[int] = None, dry_run: bool = False, host: str = "127.0.0.1",
-                 prefix: Sequence[str] = ()) -> None:
+                 prefix: Sequence[str] = (), stdin: bool = False) -> None:
         self.tmp, self.robot, self.procs, self.extra, self.dry_run, self.host = tmp, robot, procs, extra, dry_run, host
         self.prefix = list(prefix)
+        self.stdin = stdin
         self.port = port or free_port()
         self.token_path = os.path.join(tmp, "robot-token")
         self.cert_dir = os.path.join(tmp, "certs")
@@ -38,17 +39,24 @@ class RobotSide:
         if self.dry_run:
             args.append("--dry-run")
         env = {"XDG_CONFIG_HOME": os.path.join(self.tmp, "robot-cfg")}
+        kw = {"stdin": subprocess.PIPE} if self.stdin else {"stdin": subprocess.DEVNULL}
         if self.prefix:
             from conftest import VENV_BIN
 
             self.proc = self.procs.start(self.prefix + [os.path.join(VENV_BIN, "telemoma"), *args], stdout=log,
-                                         stderr=subprocess.STDOUT, env=env)
+                                         stderr=subprocess.STDOUT, env=env, **kw)
         else:
-            self.proc = self.procs.telemoma(*args, stdout=log, stderr=subprocess.STDOUT, env=env)
+            self.proc = self.procs.telemoma(*args, stdout=log, stderr=subprocess.STDOUT, env=env, **kw)
         n = self.text().count("listening on")
         wait_for(lambda: self.text().count("listening on") > n or self.proc.poll() is not None, 40,
                  what="remote serve to listen")
         assert self.proc.poll() is None, self.text()[-3000:]
+
+    def command(self, line: str) -> None:
+        """A line on the robot operator's console (stdin)."""
+        assert self.proc is not None and self.proc.stdin is not None
+        self.proc.stdin.write(line + "\n")
+        self.proc.stdin.flush()
 
     def stop(self) -> None:
         import signal

@@ -141,6 +141,12 @@ def test_console_shows_camera_robot_and_its_estop_stops_the_base(browser, operat
     assert stop_s <= 0.25 + 0.02  # the goal, plus one odometry period of measurement resolution
     assert operator["session"].channel.estopped
     wait_for(lambda: "EMERGENCY STOP" in browser.find_element(By.ID, "banner").text, 5, what="the latch shown")
+    from selenium.webdriver.common.action_chains import ActionChains
+    from selenium.webdriver.common.keys import Keys
+
+    browser.find_element(By.ID, "robot").click()  # focus on the page, not in the 3-D view
+    ActionChains(browser).send_keys(Keys.SPACE).perform()
+    wait_for(lambda: console.estops == 2, 10, what="the space bar to press the e-stop")
     time.sleep(0.5)
     assert abs(odom.vx()) < 1e-3
 

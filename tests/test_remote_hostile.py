@@ -18,7 +18,7 @@ def side(tmp_path_factory):
     procs = Processes()
     tmp = str(tmp_path_factory.mktemp("hostile"))
     try:
-        yield RobotSide(procs, tmp, dry_run=True, extra=["--synthetic-camera", "320x240@10"])
+        yield RobotSide(procs, tmp, dry_run=True, extra=["--synthetic-camera", "320x240@10"], stdin=True)
     finally:
         procs.stop_all()
 
@@ -115,7 +115,10 @@ def test_hostile_clients_are_refused_and_logged_while_the_operator_keeps_its_rat
         ws.close()
         assert any("429" in r for r in refusals), refusals[-3:]
         elapsed = time.monotonic() - t0
-        sent, acked = link._seq - seq0, len(link.rtts) - acks0
+        d.paused.set()  # the window ends; acks still on their way under the attack's load may arrive
+        sent = link._seq - seq0
+        time.sleep(2.0)
+        acked = len(link.rtts) - acks0
         print(f"legit operator during the attacks: {sent / elapsed:.0f} actions/s sent, {acked / elapsed:.0f} acked/s")
         assert link.connected and link.role == "controller"
         assert sent / elapsed > 40  # the operator loop sends 100/s; a 2-3x slower, busy machine still > 40
@@ -163,3 +166,18 @@ def test_replayed_and_late_actions_are_dropped(side):
         wait_for(lambda: "action 6 is" in side.text() and "ms old" in side.text(), 5, what="the late drop logged")
     finally:
         ws.close()
+
+
+def test_the_robot_operator_approves_a_take_over(side):
+    a = side.link("first")
+    b = side.link("second")
+    try:
+        wait_for(lambda: a.role == "controller" and b.role == "waiting", 10, what="roles")
+        side.command("status")
+        wait_for(lambda: "controller: first" in side.text(), 5, what="the status line")
+        side.command("approve")
+        wait_for(lambda: b.role == "controller" and a.role == "waiting", 10, what="the approved take-over")
+        assert "take-over (approved): control passes from first" in side.text()
+    finally:
+        a.stop()
+        b.stop()

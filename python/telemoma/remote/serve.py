@@ -4,7 +4,8 @@ Runs next to the robot interface (on the robot PC, or beside `telemoma sim`): th
 staleness timeouts, limits and e-stop latch run here, at the control rate, whatever the network does.
 The operator connects with `telemoma teleop --remote wss://HOST:PORT --config ...`.
 
-On a terminal, type `approve` (hand control to a waiting operator), `estop`, `reset` or `status`.
+On its standard input (a terminal or a pipe), one command a line: `approve` (hand control to a waiting
+operator), `estop`, `reset` or `status`.
 """
 
 import argparse
@@ -153,7 +154,7 @@ def run(args: argparse.Namespace) -> int:
         return 1
     print(f"listening on {'ws' if args.no_tls else 'wss'}://{args.host}:{server.port} for {profile.name}"
           + (f"; certificate SHA-256 {server.fingerprint}" if not args.no_tls else ""), flush=True)
-    if sys.stdin is not None and sys.stdin.isatty():
+    if sys.stdin is not None and not sys.stdin.closed:  # a terminal, or a pipe from a supervising program
         threading.Thread(target=_stdin_commands, args=(server, channel, stop), daemon=True).start()
     if not args.dry_run:
         import rospy
