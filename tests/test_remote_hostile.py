@@ -181,3 +181,26 @@ def test_the_robot_operator_approves_a_take_over(side):
     finally:
         a.stop()
         b.stop()
+
+
+def test_the_operator_side_runs_without_ros(side, procs, tmp_path):
+    """`telemoma teleop --remote` with every ROS module made unimportable still drives the robot."""
+    import subprocess
+    import sys
+
+    from conftest import free_port
+
+    code = ("import sys\n"
+            "for m in ('rospy', 'rosbag', 'rosgraph', 'roslib', 'genpy', 'std_msgs', 'sensor_msgs',"
+            " 'geometry_msgs', 'nav_msgs', 'actionlib', 'tf2_ros'):\n"
+            "    sys.modules[m] = None\n"
+            "from telemoma.cli import main\n"
+            f"sys.exit(main(['teleop', '--remote', '{side.url}', '--config', 'scripted', '--token-file',"
+            f" '{side.token_path}', '--operator', 'noros', '--console', '127.0.0.1:{free_port()}',"
+            " '--duration', '4']))\n")
+    r = subprocess.run([sys.executable, "-c", code], env=dict(__import__("os").environ,
+                       XDG_CONFIG_HOME=str(tmp_path)), capture_output=True, text=True, timeout=90)
+    assert r.returncode == 0, (r.stdout + r.stderr)[-3000:]
+    assert "operator console: http://127.0.0.1:" in r.stdout
+    wait_for(lambda: "operator noros connected" in side.text(), 5, what="the operator logged")
+    assert "base=[0.1 0.  0.1]" in side.text(), "the scripted base twist reached the robot side"

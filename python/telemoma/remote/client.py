@@ -83,6 +83,7 @@ class RemoteLink:
         self._sent_at: Dict[int, float] = {}
         self._seq = 0
         self._pending: Optional[Dict[str, Any]] = None
+        self._lock = threading.Lock()
         self._wake: Optional[asyncio.Event] = None
         self._control: Deque[str] = deque(maxlen=16)  # estop / reset / release / video messages
         self._loop: Optional[asyncio.AbstractEventLoop] = None
@@ -106,7 +107,7 @@ class RemoteLink:
 
     def send_action(self, action: Action) -> None:
         msg = encode_action(action, 0)
-        with _lock:
+        with self._lock:
             if self._pending is not None:
                 msg = merge_unsent(self._pending, msg)
             self._pending = msg
@@ -224,7 +225,7 @@ class RemoteLink:
         self.disconnected_at = None
         self.welcomed.set()
         log.info("connected to %s at %s as %s", self.robot, self.s.url, self.role)
-        with _lock:
+        with self._lock:
             self._pending = None  # an action from before the link came back is not sent
         for v in self.s.video:  # camera "*": every camera the robot has
             for cam in (self.cameras if v.get("camera") == "*" else [v.get("camera")]):
@@ -300,7 +301,7 @@ class RemoteLink:
             if self._stopping:
                 await ws.close(1000, "operator signed off")
                 return
-            with _lock:
+            with self._lock:
                 msg, self._pending = self._pending, None
             if msg is None:
                 continue
@@ -312,9 +313,6 @@ class RemoteLink:
                 for k in sorted(self._sent_at)[:500]:
                     del self._sent_at[k]
             await ws.send(dumps(msg))
-
-
-_lock = threading.Lock()
 
 
 def _targets(v: Any) -> Dict[str, Tuple[str, List[float]]]:
