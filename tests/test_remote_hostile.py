@@ -165,6 +165,7 @@ def test_replayed_and_late_actions_are_dropped(side):
         assert any("exceeds the sanity bound" in e for e in errors), errors
         wait_for(lambda: "action 6 is" in side.text() and "ms old" in side.text(), 5, what="the late drop logged")
     finally:
+        ws.send(json.dumps({"type": "bye"}))  # signed off: control is free for the next test
         ws.close()
 
 
