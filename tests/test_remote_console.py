@@ -47,7 +47,7 @@ def operator(ros_node, tmp_path_factory):
     pytest.importorskip("viser")
     from telemoma.channel.assignment import parse_assignment
     from telemoma.remote.console import ConsoleServer, RemoteConsoleSource
-    from telemoma.remote.operator import RemoteRobot
+    from telemoma.remote.operator_side import RemoteRobot
     from telemoma.robots import load_profile
     from telemoma.teleop import TeleopSession
 

@@ -128,7 +128,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--dry-run", action="store_true", help="log commands instead of talking to ROS")
     p.add_argument("--rate", type=float, default=None, help="control rate in Hz (default: the config's, 100)")
     p.add_argument("--duration", type=float, default=None, help="stop after this many seconds")
-    from .remote.operator import add_remote_arguments
+    from .remote.operator_side import add_remote_arguments
 
     add_remote_arguments(p)  # --remote, --console, ...
     # roslaunch appends remapping arguments (__name:=..., __log:=...) to a node's command line.
@@ -146,7 +146,7 @@ def run(args: argparse.Namespace) -> int:
         log.error("%s", err)
         return 2
     if getattr(args, "remote", "") and not args.check:
-        from .remote.operator import run_remote
+        from .remote.operator_side import run_remote
 
         return run_remote(args)
     if not args.robot:
