@@ -11,9 +11,9 @@ import signal
 import threading
 from typing import Any, Dict, List, Optional
 
+from ..channel.profile import RobotProfile
+from ..channel.robot import RobotInterface
 from ..channel.schema import Action, Observation
-from ..robots.base import RobotInterface
-from ..robots.profile import RobotProfile
 from .client import RemoteLink, read_settings
 
 log = logging.getLogger("telemoma.remote")

@@ -44,8 +44,8 @@ def measure(url: str, token_file: str, known_hosts: str, seconds: float, quality
             base_vx: float = 0.0) -> Dict[str, Any]:
     """The operator side of one measurement (this process)."""
     from ..channel.schema import Action, ArmAction
-    from .auth import read_token
-    from .client import ClientSettings, RemoteLink
+    from ..remote.auth import read_token
+    from ..remote.client import ClientSettings, RemoteLink
 
     s = ClientSettings(url=url, token=read_token(token_file), name="bench", known_hosts=known_hosts,
                        video=[{"camera": "*", "width": 640, "height": 480, "fps": 15, "quality": quality,
@@ -131,7 +131,7 @@ def _stop(p: subprocess.Popen) -> None:
 
 
 def _netem_figures(tmp: str, seconds: float, quality: int) -> Dict[str, Any]:
-    from . import netns
+    from ..remote import netns
 
     why = netns.netem_available()
     if why:
