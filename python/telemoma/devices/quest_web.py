@@ -12,8 +12,11 @@ menu = re-align) is the same:
   B/Y, as with Touch controllers through SteamVR (the Quest keeps its own menu button);
 - hands: grip = thumb-middle pinch, trigger = thumb-index pinch, no sticks.
 
-    params: port, host, token, cert_dir, silence_ms, max_rate_hz, burst (as the phone) + every key of
-    vr_params.VRMappingParams (gain, gripper_mode, base_max_vel, torso_speed, ...)
+    params: port, host, token, cert_dir, silence_ms, max_age_ms, max_rate_hz, burst, max_connections...
+    (as the phone) + every key of vr_params.VRMappingParams (gain, gripper_mode, base_max_vel, ...)
+
+A disconnect, silence or a late/invalid message disengages both arms and stops the base at once
+(BaseCommand.stop: not ramped down), and the base then waits for the sticks to return to neutral.
 """
 
 import math
@@ -26,9 +29,9 @@ from .base import REPLAY_PARAMS, Probe
 from .vr_mapping import VRStreamDevice
 from .vr_msgs import joy_msg, pose_msg
 from .vr_params import VR_MAPPING
+from .web.endpoint import probe_web
 from .web.params import WEB_PARAMS, ServedEndpoint, configure_endpoint, server_settings
 from .web.protocol import Message, XRFrame, XRInput, hand_pinch
-from .web.server import probe_web
 
 _NAN_POS = np.full(3, math.nan)
 _NO_ROT = np.array([0.0, 0.0, 0.0, 1.0])
@@ -97,4 +100,5 @@ class QuestWebDevice(VRStreamDevice, ServedEndpoint):
             for side in SIDES:
                 self.mapper.joy[side] = None  # no fresh grip: nothing re-engages until the Quest sends again
                 self.emit(self.mapper.arms[side].disengage(stamp))
-            self.emit(BaseCommand(twist=np.zeros(3), source=self.name, stamp=stamp))
+            # a lost stream is a stop, not a command to smooth: the robot zeroes the base at once
+            self.emit(BaseCommand(twist=np.zeros(3), source=self.name, stamp=stamp, stop=True))

@@ -82,6 +82,10 @@ def run_remote(args: argparse.Namespace) -> int:
         settings = read_settings(args.remote, args.token_file, args.operator, args.fingerprint)
         settings.video = video_requests(args.video)
         a = resolve_bag_paths(load_assignment(args.config))
+        if getattr(args, "host", None):  # where the phone/Quest page of a local device listens
+            from ..devices.web.endpoint import override_host
+
+            a = override_host(a, args.host)
     except (AuthError, ConfigError, ValueError) as exc:
         log.error("%s", exc)
         return 1

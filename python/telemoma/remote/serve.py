@@ -33,7 +33,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
     p.add_argument("--robot", required=True, choices=ROBOTS, help="robot to drive")
     p.add_argument("--host", default="127.0.0.1",
-                   help="address to listen on (default 127.0.0.1; 0.0.0.0 for every interface)")
+                   help="address or network interface (wlan0) to listen on (default 127.0.0.1; 0.0.0.0 = all)")
     p.add_argument("--port", type=int, default=DEFAULT_PORT, help=f"port (default {DEFAULT_PORT})")
     p.add_argument("--token-file", default="", help="shared secret (default ~/.config/telemoma/remote/token, "
                                                     "created with mode 0600 on first start)")
@@ -91,6 +91,9 @@ def run(args: argparse.Namespace) -> int:
         token_path = args.token_file or auth.default_token_path()
         token, created = auth.ensure_token(token_path)
         synthetic = _synthetic(args.synthetic_camera) if args.synthetic_camera else None
+        from ..devices.web.access import resolve_host
+
+        host = resolve_host(args.host)  # an address, or a network interface such as wlan0
         from .sources import parse_camera_args, profile_cameras
 
         topics = {} if (args.no_cameras or synthetic) else (parse_camera_args(args.camera) or profile_cameras(profile))
@@ -138,7 +141,7 @@ def run(args: argparse.Namespace) -> int:
     def observe() -> Tuple[Optional[Any], Optional[Action]]:
         return channel.observation, last["action"]
 
-    settings = ServerSettings(host=args.host, port=args.port, tls=not args.no_tls, cert_dir=args.cert_dir,
+    settings = ServerSettings(host=host, port=args.port, tls=not args.no_tls, cert_dir=args.cert_dir,
                               max_age_s=args.max_age_ms / 1e3, link_timeout_s=args.link_timeout_ms / 1e3)
     server = RemoteServer(settings, token, channel, profile.name, list(profile.arms), observe, joints,
                           streams=LinkStreams(hub), targets=lambda: robot_targets(robot))
@@ -152,7 +155,7 @@ def run(args: argparse.Namespace) -> int:
         log.error("%s", exc)
         robot.stop()
         return 1
-    print(f"listening on {'ws' if args.no_tls else 'wss'}://{args.host}:{server.port} for {profile.name}"
+    print(f"listening on {'ws' if args.no_tls else 'wss'}://{host}:{server.port} for {profile.name}"
           + (f"; certificate SHA-256 {server.fingerprint}" if not args.no_tls else ""), flush=True)
     if sys.stdin is not None and not sys.stdin.closed:  # a terminal, or a pipe from a supervising program
         threading.Thread(target=_stdin_commands, args=(server, channel, stop), daemon=True).start()
