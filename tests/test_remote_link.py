@@ -7,6 +7,7 @@ import signal
 import stat
 import time
 
+import numpy as np
 import pytest
 
 from conftest import Processes, wait_for
@@ -143,7 +144,12 @@ def test_estop_latches_until_reset(rig):
         time.sleep(0.3)
         assert abs(odom.vx()) < 1e-3, "still commanding 0.2 m/s: the latch holds"
         link.send_control("reset")
-        wait_for(lambda: odom.vx() > 0.1, 10, what="motion after the reset")
+        time.sleep(0.5)
+        assert abs(odom.vx()) < 1e-3, "after a reset the base waits for a neutral (zero) command"
+        d.base = np.zeros(3)
+        time.sleep(0.3)
+        d.base = np.array([0.2, 0.0, 0.0])
+        wait_for(lambda: odom.vx() > 0.1, 10, what="motion after the reset and a neutral command")
     finally:
         d.stop()
         link.stop()

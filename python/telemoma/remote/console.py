@@ -182,7 +182,12 @@ class ConsoleServer:
         period = 1.0 / STATE_HZ
         transport = getattr(ws, "transport", None)
         while True:
-            st = self.source.state()
+            try:
+                st = self.source.state()
+            except Exception:  # a bug here must show, not silently end the page's updates
+                log.exception("operator console: cannot build the state")
+                await asyncio.sleep(1.0)
+                continue
             st["type"] = "state"
             st["view_url"] = f"http://127.0.0.1:{self.scene.port}/" if self.scene is not None else ""
             st["console_estops"] = self.estops

@@ -36,7 +36,8 @@ class ConsoleSource:
 
     def loop_rate(self) -> Optional[float]:
         p = self.session.loop.stats.period_s
-        recent = p[-100:]
+        vals = p.recent() if hasattr(p, "recent") else p  # a ring of the newest periods, or a list
+        recent = [float(x) for x in vals[-100:]]
         return (len(recent) / sum(recent)) if recent and sum(recent) > 0 else None
 
     def operator_parts(self) -> Dict[str, Dict[str, Any]]:
