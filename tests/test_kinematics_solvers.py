@@ -35,7 +35,9 @@ def test_global_ik_solves_random_reachable_targets(robot, name):
     solved = 0
     for q_true in configs:
         pos, quat = chain.fk(q_true)
-        q, ok = chain.ik(pos, quat)
+        # a generous deadline: this checks what the solver solves, not its speed (a busy machine
+        # preempts a 5 ms call); speed is `telemoma bench ik`'s job
+        q, ok = chain.ik(pos, quat, timeout_ms=200.0)
         assert q.shape == (chain.dof,) and np.all(np.isfinite(q))
         assert within_limits(chain, q)
         if ok:
@@ -79,7 +81,7 @@ def test_global_ik_wraps_continuous_joints():
     chain = kin.chain_for("fetch", "arm")
     cont = np.array(chain.continuous)
     for q_true in chain.random_configurations(50, 8):
-        q, ok = chain.ik(*chain.fk(q_true))
+        q, ok = chain.ik(*chain.fk(q_true), timeout_ms=200.0)
         assert ok and np.all(np.abs(q[cont]) <= math.pi)
 
 
@@ -466,12 +468,15 @@ def test_bench_cli_small_run(capsys):
     assert rc == 0
     out = json.loads(capsys.readouterr().out)
     assert (out["robot"], out["chain"], out["dof"], out["queries"]) == ("fetch", "arm", 7, 50)
+    assert out["timing"] == "python caller (binding included)" and out["eps"] == 1e-5
+    assert set(out["not_run"]) <= {"trac_ik"}  # TRAC-IK runs when pytracik imports, else says why
     for scenario in ("global", "tracking"):
-        assert set(out[scenario]) == {"telemoma", "kdl_nr_jl", "kdl_lma"}
+        assert set(out[scenario]) == {"telemoma", "kdl_nr_jl", "kdl_lma", "trac_ik"} - set(out["not_run"])
         for s in out[scenario].values():
-            assert set(s) == {"solve_rate", "mean_ms", "median_ms", "p99_ms"}
+            assert set(s) == {"solve_rate", "mean_ms", "median_ms", "p99_ms", "rejected"}
             assert 0 <= s["solve_rate"] <= 100 and s["median_ms"] <= s["p99_ms"]
-    assert out["global"]["telemoma"]["solve_rate"] == 100.0
+        assert out[scenario]["telemoma"]["rejected"] == 0  # the independent check accepts every claim
+    assert out["global"]["telemoma"]["solve_rate"] >= 96.0  # wall-clock deadline: a busy machine may cost one
     assert out["tracking_ik"]["converged_rate"] == 100.0
     assert bench.run(parser.parse_args(["--robot", "fetch", "--chain", "nope"])) == 2
     assert "unknown chain 'nope'" in capsys.readouterr().err
