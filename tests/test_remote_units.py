@@ -191,3 +191,22 @@ def test_vision_overlays_become_console_frames_encoded_once_per_new_image():
     assert c.overlay_frames()["vision:cam"][1] is first[1]  # same image: not encoded again
     dev.overlay = np.zeros((48, 64, 3), np.uint8)
     assert c.overlay_frames()["vision:cam"][1] != first[1]
+
+
+def test_the_3d_view_reads_the_urdf_visuals_and_places_links_by_the_joints():
+    import math
+
+    from telemoma.kinematics import bundled_urdf
+    from telemoma.remote.scene3d import link_poses, quat_from_rpy, visuals
+    from telemoma.sim.urdf_model import UrdfModel
+
+    assert np.allclose(quat_from_rpy(0, 0, math.pi / 2), [0, 0, math.sin(math.pi / 4), math.cos(math.pi / 4)])
+    xml = bundled_urdf("tiago")
+    vis = visuals(xml)
+    kinds = {v["kind"] for items in vis.values() for v in items}
+    assert kinds <= {"box", "cylinder", "sphere"} and len(vis) > 10
+    model = UrdfModel.from_string(xml)
+    base = (np.zeros(3), np.array([0.0, 0.0, 0.0, 1.0]))
+    low = link_poses(model, {"torso_lift_joint": 0.0}, base)
+    high = link_poses(model, {"torso_lift_joint": 0.3}, base)
+    assert high["arm_left_1_link"][0][2] - low["arm_left_1_link"][0][2] == pytest.approx(0.3, abs=1e-6)

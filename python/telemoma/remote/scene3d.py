@@ -14,11 +14,21 @@ from typing import Any, Dict, List, Optional, Sequence, Tuple
 import numpy as np
 
 from ..frames import quat_multiply
-from ..sim.urdf_model import UrdfModel, quat_from_rpy
+from ..sim.urdf_model import UrdfModel
 
 log = logging.getLogger("telemoma.remote")
 
 Pose = Tuple[np.ndarray, np.ndarray]  # position, quaternion x, y, z, w
+
+
+def quat_from_rpy(r: float, p: float, y: float) -> np.ndarray:
+    """URDF roll-pitch-yaw (fixed axes x, then y, then z) as a quaternion x, y, z, w."""
+    def axis(i: int, a: float) -> np.ndarray:
+        q = np.zeros(4)
+        q[i], q[3] = math.sin(a / 2), math.cos(a / 2)
+        return q
+
+    return np.asarray(quat_multiply(quat_multiply(axis(2, y), axis(1, p)), axis(0, r)))
 
 
 def _rot(q: np.ndarray, v: np.ndarray) -> np.ndarray:
