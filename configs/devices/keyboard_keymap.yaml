@@ -8,6 +8,8 @@
 #   arm.switch                           next assigned arm becomes the active arm
 #   estop                                emergency stop (latched until reset)
 #   reset                                release the e-stop latch (then re-engage each arm)
+#   episode.<start|success|failure|discard>  while recording (--record): start an episode, end it
+#                                        as a success or a failure, or throw it away
 # Keys: a single character (case matters: "I" is shift+i) or one of space, tab, enter,
 # backspace, esc, up, down, left, right, home, end, pageup, pagedown, insert, delete.
 # Quote keys YAML would read as something else ("0", "[", "?").
@@ -62,3 +64,8 @@ keys:
   # safety
   space: estop
   "0": reset
+  # episodes (with --record)
+  "1": episode.start
+  "2": episode.success
+  "3": episode.failure
+  "4": episode.discard

@@ -41,3 +41,12 @@ interface:                   # robots/fetch.py; every key is optional (the defau
   # gripper_open: 0.1
   # mux_service: /cmd_vel_mux/select
   # mux_release_s: 1.0
+cameras:                     # recorded with --record (robots/cameras.py); `telemoma sim --camera` publishes them
+  head:                      # head_camera, openni2 with depth_registration (shared/ROBOTS.md §3.6): VGA at 15 Hz
+    color: /head_camera/rgb/image_raw/compressed
+    depth: /head_camera/depth_registered/image_raw/compressedDepth
+    frame: head_camera_rgb_optical_frame
+    width: 640
+    height: 480
+    rate_hz: 15
+    min_rate_hz: 12

@@ -31,3 +31,19 @@ interface:                   # robots/hsr.py; every key is optional (the default
   # gripper_topic: /hsrb/gripper_controller/command
   # head_topic: /hsrb/head_trajectory_controller/command
   # base_topic: /hsrb/command_velocity
+cameras:                     # recorded with --record (robots/cameras.py); `telemoma sim --camera` publishes them
+  head:                      # head RGB-D (Xtion) (shared/ROBOTS.md §2.6)
+    color: /hsrb/head_rgbd_sensor/rgb/image_rect_color/compressed
+    depth: /hsrb/head_rgbd_sensor/depth_registered/image_rect_raw/compressedDepth
+    frame: head_rgbd_sensor_link  # the bundled URDF has no separate rgb frame
+    width: 640
+    height: 480
+    rate_hz: 30
+    min_rate_hz: 25
+  hand:                      # the wrist camera (colour only)
+    color: /hsrb/hand_camera/image_raw/compressed
+    frame: hand_camera_frame
+    width: 640
+    height: 480
+    rate_hz: 30
+    min_rate_hz: 25

@@ -38,3 +38,12 @@ interface:                   # robots/tiago.py; every key is optional (the defau
   # cmd_vel_topic: /mobile_base_controller/cmd_vel
   # publish: sync            # `queued`: rospy writer threads (slower, never blocks on a stalled link)
   # connect_timeout_s: 5.0
+cameras:                     # recorded with --record (robots/cameras.py); `telemoma sim --camera` publishes them
+  head:                      # the Xtion/Astra head RGB-D camera (shared/ROBOTS.md §1.6)
+    color: /xtion/rgb/image_raw/compressed
+    depth: /xtion/depth/image_raw/compressedDepth
+    frame: xtion_rgb_optical_frame
+    width: 640
+    height: 480
+    rate_hz: 30
+    min_rate_hz: 25

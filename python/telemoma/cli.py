@@ -15,6 +15,9 @@ COMMANDS: List[Tuple[str, str, str]] = [
     ("demo", "telemoma.demo", "the whole system on a simulated robot, driven by a recorded session"),
     ("devices", "telemoma.devices.cli", "list which input devices are present and working"),
     ("vision", "telemoma.devices.vision.cli", "body tracking from a still image or a live camera"),
+    ("record", "telemoma.record.cli", "recorded episodes: list them, repair unfinished bags"),
+    ("export", "telemoma.record.export.cli", "recorded episodes -> robomimic HDF5 or LeRobot v3 dataset"),
+    ("replay", "telemoma.record.replay", "send a recorded episode's actions to the simulator or robot"),
 ]
 
 # telemoma bench <what>
@@ -24,6 +27,7 @@ BENCHES: List[Tuple[str, str, str]] = [
     ("loop", "telemoma.robots.bench", "device-to-command latency against the simulator"),
     ("vision", "telemoma.devices.vision.bench", "vision pipeline frame rate, jitter and lag"),
     ("vr", "telemoma.devices.web.bench", "phone/Quest WebSocket latency and VR parser cost"),
+    ("record", "telemoma.record.bench", "control-loop latency with recording off and on (cameras + state)"),
 ]
 
 

@@ -28,6 +28,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--rate", type=float, default=None, help="control rate in Hz (default: the config's, 100)")
     p.add_argument("--timeout", type=float, default=15.0, help="seconds to wait for the simulator (15)")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
+    from .record.attach import add_record_arguments
+
+    add_record_arguments(p)  # --record DIR, --task, --operator (telemoma.record)
 
 
 def _pct(values: Any, q: float) -> float:
@@ -105,6 +108,7 @@ def run(args: argparse.Namespace) -> int:
     from .config import ConfigError
     from .devices.base import DeviceError
     from .robots import RobotError, load_profile
+    from .record.session import RecordError
     from .robots.stack import SimStack
     from .teleop import resolve_bag_paths
 
@@ -120,7 +124,8 @@ def run(args: argparse.Namespace) -> int:
     # SIGTERM (e.g. from a parent) cleans up like Ctrl-C does.
     signal.signal(signal.SIGTERM, _interrupt)
     out = sys.stdout
-    stack = SimStack(args.robot, master=args.master, start_sim=not args.no_sim, timeout=args.timeout)
+    stack = SimStack(args.robot, master=args.master, start_sim=not args.no_sim, timeout=args.timeout,
+                     sim_args=["--camera"] if args.record else None)  # a recording holds camera streams
     try:
         with stack:
             from .robots.ros_io import ensure_node
@@ -130,7 +135,7 @@ def run(args: argparse.Namespace) -> int:
                 summary = _session(args, profile, assignment, stack, out)
             finally:
                 _shutdown_rospy()  # before the stack takes the master away
-    except (RobotError, DeviceError, ConfigError) as exc:
+    except (RobotError, DeviceError, ConfigError, RecordError) as exc:
         log.error("%s", exc)
         return 1
     except KeyboardInterrupt:
@@ -157,9 +162,14 @@ def _session(args: argparse.Namespace, profile: Any, assignment: Any, stack: Any
     session = TeleopSession(assignment, profile, robot, args.rate)
     bags = ", ".join(str(s.params["bag"]) for s in assignment.devices.values() if "bag" in s.params)
     print(f"demo: {profile.name} simulator at {stack.uri}, replaying {bags}", file=out, flush=True)
+    from .record.attach import attach
+
+    recording = attach(args, session, profile, assignment.path, ros=True)
     try:
         session.start()
     except (RobotError, DeviceError):
+        if recording is not None:
+            recording.stop(out)
         stack.check_sim()  # a simulator that died says more than "topic did not appear"
         raise
     progress = Progress(session, robot, out)
@@ -170,6 +180,8 @@ def _session(args: argparse.Namespace, profile: Any, assignment: Any, stack: Any
         progress.stop()
         delivered = sum(r.delivered for r in session.replayers)
         session.stop()  # devices first, then the robot: zero twist to the base
+        if recording is not None:
+            recording.stop(out)
     stack.check_sim()
     return summarize(robot, stats, float(args.rate or assignment.rate_hz), delivered)
 

@@ -128,6 +128,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--dry-run", action="store_true", help="log commands instead of talking to ROS")
     p.add_argument("--rate", type=float, default=None, help="control rate in Hz (default: the config's, 100)")
     p.add_argument("--duration", type=float, default=None, help="stop after this many seconds")
+    from .record.attach import add_record_arguments
+
+    add_record_arguments(p)  # --record DIR, --task, --operator (telemoma.record)
     # roslaunch appends remapping arguments (__name:=..., __log:=...) to a node's command line.
     p.add_argument("ros_args", nargs="*", help=argparse.SUPPRESS)
 
@@ -170,15 +173,26 @@ def run(args: argparse.Namespace) -> int:
         rospy.on_shutdown(stop.set)  # e.g. another node took our name: stop (and stop the base)
     # an SSH session that drops sends SIGHUP: stop the robot like on SIGTERM rather than die
     signal.signal(signal.SIGHUP, lambda *_: stop.set())
+    from .record.attach import RecordError, attach
+
+    try:
+        recording = attach(args, session, profile, a.path, ros=not args.dry_run)
+    except RecordError as exc:
+        log.error("%s", exc)
+        return 1
     try:
         session.start()
     except (RobotError, DeviceError) as exc:
         log.error("%s", exc)
+        if recording is not None:
+            recording.stop()
         return 1
     try:
         stats = session.run(duration=args.duration, stop=stop)
     finally:
         session.stop()  # stops the devices, then the robot: zero twist to the base
+        if recording is not None:
+            recording.stop()
     s = stats.summary(session.rate_hz)
     log.info("ran %d ticks in %.1f s (%.1f Hz)", s["ticks"], s["duration_s"], s["rate_hz"])
     return 0

@@ -107,7 +107,9 @@ _AXES: Dict[str, Tuple[str, ...]] = {
     "base": ("vx", "vy", "wz"), "torso": ("z",), "head": ("pan", "tilt"),
 }
 _TOGGLES = ("left_gripper.toggle", "right_gripper.toggle", "gripper.toggle")
-_EVENTS = ("estop", "reset", "arm.switch") + _TOGGLES
+# episode control while recording (telemoma.record.control): start, end as success/failure, discard
+_EPISODE = ("episode.start", "episode.success", "episode.failure", "episode.discard")
+_EVENTS = ("estop", "reset", "arm.switch") + _TOGGLES + _EPISODE
 _SPEED_KEYS = ("arm_linear", "arm_angular", "base_linear", "base_angular", "torso", "head")
 _TIMING_KEYS = ("tap", "initial_delay", "repeat_timeout")
 
@@ -393,7 +395,7 @@ class KeyboardDevice(Device):
 
     # -------------------------------------------------------------- which keys matter here
     def _relevant(self, b: Binding) -> bool:
-        if b.action in ("estop", "reset"):
+        if b.action in ("estop", "reset") or b.action in _EPISODE:
             return True
         if b.action == "arm.switch":
             return len(self.arms) > 1
@@ -451,6 +453,11 @@ class KeyboardDevice(Device):
         elif b.action == "reset":
             self.log.warning("keyboard %s: reset key pressed", self.name)
             self.emit(SafetySignal(source=self.name, reset=True, stamp=t))
+        elif b.action in _EPISODE:
+            from ..record.control import episode_request
+
+            ok, msg = episode_request(b.action.split(".")[1], f"keyboard {self.name}")
+            (self.log.info if ok else self.log.warning)("keyboard %s: %s", self.name, msg)
         elif b.action == "arm.switch":
             i = self.arms.index(self.active_arm)
             self.active_arm = self.arms[(i + 1) % len(self.arms)]

@@ -19,7 +19,7 @@ DEFINITIONS_DIR = os.path.join(HERE, "definitions")
 GENERATED_DIR = os.path.join(HERE, "_generated")
 
 # Packages we ship definitions for, in the order they are generated.
-PACKAGES: List[str] = ["control_msgs", "topic_tools"]
+PACKAGES: List[str] = ["control_msgs", "topic_tools", "telemoma_msgs"]
 
 
 class MessagesNotGenerated(ImportError):

@@ -7,6 +7,7 @@ from typing import Any, Dict, Optional, Tuple
 from ..channel.schema import SIDES
 from ..config import ConfigError, LoadedYaml, load_yaml
 from ..paths import configs_dir
+from .cameras import CameraSpec, parse_cameras
 
 ROBOTS = ("tiago", "hsr", "fetch")
 
@@ -44,6 +45,7 @@ class RobotProfile:
     timeouts: Timeouts = field(default_factory=Timeouts)
     interface: Dict[str, Any] = field(default_factory=dict)  # robot-interface specifics (topics, ...)
     path: str = ""
+    cameras: Tuple[CameraSpec, ...] = ()  # recorded camera streams (robots/cameras.py)
 
     @property
     def parts(self) -> Tuple[str, ...]:
@@ -75,7 +77,7 @@ def _positive(y: LoadedYaml, keys: Tuple[str, ...]) -> float:
     return float(v)
 
 
-_TOP = {"name", "arms", "base", "torso", "head", "limits", "timeouts", "interface"}
+_TOP = {"name", "arms", "base", "torso", "head", "limits", "timeouts", "interface", "cameras"}
 
 
 def load_profile(robot: str, path: Optional[str] = None) -> RobotProfile:
@@ -135,4 +137,5 @@ def load_profile(robot: str, path: Optional[str] = None) -> RobotProfile:
         timeouts=Timeouts(**tkw),
         interface=iface,
         path=path,
+        cameras=parse_cameras(d.get("cameras"), y.where("cameras")),
     )

@@ -81,6 +81,13 @@ class SimNode:
 
             self.camera = SyntheticCamera(self.cfg.camera)
             parts.append(self.camera)
+        if self.want_camera:
+            self.rgbd = _rgbd_cameras(self)
+            if self.rgbd is not None:
+                if self.camera is not None and any(c.spec.color == self.cfg.camera.image + "/compressed"
+                                                   for c in self.rgbd.cameras):
+                    self.camera.compressed_pub = None  # the RGB-D camera publishes that topic
+                parts.append(self.rgbd)
         self.ctx.start()
         for p in parts:
             start = getattr(p, "start", None)
@@ -165,6 +172,8 @@ class SimNode:
                 next_wall = time.monotonic()  # overran: re-phase instead of bursting
 
     def stop(self) -> None:
+        if self.rgbd is not None:
+            self.rgbd.stop()
         for c in self.controllers:
             c.stop()
         self.ctx.stop()
@@ -176,6 +185,20 @@ class SimNode:
                 pass
 
     _description_set = False
+    rgbd = None
+
+
+def _rgbd_cameras(node: "SimNode"):
+    """The robot profile's cameras (configs/robots/), rendered and published (sim/rgbd.py)."""
+    from telemoma.robots.profile import load_profile
+
+    from .rgbd import RgbdCameras
+
+    specs = list(load_profile(node.cfg.robot).cameras)
+    if not specs:
+        return None
+    base = node.base.model
+    return RgbdCameras(specs, lambda: float(base.odom.yaw))
 
 
 def _is_bundled(xml: object) -> bool:

@@ -1,0 +1,277 @@
+"""One recorded teleoperation session: the episode state machine and the taps that feed the writer.
+
+States: idle (nothing written) and recording (one open bag, DIR/episode_NNNN.active.bag). Events:
+start (idle -> recording; while recording it is refused), success / failure (the bag is closed with
+its final metadata and renamed DIR/episode_NNNN.bag), discard (closed and deleted). The session keeps
+running between episodes. Taps run on their producers' threads and only enqueue (never wait):
+
+- the control loop's tick: the consolidated action and a copy of the observation (-> Action,
+  Observation messages, converted on the writer thread);
+- every device's `handle_raw` (live or replayed): its raw message on /telemoma/raw/<kind>/...;
+- ROS subscriptions (raw bytes, type name and md5 checked): cameras, /tf, /tf_static, /joint_states.
+"""
+
+import copy
+import json
+import logging
+import os
+import threading
+import time
+from dataclasses import dataclass
+from typing import Any, Dict, List, Optional, Tuple
+
+from ..channel.schema import Action
+from . import convert, topics
+from .metadata import EpisodeTally, QualitySettings, episode_metadata, software_version
+from .repair import repair_dir
+from .writer import BagWriter, Close, Item, Open
+
+log = logging.getLogger("telemoma.record")
+
+
+class RecordError(RuntimeError):
+    """The recording directory cannot be used; the message says why."""
+
+
+@dataclass
+class RecordSettings:
+    directory: str
+    task: str = ""
+    operator: str = ""
+    end_as: str = "success"  # what an episode still open when the session ends becomes
+    start_now: bool = True  # the first episode starts with the session
+    min_loop_hz: Optional[float] = None  # default: 90 % of the loop rate
+    queue_size: int = 4000
+
+
+def check_directory(path: str) -> str:
+    """Create DIR if needed and prove it is writable, or raise RecordError naming it."""
+    path = os.path.abspath(path)
+    try:
+        os.makedirs(path, exist_ok=True)
+        probe = os.path.join(path, f".telemoma-write-test-{os.getpid()}")
+        with open(probe, "wb") as f:
+            f.write(b"x")
+        os.unlink(probe)
+    except OSError as exc:
+        raise RecordError(f"cannot record into {path}: {exc.strerror or exc}") from exc
+    return path
+
+
+def next_index(directory: str) -> int:
+    best = 0
+    for name in os.listdir(directory):
+        if name.startswith("episode_"):
+            digits = name[len("episode_"):len("episode_") + 4]
+            if digits.isdigit():
+                best = max(best, int(digits))
+    return best + 1
+
+
+def _joints(msg: Any) -> Any:
+    return None if msg is None else (msg.name, msg.position, msg.velocity)
+
+
+class RecordingSession:
+    def __init__(self, settings: RecordSettings, session: Any, config_path: str, profile: Any) -> None:
+        if settings.end_as not in ("success", "failure", "discard"):
+            raise RecordError(f"--end-as must be success, failure or discard, got {settings.end_as!r}")
+        self.settings = settings
+        self.session = session  # teleop.TeleopSession
+        self.profile = profile
+        self.directory = check_directory(settings.directory)
+        self.writer = BagWriter(maxsize=settings.queue_size)
+        self._lock = threading.Lock()
+        self.recording = False  # read by the taps without the lock (a bool is atomic)
+        self.index = 0
+        self.tally = EpisodeTally()
+        self._start_wall = 0.0
+        self._tick = 0
+        self._prev_engaged: Dict[str, bool] = {}
+        self._frames: Dict[str, str] = {}
+        self._joints: Any = None  # newest sensor_msgs/JointState
+        self._subs: List[Any] = []
+        self.episodes: List[Dict[str, Any]] = []  # metadata of the finished episodes
+        self.finished = threading.Condition()
+        rate = float(session.rate_hz)
+        cams = {}
+        for c in profile.cameras:
+            for t in c.topics():
+                cams[t] = c.min_rate_hz
+        self.quality = QualitySettings(settings.min_loop_hz or 0.9 * rate, cams)
+        self.base_meta = self._base_metadata(config_path)
+
+    # ------------------------------------------------------------------ set-up
+    def _base_metadata(self, config_path: str) -> Dict[str, Any]:
+        try:
+            with open(config_path, encoding="utf-8") as f:
+                text = f.read()
+        except OSError:
+            text = ""
+        kinds: Dict[str, int] = {}
+        for dev in self.session.devices.values():
+            kinds[dev.kind] = kinds.get(dev.kind, 0) + 1
+        self._prefix = {name: dev.params.get("topic_prefix") or topics.raw_prefix(dev.kind, name, kinds[dev.kind] > 1)
+                        for name, dev in self.session.devices.items()}
+        devices = [{"name": n, "kind": d.kind, "parts": sorted(d.parts), "source": d.params.get("source", "live"),
+                    "raw_prefix": self._prefix[n], "raw_topics": dict(d.RAW_TOPICS)}
+                   for n, d in self.session.devices.items()]
+        return {"robot": self.profile.name, "config": config_path, "config_text": text, "devices": devices,
+                "task": self.settings.task, "operator": self.settings.operator, "software": software_version(),
+                "rate_hz": float(self.session.rate_hz), "arms": list(self.profile.arms),
+                "cameras": [{"name": c.name, "color": c.color, "depth": c.depth, "frame": c.frame}
+                            for c in self.profile.cameras]}
+
+    def start(self, ros: bool = True) -> None:
+        """Repair what a killed recorder left, start the writer and install the taps."""
+        for path, outcome in repair_dir(self.directory):
+            log.warning("repaired an unfinished recording: %s (%s)", path, outcome)
+        self.writer.start()
+        for name, dev in self.session.devices.items():
+            self._tap_device(name, dev)
+        self.session.loop.on_tick = self.on_tick
+        if ros:
+            self._subscribe()
+        if self.settings.start_now:
+            ok, msg = self.request("start", "session")
+            if not ok:
+                log.error("%s", msg)
+
+    def _tap_device(self, name: str, dev: Any) -> None:
+        from .taps import raw_message
+
+        prefix = self._prefix[name]
+        types = dict(dev.RAW_TOPICS)
+        orig = dev.handle_raw
+        offset = time.time() - time.monotonic()
+
+        def tapped(topic: str, msg: Any, stamp: float) -> None:
+            if self.recording and topic in types:
+                m = raw_message(types[topic], msg)
+                if m is not None:
+                    self.writer.submit(Item(f"{prefix}/{topic}", m, stamp + offset))
+            orig(topic, msg, stamp)
+
+        dev.handle_raw = tapped
+
+    def _subscribe(self) -> None:
+        from .taps import RawSubscriber
+
+        md5 = topics.standard_md5s()
+        js = getattr(getattr(self.session.robot, "joints", None), "topic", None) or "/joint_states"
+        wanted = [(t, topics.COMPRESSED_IMAGE) for c in self.profile.cameras for t in c.topics()]
+        wanted += [(topics.TF, topics.TF_MESSAGE), (topics.TF_STATIC, topics.TF_MESSAGE), (js, topics.JOINT_STATE)]
+        for topic, typ in wanted:
+            keep = self._keep_joints if typ == topics.JOINT_STATE else None
+            self._subs.append(RawSubscriber(topic, typ, md5[typ], self, on_msg=keep))
+
+    def _keep_joints(self, msg: Any) -> None:
+        self._joints = msg
+
+    # ------------------------------------------------------------------ control thread
+    def on_tick(self, action: Action) -> None:
+        """Called by the control loop after each apply(): enqueue only (never waits)."""
+        if not self.recording:
+            return
+        t = self.tally
+        now = time.time()
+        if t.ticks == 0:
+            t.first_tick = now
+        t.ticks += 1
+        t.last_tick = now
+        self._tick += 1
+        for part in action.stale:
+            t.stale_parts[part] = t.stale_parts.get(part, 0) + 1
+            if self._prev_engaged.get(part):
+                t.stale_while_engaged += 1
+        for side, a in action.arms.items():
+            self._prev_engaged[f"{side}_arm"] = a.engaged
+        self._prev_engaged["base"] = bool(action.base.any())
+        obs = self.session.channel.observation
+        obs = copy.copy(obs) if obs is not None else None
+        tick, js = self._tick, self._joints
+        if obs is not None:
+            for side, st in obs.arms.items():
+                self._frames[side] = st.frame
+        frames = dict(self._frames)
+        self.writer.submit(Item(topics.ACTION, lambda: convert.action_msg(action, tick, now, frames), now))
+        self.writer.submit(Item(topics.OBSERVATION,
+                                lambda: convert.observation_msg(obs, tick, now, _joints(js)), now))
+
+    # ------------------------------------------------------------------ episodes (any thread)
+    def request(self, event: str, source: str) -> Tuple[bool, str]:
+        """start / success / failure / discard from a device, a service or the terminal."""
+        if event not in topics.EVENTS:
+            return False, f"unknown episode event {event!r}; expected one of {', '.join(topics.EVENTS)}"
+        with self._lock:
+            if self.writer.error is not None:
+                return False, f"recording stopped: {self.writer.error}"
+            if event == "start":
+                if self.recording:
+                    return False, f"episode {self.index} is already recording (end it first)"
+                return self._start_episode(source)
+            if not self.recording:
+                return False, "no episode is recording (start one first)"
+            return self._end_episode(event, source)
+
+    def _start_episode(self, source: str) -> Tuple[bool, str]:
+        self.index = next_index(self.directory)
+        name = topics.episode_name(self.index)
+        path = os.path.join(self.directory, name + topics.ACTIVE_SUFFIX)
+        if not self.writer.control(Open(path)):
+            return False, "recorder busy: try again"
+        self.tally = EpisodeTally(overruns_at_start=self.session.loop.stats.overruns,
+                                  dropped_at_start=dict(self.writer.stats.dropped))
+        self._start_wall = time.time()
+        self._prev_engaged = {}
+        meta = json.dumps(dict(self.base_meta, index=self.index, start_wall=self._start_wall))
+        first = convert.episode_msg(self.index, "recording", self.profile.name, self.settings.task,
+                                    self.settings.operator, meta, self._start_wall)
+        self.writer.submit(Item(topics.EPISODE, first, self._start_wall))
+        self.recording = True
+        msg = f"episode {self.index} recording -> {path} (started by {source})"
+        log.info("%s", msg)
+        return True, msg
+
+    def _end_episode(self, event: str, source: str) -> Tuple[bool, str]:
+        self.recording = False
+        index, start, tally = self.index, self._start_wall, self.tally
+        end = time.time()
+        overruns = self.session.loop.stats.overruns - tally.overruns_at_start
+        final = None if event == "discard" else os.path.join(self.directory, topics.episode_name(index) + ".bag")
+
+        def last(counts: Dict[str, Any]) -> Any:
+            dropped = {k: v - tally.dropped_at_start.get(k, 0) for k, v in self.writer.stats.dropped.items()}
+            dropped = {k: v for k, v in dropped.items() if v}
+            meta = episode_metadata(self.base_meta, index, event, start, end, tally, counts, dropped, overruns,
+                                    self.quality)
+            self.episodes.append(meta)
+            return topics.EPISODE, convert.episode_msg(index, event, self.profile.name, self.settings.task,
+                                                       self.settings.operator, json.dumps(meta), end), end
+
+        def done(path: Optional[str]) -> None:
+            meta = self.episodes[-1] if self.episodes and self.episodes[-1]["index"] == index else {}
+            flags = meta.get("flags") or []
+            log.info("episode %d %s (%s; %d ticks, %.1f s)%s", index, "discarded" if path is None else
+                     f"saved as {event}: {path}", source, tally.ticks, end - start,
+                     f" FLAGGED: {', '.join(flags)}" if flags else "")
+            with self.finished:
+                self.finished.notify_all()
+
+        if not self.writer.control(Close(final, last, done)):
+            return False, "recorder busy: the episode could not be closed"
+        return True, f"episode {index} ends as {event}"
+
+    def stop(self) -> None:
+        if self.recording:
+            ok, msg = self.request(self.settings.end_as, "session end")
+            log.info("%s", msg)
+        for s in self._subs:
+            s.unregister()
+        self.writer.stop()
+
+    def status(self) -> str:
+        state = f"recording episode {self.index}" if self.recording else "idle"
+        if self.writer.error:
+            state = f"stopped ({self.writer.error})"
+        return f"recorder: {state}; {len(self.episodes)} episodes finished; queue {self.writer.backlog}"
