@@ -67,7 +67,7 @@ def test_two_episodes_with_outcomes_metadata_and_streams(recording):
 
 def test_raw_stream_and_episode_messages_are_typed(recording):
     d, _ = recording
-    msgs = read_topics(os.path.join(d, "episode_0001.bag"), [topics.EPISODE])
+    msgs = read_topics(os.path.join(d, "episode_0001.bag"), {topics.EPISODE: topics.EPISODE_TYPE})
     assert [m.outcome for _, m, _ in msgs] == ["recording", "success"]  # start, then final word
 
 

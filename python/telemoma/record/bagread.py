@@ -67,13 +67,17 @@ def _open(path: str) -> Any:
     return r
 
 
-def _checked_connections(path: str, reader: Any, wanted: Sequence[str]) -> List[Any]:
+def _checked_connections(path: str, reader: Any, wanted: Dict[str, str]) -> List[Any]:
     out = []
     for c in reader.connections:
         if c.topic not in wanted:
             continue
         ros1 = c.msgtype.replace("/msg/", "/")
         md5 = expected_md5(ros1)
+        if ros1 != wanted[c.topic]:
+            if ros1.startswith("telemoma_msgs/") or wanted[c.topic].startswith("telemoma_msgs/"):
+                raise BagReadError(f"{path}: {c.topic} is {ros1}, expected {wanted[c.topic]}")
+            continue  # e.g. a camera topic of another type: not read
         if md5 is None or md5 != c.digest:
             if ros1.startswith("telemoma_msgs/"):
                 raise BagReadError(f"{path}: {c.topic} is {ros1} with md5 {c.digest}, this version reads md5 {md5} "
@@ -83,8 +87,9 @@ def _checked_connections(path: str, reader: Any, wanted: Sequence[str]) -> List[
     return out
 
 
-def read_topics(path: str, wanted: Sequence[str]) -> List[Tuple[str, Any, int]]:
-    """(topic, message, bag time in ns) of `wanted` topics, in time order."""
+def read_topics(path: str, wanted: Dict[str, str]) -> List[Tuple[str, Any, int]]:
+    """(topic, message, bag time in ns) of the `wanted` topics ({topic: ROS 1 type}), in time order;
+    a connection of another type or md5 is not read (ours: an error)."""
     ts = typestore()
     r = _open(path)
     try:
@@ -103,7 +108,7 @@ def read_topics(path: str, wanted: Sequence[str]) -> List[Tuple[str, Any, int]]:
 
 
 def read_episode_messages(path: str) -> List[Any]:
-    return [m for _, m, _ in read_topics(path, [topics.EPISODE])]
+    return [m for _, m, _ in read_topics(path, {topics.EPISODE: topics.EPISODE_TYPE})]
 
 
 def bag_time_range(path: str) -> Tuple[float, float]:
@@ -146,7 +151,10 @@ def _stamp(h: Any) -> float:
 
 def read_episode(path: str, camera_topics: Sequence[str] = (), meta_only: bool = False) -> Episode:
     """The episode in `path`: metadata, paired action/observation ticks, camera frames."""
-    wanted = [topics.EPISODE] if meta_only else [topics.EPISODE, topics.ACTION, topics.OBSERVATION, *camera_topics]
+    wanted = {topics.EPISODE: topics.EPISODE_TYPE}
+    if not meta_only:
+        wanted.update({topics.ACTION: topics.ACTION_TYPE, topics.OBSERVATION: topics.OBSERVATION_TYPE})
+        wanted.update({t: topics.COMPRESSED_IMAGE for t in camera_topics})
     msgs = read_topics(path, wanted)
     metas = [m for t, m, _ in msgs if t == topics.EPISODE]
     if not metas:

@@ -1,0 +1,159 @@
+"""The recorder without a ROS graph: the episode state machine, metadata, flags, the bounded queue,
+keyboard episode keys, the camera config and the bag reader's type checks."""
+
+import json
+import os
+import threading
+import time
+
+import numpy as np
+import pytest
+from record_dry import dry_session, record_dry
+
+from telemoma.config import ConfigError
+from telemoma.record import control, topics
+from telemoma.record.bagread import BagReadError, read_episode, read_topics
+from telemoma.record.session import RecordError, RecordingSession, RecordSettings
+from telemoma.record.writer import BagWriter, Item
+from telemoma.robots.cameras import parse_cameras
+
+
+def test_episode_state_machine_refuses_out_of_order_events(tmp_path):
+    session, profile = dry_session()
+    rec = RecordingSession(RecordSettings(str(tmp_path), start_now=False), session, session.assignment.path, profile)
+    rec.start(ros=False)
+    try:
+        assert rec.request("success", "t") == (False, "no episode is recording (start one first)")
+        ok, msg = rec.request("start", "t")
+        assert ok and "episode 1" in msg
+        ok, msg = rec.request("start", "t")
+        assert not ok and "already recording" in msg
+        assert not rec.request("pause", "t")[0]
+        assert rec.request("discard", "t")[0]
+        assert "idle" in rec.status()
+    finally:
+        rec.stop()
+    assert not [f for f in os.listdir(tmp_path) if f.startswith("episode_")]  # discarded: nothing left
+
+
+def test_outcomes_indices_metadata_and_counts(tmp_path):
+    rec = record_dry(str(tmp_path), ["success", "discard", "failure"], ticks=50)
+    names = sorted(f for f in os.listdir(tmp_path) if f.startswith("episode_"))
+    assert names == ["episode_0001.bag", "episode_0003.bag"]  # the discarded episode 2 left nothing
+    e1 = read_episode(str(tmp_path / names[0]))
+    e3 = read_episode(str(tmp_path / names[1]))
+    assert (e1.outcome, e3.outcome) == ("success", "failure")
+    assert e1.meta["ticks"] == len(e1.actions) == 50 and e1.meta["index"] == 1 and e3.meta["index"] == 3
+    assert e1.meta["topics"][topics.ACTION]["messages"] == 50
+    assert [d["kind"] for d in e1.meta["devices"]] == ["scripted"]
+    assert e1.meta["rate_hz"] == 100.0 and e1.meta["arms"] == ["left", "right"]
+    assert [m["index"] for m in rec.episodes] == [1, 3]
+
+
+def test_quality_flags_for_a_slow_loop_and_stale_parts(tmp_path):
+    session, profile = dry_session(rate=100.0)
+    rec = RecordingSession(RecordSettings(str(tmp_path), start_now=False, min_loop_hz=200.0), session,
+                           session.assignment.path, profile)
+    rec.start(ros=False)
+    session.start()
+    try:
+        rec.request("start", "t")
+        session.loop.run(max_ticks=30)
+        for dev in session.devices.values():
+            dev.stop()  # the scripted stream goes silent while its arms are engaged: stale
+        session.loop.run(max_ticks=session.loop.stats.ticks + 40)
+        time.sleep(1.05)  # an episode shorter than 1 s is not rate-flagged
+        session.loop.run(max_ticks=session.loop.stats.ticks + 2)
+        rec.request("success", "t")
+    finally:
+        session.stop()
+        rec.stop()
+    flags = rec.episodes[-1]["flags"]
+    assert any(f.startswith("loop_rate_low") for f in flags), flags
+    assert any(f.startswith("stale_while_engaged") for f in flags), flags
+    assert rec.episodes[-1]["stale_parts"].get("left_arm", 0) >= 1
+
+
+def test_a_full_queue_drops_and_counts_without_waiting():
+    w = BagWriter(maxsize=5)  # not started: nothing drains the queue
+    t0 = time.perf_counter()
+    results = [w.submit(Item("/x", None, 0.0)) for _ in range(50)]
+    assert time.perf_counter() - t0 < 0.5  # never blocks (a generous bound: 50 non-blocking puts)
+    assert results.count(True) == 5 and w.stats.dropped == {"/x": 45}
+
+
+def test_episode_requests_without_a_recorder_say_so():
+    control.set_handler(None)
+    ok, msg = control.episode_request("start", "keyboard kb")
+    assert not ok and "--record" in msg
+
+
+def test_keyboard_keys_start_and_end_episodes(tmp_path):
+    from telemoma.devices.keyboard import KeyboardDevice
+
+    calls = []
+    control.set_handler(lambda e, s: (calls.append((e, s)), (True, e))[1])
+    try:
+        kb = KeyboardDevice("kb", ["base"], {}, lambda s: None)
+        for key in "1234":
+            kb.handle_raw("keys", key, time.monotonic())
+    finally:
+        control.set_handler(None)
+    assert [e for e, _ in calls] == ["start", "success", "failure", "discard"]
+    assert all(s == "keyboard kb" for _, s in calls)
+
+
+def test_camera_config_is_validated():
+    cams = parse_cameras({"head": {"color": "/a/b/compressed", "depth": "/a/d", "rate_hz": 15}}, "f.yaml")
+    assert cams[0].min_rate_hz == pytest.approx(12.0) and cams[0].topics() == ("/a/b/compressed", "/a/d")
+    with pytest.raises(ConfigError, match="f.yaml: cameras.head.color"):
+        parse_cameras({"head": {"color": "relative"}}, "f.yaml")
+    with pytest.raises(ConfigError, match="unknown key 'fps'"):
+        parse_cameras({"head": {"color": "/a", "fps": 3}}, "f.yaml")
+    with pytest.raises(ConfigError, match="rate"):
+        parse_cameras({"head": {"color": "/a", "rate_hz": float("nan")}}, "f.yaml")
+
+
+def test_every_robot_profile_names_its_cameras():
+    from telemoma.robots import load_profile
+
+    tiago, fetch, hsr = (load_profile(r) for r in ("tiago", "fetch", "hsr"))
+    assert tiago.cameras[0].color.startswith("/xtion/") and fetch.cameras[0].color.startswith("/head_camera/")
+    assert [c.name for c in hsr.cameras] == ["head", "hand"]
+    assert all(t.startswith("/hsrb/") for c in hsr.cameras for t in c.topics())
+
+
+def test_unusable_directory(tmp_path):
+    f = tmp_path / "f"
+    f.write_text("")
+    session, profile = dry_session()
+    with pytest.raises(RecordError, match="cannot record into"):
+        RecordingSession(RecordSettings(str(f)), session, session.assignment.path, profile)
+
+
+def test_reader_refuses_our_topics_with_another_md5(tmp_path):
+    """A bag whose /telemoma/action has another md5 (another TeleMoMa version) is a clear error."""
+    from rosbags.rosbag1 import Writer
+
+    path = tmp_path / "odd.bag"
+    with Writer(path) as w:
+        c = w.add_connection(topics.ACTION, "telemoma_msgs/msg/Action", msgdef="int32 x\n", md5sum="0" * 32)
+        w.write(c, 1, b"\x00\x00\x00\x00")
+    with pytest.raises(BagReadError, match="another TeleMoMa version"):
+        read_topics(str(path), {topics.ACTION: topics.ACTION_TYPE})
+
+
+def test_reader_skips_unexpected_types(tmp_path):
+    from rosbags.rosbag1 import Writer
+
+    path = tmp_path / "other.bag"
+    with Writer(path) as w:
+        c = w.add_connection("/xtion/rgb/image_raw/compressed", "std_msgs/msg/String", msgdef="string data\n",
+                             md5sum="992ce8a1687cec8c8bd883ec73ca41d1")
+        w.write(c, 1, b"\x01\x00\x00\x00a")
+    assert read_topics(str(path), {"/xtion/rgb/image_raw/compressed": topics.COMPRESSED_IMAGE}) == []
+    with pytest.raises(BagReadError, match="not a TeleMoMa episode"):
+        read_episode(str(path))
+
+
+__all__ = ["json", "np", "threading"]
