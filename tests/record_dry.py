@@ -5,12 +5,11 @@ import os
 import threading
 from typing import Any, List, Tuple
 
+from conftest import ROOT
 from telemoma.channel.assignment import load_assignment
 from telemoma.record.session import RecordingSession, RecordSettings
 from telemoma.robots import create_robot, load_profile
 from telemoma.teleop import TeleopSession
-
-from conftest import ROOT
 
 
 def dry_session(robot: str = "tiago", rate: float = 100.0) -> Tuple[Any, Any]:
@@ -38,7 +37,7 @@ def record_dry(directory: str, outcomes: List[str], robot: str = "tiago", ticks:
             assert ok, msg
             if outcome != "discard":
                 with rec.finished:
-                    assert rec.finished.wait_for(lambda: len(rec.episodes) > n, timeout=30)
+                    assert rec.finished.wait_for(lambda n=n: len(rec.episodes) > n, timeout=30)
     finally:
         session.stop()
         rec.stop()

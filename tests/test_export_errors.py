@@ -5,6 +5,7 @@ import shutil
 import subprocess
 
 import pytest
+
 from conftest import VENV_BIN
 from record_dry import record_dry
 

@@ -11,9 +11,9 @@ import time
 
 import numpy as np
 import pytest
+
 from conftest import VENV_BIN, wait_for
 from record_rig import SCRIPTED, start_sim
-
 from telemoma.record import topics
 from telemoma.record.bagread import read_episode
 

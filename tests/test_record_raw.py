@@ -4,8 +4,8 @@
 import os
 
 import numpy as np
-from conftest import ROOT
 
+from conftest import ROOT
 from telemoma.channel.assignment import load_assignment
 from telemoma.record.bagread import read_topics
 from telemoma.record.session import RecordingSession, RecordSettings

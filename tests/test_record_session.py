@@ -7,9 +7,9 @@ import subprocess
 
 import numpy as np
 import pytest
+
 from conftest import VENV_BIN
 from record_rig import bags, record_session, start_sim
-
 from telemoma.record import topics
 from telemoma.record.bagread import read_episode, read_topics
 
@@ -19,9 +19,9 @@ CAMS = ["/xtion/rgb/image_raw/compressed", "/xtion/depth/image_raw/compressedDep
 
 @pytest.fixture(scope="module")
 def recording(tmp_path_factory, ros_master):
-    from conftest import Processes
-
     import rospy
+
+    from conftest import Processes
 
     if not rospy.core.is_initialized():
         rospy.init_node("telemoma_tests", anonymous=True, disable_signals=True)

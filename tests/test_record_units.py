@@ -8,8 +8,8 @@ import time
 
 import numpy as np
 import pytest
-from record_dry import dry_session, record_dry
 
+from record_dry import dry_session, record_dry
 from telemoma.config import ConfigError
 from telemoma.record import control, topics
 from telemoma.record.bagread import BagReadError, read_episode, read_topics

@@ -107,8 +107,8 @@ def run(args: argparse.Namespace) -> int:
     from .channel.assignment import load_assignment
     from .config import ConfigError
     from .devices.base import DeviceError
-    from .robots import RobotError, load_profile
     from .record.session import RecordError
+    from .robots import RobotError, load_profile
     from .robots.stack import SimStack
     from .teleop import resolve_bag_paths
 

@@ -38,7 +38,8 @@ def action_msg(action: Action, tick: int, t_wall: float, frames: Dict[str, str])
     out.torso_height = float(action.torso_height or 0.0)
     out.has_head = action.head is not None
     if action.head is not None:
-        out.head_pan, out.head_tilt, out.head_relative = float(action.head[0]), float(action.head[1]), bool(action.head[2])
+        out.head_pan, out.head_tilt = float(action.head[0]), float(action.head[1])
+        out.head_relative = bool(action.head[2])
     out.estopped = bool(action.estopped)
     out.stale = list(action.stale)
     items = sorted(action.sources.items())

@@ -49,7 +49,8 @@ def recorded_samples(action: Any, stamp: float) -> List[Any]:
             out.append(ArmCommand(side=a.side, source=SOURCE, delta=np.asarray(a.delta, float), engaged=bool(a.engaged),
                                   stamp=stamp))
         elif a.mode == "pose":
-            out.append(ArmCommand(side=a.side, source=SOURCE, pose=np.asarray(a.pose, float), engaged=True, stamp=stamp))
+            out.append(ArmCommand(side=a.side, source=SOURCE, pose=np.asarray(a.pose, float), engaged=True,
+                                  stamp=stamp))
         if a.has_gripper:
             out.append(GripperCommand(side=a.side, opening=float(a.gripper), source=SOURCE, stamp=stamp))
     out.append(BaseCommand(twist=np.asarray(action.base, float), source=SOURCE, stamp=stamp))
@@ -152,7 +153,8 @@ class EpisodeReplay:
         replayed = {s: np.array(v) for s, v in self.replayed.items()}
         return {"ticks": stats.ticks, "recorded_ticks": len(self.ep.actions), "rate_hz": round(stats.rate_hz, 1),
                 "interrupted": stop.is_set(),
-                "path_error": path_error(recorded, self.ep.stamps - self.ep.stamps[0], replayed, np.array(self.replay_t))}
+                "path_error": path_error(recorded, self.ep.stamps - self.ep.stamps[0], replayed,
+                                         np.array(self.replay_t))}
 
 
 def _either(a: threading.Event, b: threading.Event) -> threading.Event:
@@ -199,7 +201,8 @@ def run(args: argparse.Namespace) -> int:
             log.error("not replaying: %s", why)
             return 1
         if not args.yes:
-            print(f"replay {ep.path}: {len(ep.actions)} ticks ({ep.duration:.1f} s, {ep.outcome}) on {args.robot}? [y/N] ",
+            print(f"replay {ep.path}: {len(ep.actions)} ticks ({ep.duration:.1f} s, {ep.outcome}) "
+                  f"on {args.robot}? [y/N] ",
                   end="", flush=True)
             if sys.stdin.readline().strip().lower() not in ("y", "yes"):
                 print("not replaying")

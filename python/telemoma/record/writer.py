@@ -59,7 +59,7 @@ class WriterStats:
 
 class BagWriter:
     def __init__(self, maxsize: int = 4000, flush_s: float = 0.5) -> None:
-        self._q: "queue.Queue[Any]" = queue.Queue(maxsize=maxsize)
+        self._q: queue.Queue[Any] = queue.Queue(maxsize=maxsize)
         self.flush_s = flush_s
         self.error: Optional[str] = None
         self.stats = WriterStats()

@@ -82,7 +82,8 @@ class RgbdCamera:
         ok, jpg = cv2.imencode(".jpg", self.rgb[:, cols, ::-1], [int(cv2.IMWRITE_JPEG_QUALITY), 80])
         png = None
         if self.depth_pub is not None:
-            ok2, enc = cv2.imencode(".png", np.ascontiguousarray(self.depth[:, cols]), [int(cv2.IMWRITE_PNG_COMPRESSION), 1])
+            ok2, enc = cv2.imencode(".png", np.ascontiguousarray(self.depth[:, cols]),
+                                    [int(cv2.IMWRITE_PNG_COMPRESSION), 1])
             png = DEPTH_HEADER + enc.tobytes() if ok2 else None
         out = (jpg.tobytes() if ok else b"", png)
         if len(self._cache) > 256:

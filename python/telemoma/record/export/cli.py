@@ -71,7 +71,8 @@ def run(args: argparse.Namespace) -> int:
         bad = include - {"success", "failure", "interrupted"}
         if bad:
             raise ValueError(f"--include: unknown outcome(s) {sorted(bad)}; use failure, interrupted")
-        opts = Options(hz=args.hz, action=args.action, parts=tuple(p.strip() for p in args.parts.split(",") if p.strip()),
+        parts = tuple(p.strip() for p in args.parts.split(",") if p.strip())
+        opts = Options(hz=args.hz, action=args.action, parts=parts,
                        image_size=_size(args.image_size), cameras=not args.no_images)
         bags = find_bags(args.inputs)
         chosen: List[Any] = []
