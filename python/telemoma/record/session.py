@@ -15,6 +15,7 @@ import copy
 import json
 import logging
 import os
+import sys
 import threading
 import time
 from dataclasses import dataclass
@@ -27,6 +28,7 @@ from .repair import repair_dir
 from .writer import BagWriter, Close, Item, Open
 
 log = logging.getLogger("telemoma.record")
+GIL_SWITCH_S = 0.001
 
 
 class RecordError(RuntimeError):
@@ -93,6 +95,7 @@ class RecordingSession:
         self._subs: List[Any] = []
         self.episodes: List[Dict[str, Any]] = []  # metadata of the finished episodes
         self.finished = threading.Condition()
+        self._switch = sys.getswitchinterval()
         rate = float(session.rate_hz)
         cams = {}
         for c in profile.cameras:
@@ -124,6 +127,10 @@ class RecordingSession:
 
     def start(self, ros: bool = True) -> None:
         """Repair what a killed recorder left, start the writer and install the taps."""
+        # The writer and ROS receive threads share the GIL with the control loop: a short switch
+        # interval (default 5 ms) bounds how long the loop can wait for it behind them.
+        self._switch = sys.getswitchinterval()
+        sys.setswitchinterval(min(self._switch, GIL_SWITCH_S))
         for path, outcome in repair_dir(self.directory):
             log.warning("repaired an unfinished recording: %s (%s)", path, outcome)
         self.writer.start()
@@ -269,6 +276,7 @@ class RecordingSession:
         for s in self._subs:
             s.unregister()
         self.writer.stop()
+        sys.setswitchinterval(self._switch)
 
     def status(self) -> str:
         state = f"recording episode {self.index}" if self.recording else "idle"

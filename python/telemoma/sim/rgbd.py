@@ -23,6 +23,7 @@ log = logging.getLogger("telemoma.sim.rgbd")
 
 FOV_RAD = math.radians(58.0)  # Xtion-like horizontal field of view
 DEPTH_HEADER = struct.pack("<iff", 0, 0.0, 0.0)  # compressed_depth_image_transport ConfigHeader
+VIEW_STEP_PX = 16  # the view turns in steps of this many pixels (re-encoded only when it changes)
 _BOXES = [  # (azimuth deg, width deg, top, bottom as fractions of height, depth m, rgb)
     (-40, 14, 0.45, 0.80, 1.6, (200, 40, 40)), (0, 10, 0.50, 0.78, 1.2, (40, 160, 60)),
     (35, 18, 0.35, 0.80, 2.2, (40, 70, 200)), (110, 20, 0.40, 0.85, 1.8, (220, 180, 30)),
@@ -51,6 +52,13 @@ def panorama(width: int, height: int) -> Tuple[np.ndarray, np.ndarray]:
         rgb[r0:r1, cols] = colour
         rgb[r0:r0 + 3, cols] = 255
         depth[r0:r1, cols] = int(d * 1000)
+    # texture and sensor noise, so that frames compress like a real camera's (~30 kB JPEG, ~130 kB PNG)
+    rng = np.random.default_rng(0)
+    grain = rng.normal(0.0, 12.0, rgb.shape[:2]).astype(np.float32)
+    grain = (grain + np.roll(grain, 1, 0) + np.roll(grain, 1, 1)) / 1.7
+    rgb = np.clip(rgb + grain[..., None], 0, 255).astype(np.uint8)
+    depth = np.clip(depth.astype(np.int32) + np.round(rng.normal(0.0, 0.5, depth.shape)).astype(np.int32),
+                    1, 65535).astype(np.uint16)
     return rgb, depth
 
 
@@ -74,7 +82,7 @@ class RgbdCamera:
         import cv2
 
         pw = self.rgb.shape[1]
-        off = int(round((yaw / (2 * math.pi)) * pw)) % pw
+        off = (int(round((yaw / (2 * math.pi)) * pw / VIEW_STEP_PX)) * VIEW_STEP_PX) % pw
         hit = self._cache.get(off)
         if hit is not None:
             return hit
