@@ -9,6 +9,7 @@ import subprocess
 
 import numpy as np
 import pytest
+
 from conftest import ROOT, VENV_BIN
 from record_dry import record_dry
 
