@@ -57,6 +57,11 @@ def record_session(procs, directory: str, config_path: str, episode_s: float = 2
                           "--task", "wave", "--operator", "test rig")
     wait_for(lambda: os.path.exists(os.path.join(directory, "episode_0001.active.bag")), timeout=60,
              interval=0.1, what="episode 1 to start")
+    import rospy
+    from std_msgs.msg import String
+
+    status = rospy.wait_for_message("/telemoma/episode/status", String, timeout=30).data
+    assert "recording episode 1" in status, status
     time.sleep(episode_s)  # the episode's length: a recording needs time to pass
     call("success")
     wait_for(lambda: "episode_0001.bag" in bags(directory), timeout=30, interval=0.1, what="episode 1 saved")

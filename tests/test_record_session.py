@@ -171,6 +171,14 @@ def test_replay_into_fresh_simulator_follows_the_path(recording, procs, tmp_path
     for side in ("left", "right"):
         e = rep["path_error"][side]
         assert e["p95_mm"] <= 5.0 and e["final_mm"] <= 5.0, rep
+    # the simulator now stands where the episode ended: refused unless re-anchored with --from-current
+    p = subprocess.run([TELEMOMA, "replay", os.path.join(d, "episode_0001.bag"), "--robot", "tiago", "--yes"],
+                       capture_output=True, text=True, timeout=120)
+    assert p.returncode == 1 and "from the episode's start pose" in p.stderr and "--from-current" in p.stderr
+    p = subprocess.run([TELEMOMA, "replay", os.path.join(d, "episode_0001.bag"), "--robot", "tiago", "--yes",
+                        "--from-current"], capture_output=True, text=True, timeout=120)
+    assert p.returncode == 0, p.stderr[-3000:]
+    assert "EE path error" in p.stdout
     # another robot's episode is refused with the file named
     p = subprocess.run([TELEMOMA, "replay", os.path.join(d, "episode_0001.bag"), "--robot", "hsr", "--yes"],
                        capture_output=True, text=True, timeout=60)

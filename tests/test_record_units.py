@@ -157,3 +157,59 @@ def test_reader_skips_unexpected_types(tmp_path):
 
 
 __all__ = ["json", "np", "threading"]
+
+
+def test_device_buttons_start_and_end_episodes(tmp_path):
+    """A VR controller button (from the recorded raw stream) mapped with --episode-button."""
+    from sensor_msgs.msg import Joy
+
+    from telemoma.channel.assignment import load_assignment
+    from telemoma.record.attach import parse_buttons
+    from telemoma.robots import create_robot, load_profile
+    from telemoma.teleop import TeleopSession, resolve_bag_paths
+
+    with pytest.raises(RecordError, match="DEVICE:TOPIC:INDEX=EVENT"):
+        parse_buttons(["vr:right/joy=start"])
+    buttons = parse_buttons(["vr:right/joy:4=start", "vr:right/joy:5=failure"])
+    profile = load_profile("tiago")
+    a = resolve_bag_paths(load_assignment("demo_vr"))
+    session = TeleopSession(a, profile, create_robot(profile, dry_run=True))
+    with pytest.raises(RecordError, match="no device named 'kb'"):
+        RecordingSession(RecordSettings(str(tmp_path), buttons={("kb", "keys", 1): "start"}), session, a.path, profile)
+    rec = RecordingSession(RecordSettings(str(tmp_path), start_now=False, buttons=buttons), session, a.path, profile)
+    rec.start(ros=False)
+    vr = session.devices["vr"]
+    try:
+        for b in ([0] * 6, [0, 0, 0, 0, 1, 0], [0, 0, 0, 0, 1, 0], [0] * 6):  # one press (held over two messages)
+            vr.handle_raw("right/joy", Joy(axes=[0.0, 0.0], buttons=b), time.monotonic())
+        assert rec.recording and rec.index == 1
+        vr.handle_raw("right/joy", Joy(axes=[0.0, 0.0], buttons=[0, 0, 0, 0, 0, 1]), time.monotonic())
+        assert not rec.recording
+    finally:
+        rec.stop()
+    assert [m["outcome"] for m in rec.episodes] == ["failure"]
+
+
+def test_terminal_lines_drive_episodes():
+    import io
+
+    calls = []
+    tc = control.TerminalControl(lambda e, s: (calls.append(e), (True, e))[1], lambda: "status",
+                                 io.StringIO("s\n?\nbogus\ny\nd\n"))
+    tc._run()
+    assert calls == ["start", "success", "discard"]
+
+
+def test_record_list_cli(tmp_path):
+    import subprocess
+
+    from conftest import VENV_BIN
+
+    record_dry(str(tmp_path), ["success", "failure"], ticks=30)
+    (tmp_path / ("episode_0009" + topics.ACTIVE_SUFFIX)).write_bytes(b"")
+    p = subprocess.run([os.path.join(VENV_BIN, "telemoma"), "record", "list", str(tmp_path)], capture_output=True,
+                       text=True, timeout=60)
+    assert p.returncode == 0, p.stderr
+    lines = p.stdout.splitlines()
+    assert "episode_0001.bag  success" in lines[0] and "30 ticks" in lines[0] and "task dry" in lines[0]
+    assert "failure" in lines[1] and "unfinished" in lines[2] and "record repair" in lines[2]

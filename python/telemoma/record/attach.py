@@ -3,11 +3,14 @@
 import argparse
 import logging
 import sys
-from typing import Any, Optional
+import threading
+import time
+from typing import Any, Dict, Optional, Tuple
 
 from .session import RecordError, RecordingSession, RecordSettings
 
 log = logging.getLogger("telemoma.record")
+STATUS_TOPIC = "/telemoma/episode/status"
 
 
 def add_record_arguments(p: argparse.ArgumentParser) -> None:
@@ -22,6 +25,10 @@ def add_record_arguments(p: argparse.ArgumentParser) -> None:
                    help="do not start the first episode with the session; wait for a start request")
     g.add_argument("--episode-terminal", action="store_true",
                    help="also take episode commands typed on the terminal (s, y, n, d + Enter)")
+    g.add_argument("--episode-button", action="append", default=[], metavar="DEVICE:TOPIC:INDEX=EVENT",
+                   help="a device button that starts/ends episodes, e.g. vr:right/joy:4=start, "
+                        "vr:right/joy:5=success, spacemouse:state:2=discard (repeatable; the keyboard's "
+                        "keys 1-4 are in its key map)")
 
 
 class Recording:
@@ -34,14 +41,30 @@ class Recording:
         self.services: Any = None
         control.set_handler(rec.request)
         rec.start(ros=ros)
+        self._stop = threading.Event()
         if ros:
             self.services = control.EpisodeServices(rec.request)
+            threading.Thread(target=self._status, name="recording-status", daemon=True).start()
         if terminal:
             control.TerminalControl(rec.request, rec.status).start()
+
+    def _status(self) -> None:
+        """The recording state on /telemoma/episode/status (latched std_msgs/String), once a second."""
+        import rospy
+        from std_msgs.msg import String
+
+        pub = rospy.Publisher(STATUS_TOPIC, String, queue_size=1, latch=True)
+        last = None
+        while not self._stop.wait(0.2):
+            text = self.rec.status()
+            if text != last or int(time.monotonic()) % 5 == 0:
+                pub.publish(String(data=text))
+                last = text
 
     def stop(self, out: Any = None) -> None:
         from . import control
 
+        self._stop.set()
         self.rec.stop()
         control.set_handler(None)
         if self.services is not None:
@@ -54,9 +77,24 @@ def attach(args: argparse.Namespace, session: Any, profile: Any, config_path: st
     if not getattr(args, "record", None):
         return None
     settings = RecordSettings(args.record, task=args.task, operator=args.operator, end_as=args.end_as,
-                              start_now=not args.wait_start)
+                              start_now=not args.wait_start, buttons=parse_buttons(args.episode_button))
     rec = RecordingSession(settings, session, config_path, profile)
     return Recording(rec, ros, bool(getattr(args, "episode_terminal", False)))
+
+
+def parse_buttons(specs: Any) -> Dict[Tuple[str, str, int], str]:
+    """['vr:right/joy:4=start', ...] -> {('vr', 'right/joy', 4): 'start'} (RecordError if malformed)."""
+    from .topics import EVENTS
+
+    out: Dict[Tuple[str, str, int], str] = {}
+    for spec in specs or []:
+        where, _, event = str(spec).partition("=")
+        parts = where.split(":")
+        if event not in EVENTS or len(parts) != 3 or not parts[2].isdigit() or not parts[0] or not parts[1]:
+            raise RecordError(f"--episode-button {spec!r}: expected DEVICE:TOPIC:INDEX=EVENT with EVENT one of "
+                              f"{', '.join(EVENTS)} (e.g. vr:right/joy:4=start)")
+        out[(parts[0], parts[1], int(parts[2]))] = event
+    return out
 
 
 def print_summary(rec: RecordingSession, out: Any) -> None:

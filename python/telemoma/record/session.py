@@ -18,7 +18,7 @@ import os
 import sys
 import threading
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any, Dict, List, Optional, Tuple
 
 from ..channel.schema import Action
@@ -44,6 +44,8 @@ class RecordSettings:
     start_now: bool = True  # the first episode starts with the session
     min_loop_hz: Optional[float] = None  # default: 90 % of the loop rate
     queue_size: int = 4000
+    # device button -> episode event: {(device, raw topic, button index): event}
+    buttons: Dict[Tuple[str, str, int], str] = field(default_factory=dict)
 
 
 def check_directory(path: str) -> str:
@@ -78,6 +80,10 @@ class RecordingSession:
     def __init__(self, settings: RecordSettings, session: Any, config_path: str, profile: Any) -> None:
         if settings.end_as not in ("success", "failure", "discard"):
             raise RecordError(f"--end-as must be success, failure or discard, got {settings.end_as!r}")
+        unknown = sorted({d for d, _, _ in settings.buttons} - set(session.devices))
+        if unknown:
+            raise RecordError(f"--episode-button: no device named {unknown[0]!r} in this session "
+                              f"(devices: {', '.join(session.devices) or 'none'})")
         self.settings = settings
         self.session = session  # teleop.TeleopSession
         self.profile = profile
@@ -151,15 +157,37 @@ class RecordingSession:
         types = dict(dev.RAW_TOPICS)
         orig = dev.handle_raw
         offset = time.time() - time.monotonic()
+        buttons = {(t, i): e for (d, t, i), e in self.settings.buttons.items() if d == name}
+        for t, i in buttons:
+            if types.get(t) not in ("sensor_msgs/Joy",):
+                raise RecordError(f"--episode-button {name}:{t}:{i}: {name} ({dev.kind}) has no button topic {t!r}; "
+                                  f"its raw topics: {', '.join(f'{k} ({v})' for k, v in types.items())}")
+        held: Dict[Tuple[str, int], bool] = {}
 
         def tapped(topic: str, msg: Any, stamp: float) -> None:
             if self.recording and topic in types:
                 m = raw_message(types[topic], msg)
                 if m is not None:
                     self.writer.submit(Item(f"{prefix}/{topic}", m, stamp + offset))
+            if buttons:
+                self._buttons(name, topic, msg, buttons, held)
             orig(topic, msg, stamp)
 
         dev.handle_raw = tapped
+
+    def _buttons(self, name: str, topic: str, msg: Any, buttons: Dict[Tuple[str, int], str],
+                 held: Dict[Tuple[str, int], bool]) -> None:
+        """Rising edges of configured buttons -> episode events (on the device's thread; the
+        request only queues the bag's open/close)."""
+        values = list(getattr(msg, "buttons", []) or [])
+        for (t, i), event in buttons.items():
+            if t != topic:
+                continue
+            down = i < len(values) and bool(values[i])
+            if down and not held.get((t, i)):
+                ok, text = self.request(event, f"{name} button {i}")
+                (log.info if ok else log.warning)("%s", text)
+            held[(t, i)] = down
 
     def _subscribe(self) -> None:
         from .taps import RawSubscriber
