@@ -193,7 +193,8 @@ class RecordingSession:
         from .taps import RawSubscriber
 
         md5 = topics.standard_md5s()
-        js = getattr(getattr(self.session.robot, "joints", None), "topic", None) or "/joint_states"
+        robot = self.session.robot  # its joint-state topic (HSR: /hsrb/joint_states), known before start()
+        js = (getattr(robot, "opt", None) or {}).get("joint_states") or "/joint_states"
         wanted = [(t, topics.COMPRESSED_IMAGE) for c in self.profile.cameras for t in c.topics()]
         wanted += [(topics.TF, topics.TF_MESSAGE), (topics.TF_STATIC, topics.TF_MESSAGE), (js, topics.JOINT_STATE)]
         for topic, typ in wanted:
