@@ -98,6 +98,11 @@ def test_robomimic_export_reads_back(recording, tmp_path):
         assert g["rewards"].shape == (n,) and g["dones"][-1] == 1 and g["dones"][()].sum() == 1
         assert g["obs/head_image"].shape == (n, 48, 64, 3) and g["obs/head_image"].dtype == np.uint8
         assert g["obs/head_depth"].shape == (n, 48, 64, 1) and g["obs/head_depth"].dtype == np.uint16
+        depth = g["obs/head_depth"][-1]
+        assert 400 <= depth.min() and depth.max() <= 3100  # the simulated room: boxes, wall, floor in mm
+        assert g["obs/head_image"][-1].std() > 10  # a rendered scene, not a blank frame
+        # the base turned during the episode: so did the view
+        assert np.abs(g["obs/head_image"][0].astype(int) - g["obs/head_image"][-1].astype(int)).mean() > 5
         assert g["obs/left_eef_pos"].shape == (n, 3) and g["next_obs/left_eef_pos"].shape == (n, 3)
         np.testing.assert_allclose(g["next_obs/left_eef_pos"][:-1], g["obs/left_eef_pos"][1:])
         # row k pairs action k with the observation of the same tick

@@ -213,3 +213,21 @@ def test_record_list_cli(tmp_path):
     lines = p.stdout.splitlines()
     assert "episode_0001.bag  success" in lines[0] and "30 ticks" in lines[0] and "task dry" in lines[0]
     assert "failure" in lines[1] and "unfinished" in lines[2] and "record repair" in lines[2]
+
+
+def test_sim_rgbd_frames_decode_like_a_real_cameras():
+    import cv2
+
+    from telemoma.record.bagread import decode_color, decode_depth
+    from telemoma.sim.rgbd import DEPTH_HEADER, panorama
+
+    rgb, depth = panorama(64, 48)
+    assert rgb.shape[0] == 48 and rgb.shape[1] > 6 * 64 and depth.dtype == np.uint16
+    ok, png = cv2.imencode(".png", depth[:, :64])
+    assert ok
+    back = decode_depth(DEPTH_HEADER + png.tobytes())  # compressedDepth: 12-byte header, then PNG
+    np.testing.assert_array_equal(back, depth[:, :64])
+    ok, jpg = cv2.imencode(".jpg", np.ascontiguousarray(rgb[:, :64, ::-1]))
+    assert decode_color(jpg.tobytes()).shape == (48, 64, 3)
+    with pytest.raises(BagReadError, match="not a PNG"):
+        decode_depth(jpg.tobytes())
