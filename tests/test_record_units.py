@@ -231,3 +231,33 @@ def test_sim_rgbd_frames_decode_like_a_real_cameras():
     assert decode_color(jpg.tobytes()).shape == (48, 64, 3)
     with pytest.raises(BagReadError, match="not a PNG"):
         decode_depth(jpg.tobytes())
+
+
+def test_phone_page_episode_buttons(tmp_path):
+    """The phone page's Rec / Success buttons arrive as Joy buttons 3 and 4 and drive episodes."""
+    import json as _json
+
+    from sensor_msgs.msg import Joy
+
+    from telemoma.channel.assignment import load_assignment
+    from telemoma.devices.web.protocol import parse_message
+    from telemoma.robots import create_robot, load_profile
+    from telemoma.teleop import TeleopSession
+
+    msg = parse_message(_json.dumps({"v": 1, "type": "pose", "seq": 1, "t": 0.0, "tracking": "lost",
+                                     "buttons": {"engage": False, "episode_start": True}}))
+    assert msg.buttons["episode_start"] is True and msg.buttons["episode_discard"] is False
+    profile = load_profile("tiago")
+    a = load_assignment("only_phone")
+    session = TeleopSession(a, profile, create_robot(profile, dry_run=True))
+    rec = RecordingSession(RecordSettings(str(tmp_path), start_now=False), session, a.path, profile)
+    rec.start(ros=False)
+    phone = next(d for d in session.devices.values() if d.kind == "phone")
+    try:
+        phone.handle_raw("joy", Joy(buttons=[0, 0, 0, 1, 0, 0, 0]), time.monotonic())
+        assert rec.recording
+        phone.handle_raw("joy", Joy(buttons=[0, 0, 0, 0, 1, 0, 0]), time.monotonic())
+        assert not rec.recording
+    finally:
+        rec.stop()
+    assert [m["outcome"] for m in rec.episodes] == ["success"]

@@ -10,7 +10,8 @@ phone's heading when it connects (or when "align" is pressed) is the robot's for
 
 Raw stream (for recordings, topics under /telemoma/raw/phone/): `pose` geometry_msgs/PoseStamped
 (frame_id "phone_world" for 6-DoF, "phone_orientation" when only the orientation is known; a NaN
-position = tracking lost) and `joy` sensor_msgs/Joy with buttons = [engage, gripper, align].
+position = tracking lost) and `joy` sensor_msgs/Joy with buttons = [engage, gripper, align, episode start,
+success, failure, discard] (the last four drive recording, telemoma.record).
 
     params:
       port: 8443              # shared by every phone/Quest device with the same port
@@ -44,7 +45,7 @@ from .vr_mapping import (
     pose_msg,
     pose_of_msg,
 )
-from .web.protocol import Message, PhonePose
+from .web.protocol import PHONE_BUTTONS, Message, PhonePose
 from .web.server import Endpoint, ServerSettings, WebServer, configure_endpoint, probe_web
 
 FRAME_6DOF, FRAME_ORIENTATION = "phone_world", "phone_orientation"
@@ -99,7 +100,7 @@ class PhoneDevice(Device, Endpoint):
     def on_message(self, msg: Message, stamp: float) -> None:
         assert isinstance(msg, PhonePose)
         b = msg.buttons
-        self.handle_raw("joy", joy_msg([], [b["engage"], b["gripper"], b["align"]]), stamp)
+        self.handle_raw("joy", joy_msg([], [b[k] for k in PHONE_BUTTONS]), stamp)  # 3..6: episode buttons
         if msg.pose is None:
             pos, quat, frame = np.full(3, math.nan), np.array([0.0, 0.0, 0.0, 1.0]), FRAME_6DOF
         else:

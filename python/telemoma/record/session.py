@@ -29,6 +29,10 @@ from .writer import BagWriter, Close, Item, Open
 
 log = logging.getLogger("telemoma.record")
 GIL_SWITCH_S = 0.001
+# episode buttons every device of a kind has: the phone page's Rec / Success / Failure / Discard
+DEFAULT_BUTTONS: Dict[str, Dict[Tuple[str, int], str]] = {
+    "phone": {("joy", 3): "start", ("joy", 4): "success", ("joy", 5): "failure", ("joy", 6): "discard"},
+}
 
 
 class RecordError(RuntimeError):
@@ -157,7 +161,8 @@ class RecordingSession:
         types = dict(dev.RAW_TOPICS)
         orig = dev.handle_raw
         offset = time.time() - time.monotonic()
-        buttons = {(t, i): e for (d, t, i), e in self.settings.buttons.items() if d == name}
+        buttons = dict(DEFAULT_BUTTONS.get(dev.kind, {}))
+        buttons.update({(t, i): e for (d, t, i), e in self.settings.buttons.items() if d == name})
         for t, i in buttons:
             if types.get(t) not in ("sensor_msgs/Joy",):
                 raise RecordError(f"--episode-button {name}:{t}:{i}: {name} ({dev.kind}) has no button topic {t!r}; "

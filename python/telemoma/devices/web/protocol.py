@@ -23,7 +23,9 @@ MAX_AXES = 8
 ROLES = ("phone", "quest")
 ARMS = ("left", "right", "auto")
 TRACKING = ("6dof", "orientation", "lost")
-PHONE_BUTTONS = ("engage", "gripper", "align")
+# the episode buttons (telemoma.record): clicks that start / end episodes while recording
+PHONE_EPISODE_BUTTONS = ("episode_start", "episode_success", "episode_failure", "episode_discard")
+PHONE_BUTTONS = ("engage", "gripper", "align") + PHONE_EPISODE_BUTTONS
 HAND_POINTS = ("thumb", "index", "middle")
 
 
@@ -165,7 +167,7 @@ def _phone_pose(d: Dict[str, Any]) -> PhonePose:
         pose = _pose(d["pose"], "pose")
         if tracking == "orientation":
             pose = XRPose(np.zeros(3), pose.orientation)
-    b = _obj(d["buttons"], "buttons", ("engage",), ("gripper", "align"))
+    b = _obj(d["buttons"], "buttons", ("engage",), ("gripper", "align") + PHONE_EPISODE_BUTTONS)
     buttons = {k: _bool(b.get(k, False), f"buttons.{k}") for k in PHONE_BUTTONS}
     return PhonePose(_int(d["seq"], "seq"), _num(d["t"], "t", 0.0), tracking, pose, buttons)
 

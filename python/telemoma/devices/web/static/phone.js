@@ -11,6 +11,7 @@
     tracking: "lost", p: [0, 0, 0], q: [0, 0, 0, 1],
     engage: false, gripper: false, gripperClick: false, align: false, alignClick: false,
     source: "none", link: null, timer: null,
+    episode: { episode_start: false, episode_success: false, episode_failure: false, episode_discard: false },
   };
   // The earth frame of DeviceOrientation (x east, y north, z up) -> y-up, -z = north.
   const EARTH_TO_XR = [-Math.SQRT1_2, 0, 0, Math.SQRT1_2];
@@ -85,7 +86,7 @@
     const msg = {
       type: "pose", tracking: state.tracking,
       buttons: { engage: state.engage, gripper: state.gripper || state.gripperClick,
-                 align: state.align || state.alignClick },
+                 align: state.align || state.alignClick, ...state.episode },
     };
     if (state.tracking !== "lost") { msg.pose = { p: state.p, q: state.q }; }
     return msg;
@@ -96,6 +97,7 @@
       // a click shorter than one send period still reaches the robot as one press
       state.gripperClick = false;
       state.alignClick = false;
+      for (const k of Object.keys(state.episode)) { state.episode[k] = false; }
     }
   }
 
@@ -130,6 +132,10 @@
   hold($("gripper"), () => { state.gripper = true; state.gripperClick = true; $("gripper").classList.toggle("closed"); },
        () => { state.gripper = false; });
   hold($("align"), () => { state.align = true; state.alignClick = true; }, () => { state.align = false; });
+  // episode buttons (while the session records): one click = one press, sent once
+  for (const k of Object.keys(state.episode)) {
+    $(k).addEventListener("click", () => { state.episode[k] = true; });
+  }
   $("start").addEventListener("click", start);
   // A hidden page stops sending; the server disengages the arm after its silence timeout.
   document.addEventListener("visibilitychange", () => { if (document.hidden) { state.engage = false; } });
