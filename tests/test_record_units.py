@@ -261,3 +261,12 @@ def test_phone_page_episode_buttons(tmp_path):
     finally:
         rec.stop()
     assert [m["outcome"] for m in rec.episodes] == ["success"]
+
+
+def test_episode_topic_is_latched_in_the_bag(tmp_path):
+    from rosbags.rosbag1 import Reader
+
+    record_dry(str(tmp_path), ["success"], ticks=10)
+    with Reader(tmp_path / "episode_0001.bag") as r:
+        conn = next(c for c in r.connections if c.topic == topics.EPISODE)
+        assert conn.ext.latching == 1 and conn.msgtype == "telemoma_msgs/msg/Episode"

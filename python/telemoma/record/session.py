@@ -268,7 +268,9 @@ class RecordingSession:
         meta = json.dumps(dict(self.base_meta, index=self.index, start_wall=self._start_wall))
         first = convert.episode_msg(self.index, "recording", self.profile.name, self.settings.task,
                                     self.settings.operator, meta, self._start_wall)
-        self.writer.submit(Item(topics.EPISODE, first, self._start_wall))
+        latched = {"topic": topics.EPISODE, "type": first._type, "md5sum": first._md5sum,
+                   "message_definition": first._full_text, "latching": "1"}  # `rosbag play` latches it
+        self.writer.submit(Item(topics.EPISODE, first, self._start_wall, header=latched))
         self.recording = True
         msg = f"episode {self.index} recording -> {path} (started by {source})"
         log.info("%s", msg)

@@ -179,7 +179,7 @@ class BagWriter:
             self._bag.write(item.topic, payload, t, raw=True, connection_header=item.header)
             size = len(payload[1])
         else:
-            self._bag.write(item.topic, payload, t)
+            self._bag.write(item.topic, payload, t, connection_header=item.header)
             size = 0
         c = self.stats.counts.get(item.topic)
         if c is None:
