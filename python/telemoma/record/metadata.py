@@ -31,7 +31,7 @@ class QualitySettings:
 
 @dataclass
 class EpisodeTally:
-    """Counted on the control thread while an episode runs (plain ints: no locks needed)."""
+    """Counted on the writer thread, tick by tick, while an episode runs."""
 
     ticks: int = 0
     first_tick: float = 0.0
@@ -40,6 +40,7 @@ class EpisodeTally:
     stale_parts: Dict[str, int] = field(default_factory=dict)
     overruns_at_start: int = 0
     dropped_at_start: Dict[str, int] = field(default_factory=dict)
+    prev_engaged: Dict[str, bool] = field(default_factory=dict)
 
 
 def topic_table(counts: Dict[str, TopicCount]) -> Dict[str, Dict[str, float]]:

@@ -5,13 +5,12 @@ start (idle -> recording; while recording it is refused), success / failure (the
 its final metadata and renamed DIR/episode_NNNN.bag), discard (closed and deleted). The session keeps
 running between episodes. Taps run on their producers' threads and only enqueue (never wait):
 
-- the control loop's tick: the consolidated action and a copy of the observation (-> Action,
+- the control loop's tick: the consolidated action and the observation's fields (-> Action,
   Observation messages, converted on the writer thread);
 - every device's `handle_raw` (live or replayed): its raw message on /telemoma/raw/<kind>/...;
 - ROS subscriptions (raw bytes, type name and md5 checked): cameras, /tf, /tf_static, /joint_states.
 """
 
-import copy
 import json
 import logging
 import os
@@ -80,6 +79,30 @@ def _joints(msg: Any) -> Any:
     return None if msg is None else (msg.name, msg.position, msg.velocity)
 
 
+class TickRecord:
+    """One control tick as enqueued by the loop; expanded into Action + Observation by the writer."""
+
+    __slots__ = ("rec", "action", "obs", "tick", "joints", "tally", "t")
+
+    def __init__(self, rec: "RecordingSession", action: Action, obs: Any, tick: int, joints: Any,
+                 tally: EpisodeTally, t: float) -> None:
+        self.rec, self.action, self.obs, self.tick, self.joints, self.tally, self.t = (rec, action, obs, tick,
+                                                                                        joints, tally, t)
+
+    def messages(self) -> List[Tuple[str, Any]]:
+        from ..channel.schema import Observation
+
+        self.rec._tally(self.tally, self.action, self.t)
+        obs = None
+        if self.obs is not None:
+            arms, bp, bv, torso, head = self.obs
+            obs = Observation(stamp=0.0, arms=arms, base_pose=bp, base_velocity=bv, torso=torso, head=head)
+            for side, st in arms.items():
+                self.rec._frames[side] = st.frame
+        return [(topics.ACTION, convert.action_msg(self.action, self.tick, self.t, self.rec._frames)),
+                (topics.OBSERVATION, convert.observation_msg(obs, self.tick, self.t, _joints(self.joints)))]
+
+
 class RecordingSession:
     def __init__(self, settings: RecordSettings, session: Any, config_path: str, profile: Any) -> None:
         if settings.end_as not in ("success", "failure", "discard"):
@@ -99,7 +122,6 @@ class RecordingSession:
         self.tally = EpisodeTally()
         self._start_wall = 0.0
         self._tick = 0
-        self._prev_engaged: Dict[str, bool] = {}
         self._frames: Dict[str, str] = {}
         self._joints: Any = None  # newest sensor_msgs/JointState
         self._subs: List[Any] = []
@@ -211,33 +233,31 @@ class RecordingSession:
 
     # ------------------------------------------------------------------ control thread
     def on_tick(self, action: Action) -> None:
-        """Called by the control loop after each apply(): enqueue only (never waits)."""
+        """Called by the control loop after each apply(): one non-blocking enqueue, nothing else
+        (conversion, tallies and serialisation happen on the writer thread)."""
         if not self.recording:
             return
-        t = self.tally
+        obs = self.session.channel.observation
+        snap = None if obs is None else (obs.arms, obs.base_pose, obs.base_velocity, obs.torso, obs.head)
+        self._tick += 1
         now = time.time()
+        self.writer.submit(Item(topics.ACTION, TickRecord(self, action, snap, self._tick, self._joints, self.tally,
+                                                          now), now))
+
+    def _tally(self, t: EpisodeTally, action: Action, now: float) -> None:
+        """Per-episode counts (writer thread, in tick order)."""
         if t.ticks == 0:
             t.first_tick = now
+            t.prev_engaged = {}
         t.ticks += 1
         t.last_tick = now
-        self._tick += 1
         for part in action.stale:
             t.stale_parts[part] = t.stale_parts.get(part, 0) + 1
-            if self._prev_engaged.get(part):
+            if t.prev_engaged.get(part):
                 t.stale_while_engaged += 1
         for side, a in action.arms.items():
-            self._prev_engaged[f"{side}_arm"] = a.engaged
-        self._prev_engaged["base"] = bool(action.base.any())
-        obs = self.session.channel.observation
-        obs = copy.copy(obs) if obs is not None else None
-        tick, js = self._tick, self._joints
-        if obs is not None:
-            for side, st in obs.arms.items():
-                self._frames[side] = st.frame
-        frames = dict(self._frames)
-        self.writer.submit(Item(topics.ACTION, lambda: convert.action_msg(action, tick, now, frames), now))
-        self.writer.submit(Item(topics.OBSERVATION,
-                                lambda: convert.observation_msg(obs, tick, now, _joints(js)), now))
+            t.prev_engaged[f"{side}_arm"] = a.engaged
+        t.prev_engaged["base"] = bool(action.base.any())
 
     # ------------------------------------------------------------------ episodes (any thread)
     def request(self, event: str, source: str) -> Tuple[bool, str]:
@@ -264,7 +284,6 @@ class RecordingSession:
         self.tally = EpisodeTally(overruns_at_start=self.session.loop.stats.overruns,
                                   dropped_at_start=dict(self.writer.stats.dropped))
         self._start_wall = time.time()
-        self._prev_engaged = {}
         meta = json.dumps(dict(self.base_meta, index=self.index, start_wall=self._start_wall))
         first = convert.episode_msg(self.index, "recording", self.profile.name, self.settings.task,
                                     self.settings.operator, meta, self._start_wall)

@@ -18,7 +18,8 @@ from typing import Any, Callable, Dict, Optional, Tuple
 
 log = logging.getLogger("telemoma.record")
 
-Payload = Any  # a genpy message, a callable returning one, or a raw tuple (type, bytes, md5, pytype)
+Payload = Any  # a genpy message, a raw tuple (type, bytes, md5, pytype), or an object whose messages()
+# returns [(topic, message)] (one control tick, converted on the writer thread)
 
 
 @dataclass
@@ -171,21 +172,28 @@ class BagWriter:
             return  # between episodes
         import rospy
 
-        payload = item.payload() if callable(item.payload) else item.payload
-        if payload is None:
-            return
+        payload = item.payload
         t = rospy.Time.from_sec(item.t_wall)
+        expand = getattr(payload, "messages", None)
+        if expand is not None:  # one control tick: several messages, converted here, off the loop
+            for topic, msg in expand():
+                self._bag.write(topic, msg, t)
+                self._count(topic, item.t_wall, 0)
+            return
         if item.raw:
             self._bag.write(item.topic, payload, t, raw=True, connection_header=item.header)
             size = len(payload[1])
         else:
             self._bag.write(item.topic, payload, t, connection_header=item.header)
             size = 0
-        c = self.stats.counts.get(item.topic)
+        self._count(item.topic, item.t_wall, size)
+
+    def _count(self, topic: str, t_wall: float, size: int) -> None:
+        c = self.stats.counts.get(topic)
         if c is None:
-            c = self.stats.counts[item.topic] = TopicCount(first=item.t_wall)
+            c = self.stats.counts[topic] = TopicCount(first=t_wall)
         c.messages += 1
-        c.last = item.t_wall
+        c.last = t_wall
         c.bytes += size
         self.items_written += 1
 
