@@ -163,6 +163,14 @@ class RecordingSession:
         # interval (default 5 ms) bounds how long the loop can wait for it behind them.
         self._switch = sys.getswitchinterval()
         sys.setswitchinterval(min(self._switch, GIL_SWITCH_S))
+        # Import the bag writer and our message classes here, once, before any thread needs them:
+        # telemoma.msgs adjusts sys.path while it activates, which a concurrent import could trip over.
+        try:
+            import rosbag  # noqa: F401
+
+            convert._msgs()
+        except ImportError as exc:
+            raise RecordError(f"cannot record: {exc}") from exc
         for path, outcome in repair_dir(self.directory):
             log.warning("repaired an unfinished recording: %s (%s)", path, outcome)
         self.writer.start()
