@@ -159,10 +159,6 @@ class RecordingSession:
 
     def start(self, ros: bool = True) -> None:
         """Repair what a killed recorder left, start the writer and install the taps."""
-        # The writer and ROS receive threads share the GIL with the control loop: a short switch
-        # interval (default 5 ms) bounds how long the loop can wait for it behind them.
-        self._switch = sys.getswitchinterval()
-        sys.setswitchinterval(min(self._switch, GIL_SWITCH_S))
         # Import the bag writer and our message classes here, once, before any thread needs them:
         # telemoma.msgs adjusts sys.path while it activates, which a concurrent import could trip over.
         try:
@@ -173,6 +169,10 @@ class RecordingSession:
             raise RecordError(f"cannot record: {exc}") from exc
         for path, outcome in repair_dir(self.directory):
             log.warning("repaired an unfinished recording: %s (%s)", path, outcome)
+        # The writer and ROS receive threads share the GIL with the control loop: a short switch
+        # interval (default 5 ms) bounds how long the loop can wait for it behind them.
+        self._switch = sys.getswitchinterval()
+        sys.setswitchinterval(min(self._switch, GIL_SWITCH_S))
         self.writer.start()
         for name, dev in self.session.devices.items():
             self._tap_device(name, dev)
