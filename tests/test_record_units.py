@@ -15,7 +15,7 @@ from telemoma.record import control, topics
 from telemoma.record.bagread import BagReadError, read_episode, read_topics
 from telemoma.record.session import RecordError, RecordingSession, RecordSettings
 from telemoma.record.writer import BagWriter, Item
-from telemoma.robots.cameras import parse_cameras
+from telemoma.config.cameras import parse_cameras
 
 
 def test_episode_state_machine_refuses_out_of_order_events(tmp_path):

@@ -1,36 +1,22 @@
 """Episode requests: from devices (keyboard keys 1-4, see the key map), ROS services
 /telemoma/episode/{start,success,failure,discard} (std_srvs/Trigger) and terminal lines.
 
-One recorder per process registers itself as the handler; a device asking while nothing records
-gets a clear "not recording" answer.
+One recorder per process registers itself as the handler (channel/episodes.py, which devices
+import); a device asking while nothing records gets a clear "not recording" answer.
 """
 
 import logging
 import sys
 import threading
-from typing import Any, Callable, List, Optional, Tuple
+from typing import Any, Callable, List
 
-from .topics import EVENTS
+from ..channel.episodes import EVENTS, Handler, episode_request, set_handler
 
 log = logging.getLogger("telemoma.record")
 
-Handler = Callable[[str, str], Tuple[bool, str]]
-_handler: Optional[Handler] = None
 SERVICE_NS = "/telemoma/episode"
 TERMINAL_WORDS = {"s": "start", "start": "start", "y": "success", "success": "success", "n": "failure",
                   "failure": "failure", "d": "discard", "discard": "discard"}
-
-
-def set_handler(handler: Optional[Handler]) -> None:
-    global _handler
-    _handler = handler
-
-
-def episode_request(event: str, source: str) -> Tuple[bool, str]:
-    h = _handler
-    if h is None:
-        return False, "not recording (start the session with --record DIR)"
-    return h(event, source)
 
 
 class EpisodeServices:
@@ -79,3 +65,6 @@ class TerminalControl:
                 continue
             ok, msg = self.handler(event, "terminal")
             print(msg if ok else f"refused: {msg}", flush=True)
+
+
+__all__ = ["EpisodeServices", "TerminalControl", "episode_request", "set_handler"]

@@ -2,6 +2,8 @@
 
 from typing import Dict
 
+from ..channel.episodes import EVENTS
+
 ACTION = "/telemoma/action"
 OBSERVATION = "/telemoma/observation"
 EPISODE = "/telemoma/episode"
@@ -21,7 +23,6 @@ ACTIVE_SUFFIX = ".active.bag"
 BAG_SUFFIX = ".bag"
 
 OUTCOMES = ("success", "failure", "interrupted")
-EVENTS = ("start", "success", "failure", "discard")
 
 
 def raw_prefix(kind: str, name: str, shared: bool) -> str:
@@ -41,3 +42,6 @@ def standard_md5s() -> Dict[str, str]:
 
     return {COMPRESSED_IMAGE: CompressedImage._md5sum, JOINT_STATE: JointState._md5sum,
             TF_MESSAGE: TFMessage._md5sum}
+
+
+__all__ = ["EVENTS", "OUTCOMES", "episode_name", "raw_prefix", "standard_md5s"]

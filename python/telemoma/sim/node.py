@@ -190,11 +190,9 @@ class SimNode:
 
 def _rgbd_cameras(node: "SimNode"):
     """The robot profile's cameras (configs/robots/), rendered and published (sim/rgbd.py)."""
-    from telemoma.robots.profile import load_profile
+    from .rgbd import RgbdCameras, robot_cameras
 
-    from .rgbd import RgbdCameras
-
-    specs = list(load_profile(node.cfg.robot).cameras)
+    specs = list(robot_cameras(node.cfg.robot))
     if not specs:
         return None
     base = node.base.model

@@ -17,7 +17,7 @@ from typing import Callable, Dict, List, Optional, Tuple
 
 import numpy as np
 
-from ..robots.cameras import CameraSpec
+from ..config.cameras import CameraSpec
 
 log = logging.getLogger("telemoma.sim.rgbd")
 
@@ -60,6 +60,19 @@ def panorama(width: int, height: int) -> Tuple[np.ndarray, np.ndarray]:
     depth = np.clip(depth.astype(np.int32) + np.round(rng.normal(0.0, 0.5, depth.shape)).astype(np.int32),
                     1, 65535).astype(np.uint16)
     return rgb, depth
+
+
+def robot_cameras(robot: str) -> Tuple[CameraSpec, ...]:
+    """The `cameras:` of configs/robots/<robot>.yaml (read here: the simulator never imports robots/)."""
+    import os
+
+    from ..config import load_yaml
+    from ..config.cameras import parse_cameras
+    from ..paths import configs_dir
+
+    y = load_yaml(os.path.join(configs_dir(), "robots", f"{robot}.yaml"))
+    data = y.data.get("cameras") if isinstance(y.data, dict) else None
+    return parse_cameras(data, y.where("cameras"))
 
 
 class RgbdCamera:

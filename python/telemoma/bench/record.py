@@ -37,7 +37,7 @@ def _phase(robot: Any, profile: Any, rate: float, duration: float, record_dir: s
     from ..channel.consolidate import Channel
     from ..channel.loop import ControlLoop
     from ..robots.bench import Driver
-    from .session import RecordingSession, RecordSettings
+    from ..record.session import RecordingSession, RecordSettings
 
     channel = Channel(profile, None, rate)
     driver = Driver(channel, profile, rate)

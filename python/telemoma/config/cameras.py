@@ -15,7 +15,7 @@ import re
 from dataclasses import dataclass
 from typing import Any, Dict, Optional, Tuple
 
-from ..config import ConfigError
+from .yamlfile import ConfigError
 
 _KEYS = {"color", "depth", "frame", "width", "height", "rate_hz", "min_rate_hz"}
 _NAME = re.compile(r"^[a-z][a-z0-9_]{0,31}$")
