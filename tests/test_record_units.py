@@ -11,11 +11,11 @@ import pytest
 
 from record_dry import dry_session, record_dry
 from telemoma.config import ConfigError
+from telemoma.config.cameras import parse_cameras
 from telemoma.record import control, topics
 from telemoma.record.bagread import BagReadError, read_episode, read_topics
 from telemoma.record.session import RecordError, RecordingSession, RecordSettings
 from telemoma.record.writer import BagWriter, Item
-from telemoma.config.cameras import parse_cameras
 
 
 def test_episode_state_machine_refuses_out_of_order_events(tmp_path):

@@ -36,8 +36,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 def _phase(robot: Any, profile: Any, rate: float, duration: float, record_dir: str = "") -> Dict[str, Any]:
     from ..channel.consolidate import Channel
     from ..channel.loop import ControlLoop
-    from ..robots.bench import Driver
     from ..record.session import RecordingSession, RecordSettings
+    from ..robots.bench import Driver
 
     channel = Channel(profile, None, rate)
     driver = Driver(channel, profile, rate)
