@@ -15,11 +15,13 @@ success, failure, discard] (the last four drive recording, telemoma.record).
 
     params:
       port: 8443              # shared by every phone/Quest device with the same port
-      host: 0.0.0.0
-      token: ""               # if set, the page URL must carry ?token=... (printed at start)
+      host: 127.0.0.1         # loopback; an address or interface (wlan0) of this machine, 0.0.0.0 = all
+      token: ""               # "" = a random token per start (URL shown on the terminal); "none" = no token
       cert_dir: ""            # default ~/.cache/telemoma/web
       silence_ms: 300         # no message for this long disengages the arm
+      max_age_ms: 200         # a message older than this (sender's clock) when processed is dropped
       max_rate_hz: 100        # per-connection message rate limit (burst: 20)
+      max_connections: 32     # and max_connections_per_address: 8, handshake_ms: 5000 (docs/security.md)
       gain: 1.0               # and rot_gain, pose_timeout, max_jump_m, max_jump_rad (vr_params)
 """
 
@@ -34,9 +36,9 @@ from .base import REPLAY_PARAMS, Device, DeviceError, Probe
 from .hand_tracker import AxisAlignment, HandTracker, finite_pose, heading_of
 from .vr_msgs import joy_msg, pose_msg, pose_of_msg
 from .vr_params import ARM_MAPPING, arm_mapping
+from .web.endpoint import probe_web
 from .web.params import WEB_PARAMS, ServedEndpoint, configure_endpoint, server_settings
 from .web.protocol import PHONE_BUTTONS, Message, PhonePose
-from .web.server import probe_web
 
 FRAME_6DOF, FRAME_ORIENTATION = "phone_world", "phone_orientation"
 BTN_ENGAGE, BTN_GRIPPER, BTN_ALIGN = range(3)
