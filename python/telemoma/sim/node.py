@@ -11,6 +11,7 @@ from sensor_msgs.msg import JointState
 from telemoma.paths import project_root
 
 from .base_controller import BaseController
+from .collision_check import make_check
 from .config import SimConfig
 from .gripper_action import GripperActionController
 from .joints import JointStore
@@ -42,6 +43,7 @@ class SimNode:
         self.model = UrdfModel.from_string(urdf_xml)
         self.store = JointStore(self.model, cfg.initial_positions)
         self.ctx = SimContext(self.store, 1.0 / cfg.rate_hz)
+        self.ctx.collision = make_check(urdf_xml, cfg.robot)
         self.want_camera = camera
         self.set_description = set_description
         self.controllers = [JointTrajectoryController(c, self.ctx) for c in cfg.controllers]
