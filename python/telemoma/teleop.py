@@ -120,7 +120,7 @@ def check(robot: str, config: str) -> int:
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--robot", required=True, choices=ROBOTS, help="robot to drive")
+    p.add_argument("--robot", choices=ROBOTS, help="robot to drive (required unless --remote)")
     p.add_argument("--config", required=True, help="device assignment: a name in configs/ or a YAML path")
     p.add_argument("--check", action="store_true", help="validate the config against the robot and exit")
     p.add_argument("--dry-run", action="store_true", help="log commands instead of talking to ROS")
@@ -128,6 +128,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--duration", type=float, default=None, help="stop after this many seconds")
     p.add_argument("--host", default=None, help="serve the phone/Quest page on this address or interface (e.g. "
                    "wlan0, 0.0.0.0 = all) instead of the config's (default: 127.0.0.1, this machine only)")
+    from .remote.operator_side import add_remote_arguments
+
+    add_remote_arguments(p)  # --remote, --console, ...
     from .record.attach import add_record_arguments
 
     add_record_arguments(p)  # --record DIR, --task, --operator (telemoma.record)
@@ -144,6 +147,13 @@ def run(args: argparse.Namespace) -> int:
     err = _check_ros_args(args)
     if err:
         log.error("%s", err)
+        return 2
+    if getattr(args, "remote", "") and not args.check:
+        from .remote.operator_side import run_remote
+
+        return run_remote(args)
+    if not args.robot:
+        log.error("--robot is required (unless --remote)")
         return 2
     if args.check:
         return check(args.robot, args.config)
@@ -196,12 +206,19 @@ def run(args: argparse.Namespace) -> int:
         from .masterwatch import MasterWatch
 
         watch = MasterWatch().start()  # a lost master is reported within 2 s; the loop keeps running
+    console = None
+    if getattr(args, "console", None) not in (None, "off"):
+        from .remote.console import start_local_console
+
+        console = start_local_console(session, args.console)
     try:
         stats = session.run(duration=args.duration, stop=stop)
     finally:
         session.stop()  # stops the devices, then the robot: zero twist to the base
         if watch is not None:
             watch.stop()
+        if console is not None:
+            console.stop()
         if recording is not None:
             recording.stop()
     s = stats.summary(session.rate_hz)

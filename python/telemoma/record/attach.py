@@ -18,7 +18,8 @@ def add_record_arguments(p: argparse.ArgumentParser) -> None:
     g.add_argument("--record", metavar="DIR", default=None,
                    help="record the session: one ROS bag per episode in DIR (see `telemoma export`)")
     g.add_argument("--task", default="", help="task name written into each episode's metadata")
-    g.add_argument("--operator", default="", help="operator note written into each episode's metadata")
+    if "--operator" not in p._option_string_actions:  # teleop's remote options already name the operator
+        g.add_argument("--operator", default="", help="operator note written into each episode's metadata")
     g.add_argument("--end-as", default="success", choices=("success", "failure", "discard"),
                    help="what an episode still recording when the session ends becomes (success)")
     g.add_argument("--wait-start", action="store_true",
@@ -76,7 +77,7 @@ def attach(args: argparse.Namespace, session: Any, profile: Any, config_path: st
     """The session's recorder when --record was given (RecordError for an unusable DIR)."""
     if not getattr(args, "record", None):
         return None
-    settings = RecordSettings(args.record, task=args.task, operator=args.operator, end_as=args.end_as,
+    settings = RecordSettings(args.record, task=args.task, operator=getattr(args, "operator", "") or "", end_as=args.end_as,
                               start_now=not args.wait_start, buttons=parse_buttons(args.episode_button))
     rec = RecordingSession(settings, session, config_path, profile)
     return Recording(rec, ros, bool(getattr(args, "episode_terminal", False)))

@@ -23,16 +23,26 @@ log = logging.getLogger("telemoma.replay")
 SOURCE = "episode_replay"
 
 
-def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("episode", metavar="EPISODE.bag", help="a recorded episode (telemoma --record)")
-    p.add_argument("--robot", required=True, choices=("tiago", "hsr", "fetch"), help="robot to drive")
-    p.add_argument("--from-current", action="store_true",
+def add_episode_arguments(p: argparse.ArgumentParser) -> None:
+    """The episode mode's options (`telemoma replay EPISODE.bag --robot R`, replay_cli.py)."""
+    g = p.add_argument_group("episode mode (a bag recorded with --record)")
+    g.add_argument("--from-current", action="store_true",
                    help="start from the robot's current pose instead of requiring the episode's start pose")
-    p.add_argument("--tolerance", type=float, default=0.02,
+    g.add_argument("--tolerance", type=float, default=0.02,
                    help="how near (m) each end effector must be to the episode's start pose (0.02)")
-    p.add_argument("--yes", action="store_true", help="do not ask for confirmation")
-    p.add_argument("--timeout", type=float, default=10.0, help="seconds to wait for the robot (10)")
-    p.add_argument("--json", action="store_true", help="print the tracking report as JSON")
+    g.add_argument("--yes", action="store_true", help="do not ask for confirmation")
+    g.add_argument("--timeout", type=float, default=10.0, help="seconds to wait for the robot (10)")
+
+
+def is_episode(path: str) -> bool:
+    """Whether `path` is a recorded episode (it has a /telemoma/episode message)."""
+    from .bagread import BagReadError, read_episode
+
+    try:
+        read_episode(path, meta_only=True)
+    except BagReadError:
+        return False
+    return True
 
 
 def _pos(obs_msg: Any) -> Dict[str, np.ndarray]:
@@ -177,9 +187,9 @@ def run(args: argparse.Namespace) -> int:
     from .bagread import BagReadError, read_episode
 
     try:
-        ep = read_episode(args.episode)
+        ep = read_episode(args.bag)
         if ep.meta.get("robot") != args.robot:
-            raise BagReadError(f"{args.episode}: recorded on {ep.meta.get('robot')!r}, not {args.robot!r}")
+            raise BagReadError(f"{args.bag}: recorded on {ep.meta.get('robot')!r}, not {args.robot!r}")
         profile = load_profile(args.robot)
         ensure_node("telemoma_replay")
         robot = create_robot(profile, connect_timeout_s=args.timeout)

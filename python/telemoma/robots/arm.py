@@ -77,6 +77,18 @@ class ArmTracker:
         self.q_ref = q_meas.copy()
         self.target_pos, self.target_quat = (np.asarray(v, dtype=float) for v in self.chain.fk(q_meas))
 
+    def keep_engaged(self) -> None:
+        """Commanding from outside the arm's own input (a coupled torso): active, no hold countdown."""
+        self.active = True
+        self._hold_time = 0.0
+
+    def move_joint(self, index: int, value: float) -> None:
+        """Set one joint of the commanded configuration; the target moves with the end effector."""
+        assert self.q_ref is not None and self.target_pos is not None
+        before = np.asarray(self.chain.fk(self.q_ref)[0])
+        self.q_ref[index] = value
+        self.target_pos = self.target_pos + (np.asarray(self.chain.fk(self.q_ref)[0]) - before)
+
     def step(self, action: ArmAction, q_meas: Optional[np.ndarray], dt: float) -> Optional[np.ndarray]:
         """Joint targets (the whole chain vector) to send this tick, or None to send nothing."""
         self.base_twist = np.zeros(3)
@@ -98,7 +110,7 @@ class ArmTracker:
                 self.anchor(q_meas)
             self.active = True
         assert self.q_ref is not None and self.target_pos is not None and self.target_quat is not None
-        if mode == "delta" and not np.all(np.isfinite(action.delta)):
+        if mode == "delta" and not np.isfinite(action.delta).all():
             # The channel validates samples; this guards the robot against any other caller.
             self._warn_once("nan", "%s arm: non-finite delta %s ignored", self.side, action.delta)
             return None
@@ -109,7 +121,7 @@ class ArmTracker:
             self.target_pos, self.target_quat = action.pose[:3].copy(), action.pose[3:].copy()
         elif mode == "joints" and action.joints is not None:
             return self._joints(action.joints)
-        if np.max(np.abs(self.q_ref - q_meas)) > self.s.resync_rad:
+        if float(np.abs(self.q_ref - q_meas).max()) > self.s.resync_rad:
             # The controller is not following (blocked, stopped, preempted): do not run away from it.
             self.resyncs += 1
             self._warn_once("resync", "%s arm: the controller is not following the commands; restarting "
