@@ -77,7 +77,8 @@ def attach(args: argparse.Namespace, session: Any, profile: Any, config_path: st
     """The session's recorder when --record was given (RecordError for an unusable DIR)."""
     if not getattr(args, "record", None):
         return None
-    settings = RecordSettings(args.record, task=args.task, operator=getattr(args, "operator", "") or "", end_as=args.end_as,
+    operator = getattr(args, "operator", "") or ""
+    settings = RecordSettings(args.record, task=args.task, operator=operator, end_as=args.end_as,
                               start_now=not args.wait_start, buttons=parse_buttons(args.episode_button))
     rec = RecordingSession(settings, session, config_path, profile)
     return Recording(rec, ros, bool(getattr(args, "episode_terminal", False)))

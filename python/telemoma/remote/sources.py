@@ -29,6 +29,8 @@ def profile_cameras(profile: object) -> Dict[str, str]:
     """name -> colour topic from the robot profile's `cameras` (when it has them), else the defaults."""
     cams = getattr(profile, "cameras", None)
     out: Dict[str, str] = {}
+    if isinstance(cams, (tuple, list)):  # the profile's CameraSpec tuple (config/cameras.py)
+        cams = {getattr(c, "name", f"cam{i}"): c for i, c in enumerate(cams)}
     if isinstance(cams, dict):
         for name, c in cams.items():
             topic = getattr(c, "color", None) or (c.get("color") if isinstance(c, dict) else None)
