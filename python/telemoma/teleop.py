@@ -131,6 +131,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     from .remote.operator_side import add_remote_arguments
 
     add_remote_arguments(p)  # --remote, --console, ...
+    from .record.attach import add_record_arguments
+
+    add_record_arguments(p)  # --record DIR, --task, --operator (telemoma.record)
     # roslaunch appends remapping arguments (__name:=..., __log:=...) to a node's command line.
     p.add_argument("ros_args", nargs="*", help=argparse.SUPPRESS)
 
@@ -184,10 +187,19 @@ def run(args: argparse.Namespace) -> int:
         rospy.on_shutdown(stop.set)  # e.g. another node took our name: stop (and stop the base)
     # an SSH session that drops sends SIGHUP: stop the robot like on SIGTERM rather than die
     signal.signal(signal.SIGHUP, lambda *_: stop.set())
+    from .record.attach import RecordError, attach
+
+    try:
+        recording = attach(args, session, profile, a.path, ros=not args.dry_run)
+    except RecordError as exc:
+        log.error("%s", exc)
+        return 1
     try:
         session.start()
     except (RobotError, DeviceError) as exc:
         log.error("%s", exc)
+        if recording is not None:
+            recording.stop()
         return 1
     watch = None
     if not args.dry_run:
@@ -207,6 +219,8 @@ def run(args: argparse.Namespace) -> int:
             watch.stop()
         if console is not None:
             console.stop()
+        if recording is not None:
+            recording.stop()
     s = stats.summary(session.rate_hz)
     log.info("ran %d ticks in %.1f s (%.1f Hz)", s["ticks"], s["duration_s"], s["rate_hz"])
     return 0

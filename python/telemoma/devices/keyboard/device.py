@@ -22,12 +22,14 @@ from typing import Any, Dict, Optional
 
 import numpy as np
 
+from ...channel.episodes import episode_request
 from ...channel.schema import ArmCommand, BaseCommand, GripperCommand, HeadCommand, SafetySignal, TorsoCommand, now
 from ...config import ConfigError
 from ...config.params import Schema, number, section, text
 from ..base import REPLAY_PARAMS, Device, DeviceError, DeviceParamError, Probe
 from ..worker import Worker
 from .keymap import (
+    EPISODE_ACTIONS,
     SPEEDS,
     TIMING,
     Binding,
@@ -92,7 +94,7 @@ class KeyboardDevice(Device):
 
     # -------------------------------------------------------------- which keys matter here
     def _relevant(self, b: Binding) -> bool:
-        if b.action in ("estop", "reset"):
+        if b.action in ("estop", "reset") or b.action in EPISODE_ACTIONS:
             return True
         if b.action == "arm.switch":
             return len(self.arms) > 1
@@ -150,6 +152,9 @@ class KeyboardDevice(Device):
         elif b.action == "reset":
             self.log.warning("keyboard %s: reset key pressed", self.name)
             self.emit(SafetySignal(source=self.name, reset=True, stamp=t))
+        elif b.action in EPISODE_ACTIONS:
+            ok, msg = episode_request(b.action.split(".")[1], f"keyboard {self.name}")
+            (self.log.info if ok else self.log.warning)("keyboard %s: %s", self.name, msg)
         elif b.action == "arm.switch":
             i = self.arms.index(self.active_arm)
             self.active_arm = self.arms[(i + 1) % len(self.arms)]

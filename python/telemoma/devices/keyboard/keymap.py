@@ -23,7 +23,9 @@ _AXES: Dict[str, Tuple[str, ...]] = {
     "base": ("vx", "vy", "wz"), "torso": ("z",), "head": ("pan", "tilt"),
 }
 _TOGGLES = ("left_gripper.toggle", "right_gripper.toggle", "gripper.toggle")
-_EVENTS = ("estop", "reset", "arm.switch") + _TOGGLES
+# episode control while recording (telemoma.record): start, end as success/failure, discard
+EPISODE_ACTIONS = ("episode.start", "episode.success", "episode.failure", "episode.discard")
+_EVENTS = ("estop", "reset", "arm.switch") + _TOGGLES + EPISODE_ACTIONS
 
 
 @dataclass(frozen=True)
