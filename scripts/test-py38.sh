@@ -10,13 +10,14 @@ say() { printf '\033[1m[py38]\033[0m %s\n' "$*"; }
 die() { printf '\033[1;31m[py38] error:\033[0m %s\n' "$*" >&2; exit 1; }
 
 # Test modules of the leg: channel, kinematics, devices' parsers (fed from recorded bags), config and
-# schemas (and export, once it exists). A test in these files that needs a roscore is marked `ros`.
+# schemas. A test in these files that needs a roscore is marked `ros`.
 PY38_TESTS=(
   tests/test_channel.py tests/test_schema.py tests/test_config.py tests/test_robot_arm.py
   tests/test_kinematics_fk.py tests/test_kinematics_refmodel.py tests/test_kinematics_solvers.py
   tests/test_can_safety.py tests/test_keyboard.py tests/test_vr_parser.py tests/test_phone_replay.py
 )
-for f in tests/test_export*.py; do [ -e "$f" ] && PY38_TESTS+=("$f"); done
+# Not yet here: tests/test_export_*.py (they need the [export] extra, whose bounds are not pinned for 3.8,
+# and recordings made on the simulator).
 
 # A CPython 3.8, found the way scripts/setup.sh finds 3.11 (the real binary, not a pyenv shim).
 PY=""
