@@ -13,6 +13,8 @@ APT_PACKAGES=(
   python3-rosservice python3-rosparam python3-actionlib python3-actionlib-msgs python3-genpy
   python3-genmsg python3-std-msgs python3-std-srvs python3-geometry-msgs python3-sensor-msgs
   python3-nav-msgs python3-trajectory-msgs python3-tf2-msgs python3-visualization-msgs
+  python3-diagnostic-msgs
+  rviz xvfb xauth            # launch/telemoma.rviz: rviz:=true, and its headless load test
   liborocos-kdl-dev liburdfdom-dev libeigen3-dev libusb-1.0-0 g++ make
   chromium chromium-driver   # headless browser for the phone/Quest page tests
 )

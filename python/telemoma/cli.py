@@ -27,6 +27,15 @@ BENCHES: List[Tuple[str, str, str]] = [
 ]
 
 
+def _common() -> argparse.ArgumentParser:
+    """-v/-q, accepted before and after the subcommand (SUPPRESS: an absent flag keeps the other's)."""
+    p = argparse.ArgumentParser(add_help=False)
+    p.add_argument("-v", "--verbose", action="store_true", default=argparse.SUPPRESS, help="debug logging")
+    p.add_argument("-q", "--quiet", action="store_true", default=argparse.SUPPRESS,
+                   help="warnings and errors only (teleop: no status line)")
+    return p
+
+
 def _add(sub: "argparse._SubParsersAction", name: str, module: str, help_: str) -> None:
     try:
         mod = importlib.import_module(module)
@@ -34,7 +43,8 @@ def _add(sub: "argparse._SubParsersAction", name: str, module: str, help_: str) 
         if exc.name is not None and module.startswith(exc.name):
             return  # that part of the system is not installed/built yet
         raise
-    p = sub.add_parser(name, help=help_, description=(mod.__doc__ or help_).strip().split("\n\n")[0])
+    p = sub.add_parser(name, help=help_, description=(mod.__doc__ or help_).strip().split("\n\n")[0],
+                       parents=[_common()])
     mod.add_arguments(p)
     p.set_defaults(_run=mod.run)
 
@@ -45,11 +55,11 @@ def build_parser() -> argparse.ArgumentParser:
         description="TeleMoMa: modular whole-body teleoperation for mobile manipulators (ROS 1).",
     )
     parser.add_argument("-v", "--verbose", action="store_true", help="debug logging")
-    parser.add_argument("-q", "--quiet", action="store_true", help="warnings and errors only")
+    parser.add_argument("-q", "--quiet", action="store_true", help="warnings and errors only (teleop: no status line)")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     for name, module, help_ in COMMANDS:
         _add(sub, name, module, help_)
-    bench = sub.add_parser("bench", help="benchmarks that print JSON figures",
+    bench = sub.add_parser("bench", help="benchmarks that print JSON figures", parents=[_common()],
                            description="Benchmarks: each prints its figures (JSON with --json).")
     bsub = bench.add_subparsers(dest="bench", metavar="WHAT")
     for name, module, help_ in BENCHES:

@@ -1,9 +1,14 @@
-"""Initialising this process's rospy node without losing the terminal log.
+"""Initialising this process's rospy node without losing the terminal log, and with /rosout.
 
 rospy.init_node loads ROS's logging configuration, which replaces the root logger's handlers with
 the ROS log file: every `telemoma.*` log line would then vanish from the terminal. Here the
 handlers the command line set up are put back (skipping rospy's own `rosout` records, which ROS
-already prints), so users see what happened and the ROS log file still gets everything.
+already prints), so users see what happened and the ROS log file still gets everything. The
+`telemoma` logger also gets rospy's /rosout handler, so rqt_console, `rostopic echo /rosout` and
+bags see telemoma's lines at their levels (DEBUG, INFO, WARN, ERROR, FATAL).
+
+Node names are stable (`telemoma_teleop`, `telemoma_sim`): a second node of the same name replaces
+the first, as in any ROS node; `__name:=other` renames one, `anonymous=True` adds a unique suffix.
 """
 
 import logging
@@ -18,7 +23,15 @@ class _NotRosout(logging.Filter):
         return not (record.name.startswith("rospy") and record.levelno < logging.WARNING)
 
 
-def init_node(name: str, anonymous: bool = True, disable_signals: bool = True) -> str:
+def _add_rosout_handler() -> None:
+    from rospy.impl.rosout import RosOutHandler
+
+    lg = logging.getLogger("telemoma")
+    if not any(isinstance(h, RosOutHandler) for h in lg.handlers):
+        lg.addHandler(RosOutHandler())
+
+
+def init_node(name: str, anonymous: bool = False, disable_signals: bool = True) -> str:
     """Initialise the node once (rospy allows one per process) and return its name."""
     import rospy
 
@@ -39,4 +52,5 @@ def init_node(name: str, anonymous: bool = True, disable_signals: bool = True) -
     for lname, lg in logging.Logger.manager.loggerDict.items():
         if lname.startswith("telemoma") and isinstance(lg, logging.Logger):
             lg.disabled = False
+    _add_rosout_handler()
     return rospy.get_name()

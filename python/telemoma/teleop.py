@@ -1,24 +1,27 @@
 """Run devices + teleoperation channel + robot interface in one node (low latency).
 
-With --check, only validate the configuration against the robot profile and exit 0 (valid) or
-1 (errors listed). With --dry-run, a built-in robot logs the consolidated commands instead of
-talking to ROS.
+Settings come from the flags, else the node's private parameters (~robot, ~config, ~rate, ~profile,
+~devices/NAME/KEY; `_rate:=50` works as in any rospy node), else the YAML files. With --check, only
+validate the configuration against the robot profile and exit 0 (valid) or 1 (errors listed).
+With --dry-run, a built-in robot logs the consolidated commands instead of talking to ROS.
 """
 
 import argparse
 import logging
+import math
 import signal
+import sys
 import threading
-from typing import Dict, List, Optional
+from typing import Any, Dict, List, Optional
 
-from .channel.assignment import Assignment, check_against_robot, load_assignment
+from .channel.assignment import Assignment, check_against_robot
 from .channel.consolidate import Channel
 from .channel.loop import ControlLoop, LoopStats
 from .config import ConfigError
 from .devices.base import Device, DeviceError
 from .devices.registry import device_class
 from .devices.replay import BagReplayer, start_device
-from .robots import ROBOTS, RobotError, RobotInterface, create_robot, load_profile
+from .robots import ROBOTS, RobotError, RobotInterface, create_robot
 from .robots.profile import RobotProfile
 
 log = logging.getLogger("telemoma.teleop")
@@ -32,7 +35,8 @@ class TeleopSession:
         self.assignment = assignment
         self.profile = profile
         self.robot = robot
-        self.rate_hz = float(rate_hz or assignment.rate_hz)
+        self.rate_hz = float(assignment.rate_hz if rate_hz is None else rate_hz)
+        self.recording = ""  # the bag being recorded ("" = none), shown on /telemoma/status
         if require_deadman is None:
             require_deadman = any(assignment.devices[n].params.get("deadman", False)
                                   for n in assignment.safety_devices)
@@ -47,8 +51,11 @@ class TeleopSession:
                 if p not in have:
                     log.info("%s has no %s: device %s will not drive it", profile.name, p, name)
             cls = device_class(spec.kind)
-            self.devices[name] = cls(name, parts, spec.params, self.channel.submit,
-                                     lambda: self.channel.observation)
+            try:
+                self.devices[name] = cls(name, parts, spec.params, self.channel.submit,
+                                         lambda: self.channel.observation)
+            except DeviceError as exc:
+                raise DeviceError(f"{spec.where}: device {name!r}: {exc}") from exc
 
     def start(self) -> None:
         self.robot.start()
@@ -102,83 +109,162 @@ def resolve_bag_paths(assignment: Assignment, bag: Optional[str] = None) -> Assi
     return dataclasses.replace(assignment, devices=devices)
 
 
-def check(robot: str, config: str) -> int:
-    try:
-        profile = load_profile(robot)
-        a = load_assignment(config)
-    except ConfigError as exc:
-        print(f"error: {exc}")
-        return 1
+def _out(msg: str, err: bool) -> None:
+    print(msg, file=sys.stderr if err else sys.stdout)
+
+
+def check(settings: Any) -> int:
+    a, profile = settings.assignment, settings.profile
     errors, warnings = check_against_robot(a, profile)
     for w in warnings:
-        print(f"warning: {w}")
+        _out(f"warning: {w}", True)
     for e in errors:
-        print(f"error: {e}")
+        _out(f"error: {e}", True)
     if errors:
         return 1
     owners = ", ".join(f"{p}<-{d}" for p, d in sorted(a.owner.items()) if p in profile.parts)
-    print(f"ok: {a.path} is valid for {profile.name} ({owners})")
+    _out(f"ok: {a.path} is valid for {profile.name} at {settings.rate_hz:g} Hz ({owners})", False)
     return 0
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--robot", required=True, choices=ROBOTS, help="robot to drive")
-    p.add_argument("--config", required=True, help="device assignment: a name in configs/ or a YAML path")
+    p.add_argument("--robot", choices=ROBOTS, help="robot to drive (default: the ~robot parameter)")
+    p.add_argument("--config", help="device assignment: a name in configs/ or a YAML path (default: ~config)")
+    p.add_argument("--profile", help="robot profile: a name in configs/robots/ or a YAML path (default: ~profile, "
+                                     "else configs/robots/ROBOT.yaml)")
     p.add_argument("--check", action="store_true", help="validate the config against the robot and exit")
     p.add_argument("--dry-run", action="store_true", help="log commands instead of talking to ROS")
-    p.add_argument("--rate", type=float, default=None, help="control rate in Hz (default: the config's, 100)")
-    p.add_argument("--duration", type=float, default=None, help="stop after this many seconds")
-    # roslaunch appends remapping arguments (__name:=..., __log:=...) to a node's command line.
+    p.add_argument("--rate", type=float, default=None,
+                   help="control rate in Hz, 1..1000 (default: ~rate, else the config's rate_hz, else 100)")
+    p.add_argument("--duration", type=float, default=None, help="stop after this many seconds (> 0)")
+    p.add_argument("--anonymous", action="store_true",
+                   help="a unique node name (telemoma_teleop_<pid>_<time>); default: telemoma_teleop (or __name:=)")
+    # roslaunch and rosrun users append remappings and parameters (__name:=..., _rate:=50, /a:=/b).
     p.add_argument("ros_args", nargs="*", help=argparse.SUPPRESS)
 
 
-def _check_ros_args(args: argparse.Namespace) -> Optional[str]:
+def _check_args(args: argparse.Namespace) -> Optional[str]:
     bad = [a for a in getattr(args, "ros_args", []) or [] if ":=" not in a]
-    return f"unexpected arguments: {' '.join(bad)}" if bad else None
+    if bad:
+        return f"unexpected arguments: {' '.join(bad)}"
+    if args.rate is not None and not (math.isfinite(args.rate) and 1.0 <= args.rate <= 1000.0):
+        return f"--rate: the control rate must be a number of Hz in [1, 1000], got {args.rate:g}"
+    if args.duration is not None and not (math.isfinite(args.duration) and args.duration > 0):
+        return f"--duration: expected a number of seconds > 0, got {args.duration:g}"
+    return None
+
+
+def _under_roslaunch(argv: List[str]) -> bool:
+    return any(a.startswith("__log:=") for a in argv)
+
+
+def _init_ros(args: argparse.Namespace) -> str:
+    from .robots.ros_io import ensure_node
+
+    return ensure_node("telemoma_teleop", anonymous=args.anonymous)
+
+
+def _settings(args: argparse.Namespace, node: Optional[str]) -> Any:
+    from .node.params import argv_params, resolve, ros_private_params
+
+    private = ros_private_params() if node else argv_params(args.ros_args)
+    return resolve(args.robot, args.config, args.rate, args.profile, private, node or "/telemoma_teleop")
+
+
+def _check_description(profile: RobotProfile) -> None:
+    import rospy
+
+    from .node.description import mismatch
+
+    param = str(profile.interface.get("urdf_param", "/robot_description"))
+    try:
+        xml = rospy.get_param(param, None)
+    except (OSError, rospy.ROSException):
+        return
+    err = mismatch(xml, profile.name, rospy.resolve_name(param))
+    if err:
+        raise RobotError(err)
 
 
 def run(args: argparse.Namespace) -> int:
-    err = _check_ros_args(args)
+    err = _check_args(args)
     if err:
         log.error("%s", err)
         return 2
-    if args.check:
-        return check(args.robot, args.config)
+    quiet = bool(getattr(args, "quiet", False))
+    node: Optional[str] = None
     try:
-        profile = load_profile(args.robot)
-        a = resolve_bag_paths(load_assignment(args.config))
-        errors, warnings = check_against_robot(a, profile)
+        if not (args.check or args.dry_run):
+            node = _init_ros(args)
+        settings = _settings(args, node)
+        if args.check:
+            return check(settings)
+        profile, a = settings.profile, resolve_bag_paths(settings.assignment)
+        settings.assignment = a
+        errors, _ = check_against_robot(a, profile)
         if errors:
             for e in errors:
                 log.error("%s", e)
             return 1
-        if not args.dry_run:
-            from .robots.ros_io import ensure_node
-
-            ensure_node("telemoma_teleop")  # once, before devices and robot subscribe
+        if node:
+            _check_description(profile)
         robot = create_robot(profile, dry_run=args.dry_run)
-        session = TeleopSession(a, profile, robot, args.rate)
-    except (ConfigError, RobotError, DeviceError) as exc:
+        session = TeleopSession(a, profile, robot, settings.rate_hz)
+    except (ConfigError, RobotError, DeviceError, ValueError) as exc:
         log.error("%s", exc)
         return 1
+    log.info("%s: %s on %s at %g Hz", node or "dry run", a.path, profile.name, settings.rate_hz)
+    return _run_session(args, session, settings, node, quiet)
+
+
+def _run_session(args: argparse.Namespace, session: TeleopSession, settings: Any, node: Optional[str],
+                 quiet: bool) -> int:
+    from .node import statusline
+
     stop = threading.Event()
-    signal.signal(signal.SIGINT, lambda *_: stop.set())
-    signal.signal(signal.SIGTERM, lambda *_: stop.set())
-    if not args.dry_run:
+    running = threading.Event()
+
+    def on_signal(*_: object) -> None:
+        stop.set()
+        if not running.is_set():  # connecting: the waits are in this thread, interrupt them now
+            raise KeyboardInterrupt()
+
+    signal.signal(signal.SIGINT, on_signal)
+    signal.signal(signal.SIGTERM, on_signal)
+    # an SSH session that drops sends SIGHUP: stop the robot like on SIGTERM rather than die
+    signal.signal(signal.SIGHUP, on_signal)
+    if node:
         import rospy
 
         rospy.on_shutdown(stop.set)  # e.g. another node took our name: stop (and stop the base)
-    # an SSH session that drops sends SIGHUP: stop the robot like on SIGTERM rather than die
-    signal.signal(signal.SIGHUP, lambda *_: stop.set())
+    line = statusline.make(quiet, _under_roslaunch(args.ros_args))
+    extras: Any = None
     try:
         session.start()
+        if node:
+            from .node.runtime import NodeRuntime
+
+            extras = NodeRuntime(session, settings, node, line)
+        else:
+            from .node.runtime import LocalStatus
+
+            extras = LocalStatus(session, line)
+        extras.start()
+        running.set()
+        stats = session.run(duration=args.duration, stop=stop)
     except (RobotError, DeviceError) as exc:
         log.error("%s", exc)
+        session.stop()
         return 1
-    try:
-        stats = session.run(duration=args.duration, stop=stop)
+    except KeyboardInterrupt:
+        log.warning("interrupted while connecting: stopped")
+        session.stop()
+        return 130
     finally:
-        session.stop()  # stops the devices, then the robot: zero twist to the base
+        running.set()
+        if extras is not None:
+            extras.stop()
+    session.stop()  # stops the devices, then the robot: zero twist to the base
     s = stats.summary(session.rate_hz)
     log.info("ran %d ticks in %.1f s (%.1f Hz)", s["ticks"], s["duration_s"], s["rate_hz"])
     return 0

@@ -1,4 +1,5 @@
-"""ROS message packages Debian does not ship (control_msgs, topic_tools' MuxSelect service).
+"""ROS message packages Debian does not ship (control_msgs, topic_tools' MuxSelect service) and our own
+(telemoma_msgs: the teleop node's status).
 
 `python -m telemoma.msgs.generate` (run by `make setup`) turns the definitions in `definitions/` into
 genpy classes under `_generated/<package>/<package>/`. Importing this module puts those roots on
@@ -19,7 +20,7 @@ DEFINITIONS_DIR = os.path.join(HERE, "definitions")
 GENERATED_DIR = os.path.join(HERE, "_generated")
 
 # Packages we ship definitions for, in the order they are generated.
-PACKAGES: List[str] = ["control_msgs", "topic_tools"]
+PACKAGES: List[str] = ["control_msgs", "topic_tools", "telemoma_msgs"]
 
 
 class MessagesNotGenerated(ImportError):
@@ -117,3 +118,8 @@ def control_srvs() -> ModuleType:
 def mux_select_srv() -> type:
     """topic_tools/MuxSelect, the Fetch base mux's select service type."""
     return _import("topic_tools.srv").MuxSelect  # type: ignore[no-any-return]
+
+
+def telemoma_msgs() -> ModuleType:
+    """The `telemoma_msgs.msg` module (Status, PartStatus)."""
+    return _import("telemoma_msgs.msg")

@@ -71,7 +71,7 @@ class ArmTracker:
         self.base_twist = np.zeros(3)
         if q_meas is None:
             if action.mode != "hold":
-                self._warn_once("nostate", "%s arm: no joint state yet; not moving", self.side)
+                self._warn_once("nostate", "%s arm: no current joint state (none yet, or stale); not moving", self.side)
             return None
         mode = action.mode
         if mode == "hold":

@@ -121,7 +121,7 @@ class FetchRobot(RosRobot):
     def requirements(self) -> list:
         reqs = super().requirements()
         if self._select is not None:
-            reqs.append(Requirement("service", self.opt["mux_service"]))
+            reqs.append(Requirement("service", self._select.resolved_name))  # remapped like the proxy
         return reqs
 
     def _mux(self, take: bool) -> None:

@@ -84,7 +84,11 @@ def load_profile(robot: str, path: Optional[str] = None) -> RobotProfile:
         if robot not in ROBOTS:
             raise ConfigError(f"unknown robot {robot!r}; known: {', '.join(ROBOTS)}")
         path = os.path.join(configs_dir(), "robots", f"{robot}.yaml")
-    y = load_yaml(path)
+    return parse_profile(robot, load_yaml(path))
+
+
+def parse_profile(robot: str, y: LoadedYaml) -> RobotProfile:
+    """A profile from already loaded data (a file, or a file merged with the node's ~profile parameter)."""
     d = y.data
     if not isinstance(d, dict):
         raise y.error("a robot profile must be a mapping")
@@ -134,5 +138,5 @@ def load_profile(robot: str, path: Optional[str] = None) -> RobotProfile:
         limits=Limits(**kw),
         timeouts=Timeouts(**tkw),
         interface=iface,
-        path=path,
+        path=y.path,
     )

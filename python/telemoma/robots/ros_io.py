@@ -26,14 +26,15 @@ log = logging.getLogger("telemoma.robot.ros")
 
 
 # ------------------------------------------------------------------------------------ the node
-def ensure_node(name: str = "telemoma_teleop") -> str:
-    """Initialise this process's rospy node once (rospy allows one); returns the node name."""
+def ensure_node(name: str = "telemoma_teleop", anonymous: bool = False) -> str:
+    """Initialise this process's rospy node once (rospy allows one); returns the node name. The name
+    is stable unless `anonymous` (or `__name:=` on the command line)."""
     import rospy
 
     if not rospy.core.is_initialized():
         _check_master()
         # disable_signals: the teleop session owns SIGINT/SIGTERM so it can stop the base first.
-        init_node(name, anonymous=True, disable_signals=True)
+        init_node(name, anonymous=anonymous, disable_signals=True)
     return rospy.get_name()
 
 
@@ -187,8 +188,8 @@ class _TopicWriter:
     start() waits for (a subscriber on the command topic)."""
 
     def __init__(self, topic: str, msg_type) -> None:
-        self.topic = topic
         self._pub = publisher(topic, msg_type)
+        self.topic = self._pub.resolved_name  # after remapping: what the graph check looks for
         self.sent = 0
 
     def requirement(self) -> Requirement:
@@ -280,6 +281,7 @@ class _ActionGoalWriter(_TopicWriter):
     def __init__(self, ns: str, goal_type, result_type: str) -> None:
         import rospy
 
+        ns = rospy.resolve_name(ns)  # like actionlib: remap the action's namespace, then add /goal
         super().__init__(ns + "/goal", goal_type)
         self.ns = ns
         self._prefix = rospy.get_name()
@@ -412,13 +414,13 @@ class JointStateReader:
         import rospy
         from sensor_msgs.msg import JointState
 
-        self.topic = topic
         self._msg = None
         self._received = 0.0
         self._maps: Dict[Tuple[str, ...], Tuple[object, Optional[np.ndarray]]] = {}
         self._lock = threading.Lock()
         self._rejected = 0
         self._sub = rospy.Subscriber(topic, JointState, self._on_msg, queue_size=1, tcp_nodelay=True)
+        self.topic = self._sub.resolved_name
 
     def requirement(self) -> Requirement:
         return Requirement("state", self.topic)
@@ -471,11 +473,11 @@ class OdometryReader:
         import rospy
         from nav_msgs.msg import Odometry
 
-        self.topic = topic
         self.pose: Optional[np.ndarray] = None
         self.velocity = np.zeros(3)
         self._received = 0.0
         self._sub = rospy.Subscriber(topic, Odometry, self._on_msg, queue_size=1, tcp_nodelay=True)
+        self.topic = self._sub.resolved_name
 
     def requirement(self) -> Requirement:
         return Requirement("state", self.topic)

@@ -23,6 +23,7 @@ from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple
 import numpy as np
 
 from ..channel.schema import Action, ArmAction, ArmState, Observation, now
+from ..node.conditions import Condition
 from .arm import ArmSettings, ArmTracker
 from .base import RobotError, RobotInterface
 from .options import Spec, resolve
@@ -150,6 +151,8 @@ class RosRobot(RobotInterface):
         self._closers: List[Any] = []
         self._throttled: List[Throttled] = []
         self._warned: set = set()
+        self._state_stale = Condition(log, f"%s stopped for more than {self.opt['state_timeout_s']:.2f} s: arms hold",
+                                      "%s are back after %.1f s: arms follow again")
         self._last_t: Optional[float] = None
         self._obs: Optional[Observation] = None
         self._obs_joints_t = -1.0
@@ -327,10 +330,11 @@ class RosRobot(RobotInterface):
     # --------------------------------------------------------------------------------- observe
     def _arm_q(self, a: ArmPart) -> Optional[np.ndarray]:
         assert self.joints is not None
-        if self._started and time.monotonic() - self.joints.received > self.opt["state_timeout_s"]:
+        stale = self._started and time.monotonic() - self.joints.received > self.opt["state_timeout_s"]
+        if stale != self._state_stale.active:  # said when it starts and when it ends, every time
+            self._state_stale.update(stale, f"{self.profile.name}: joint states on {self.joints.topic}")
+        if stale:
             # Never integrate commands against a state the robot stopped reporting.
-            self._warn_once("stale_state", "%s: no joint state on %s for %.1f s; arms hold", self.profile.name,
-                            self.joints.topic, time.monotonic() - self.joints.received)
             return None
         q = self.joints.positions(a.state_names)
         if q is None or not a.virtual:
