@@ -101,6 +101,9 @@ def print_summary(summary: Dict[str, Any], out: Any) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    import math
+    import os
+
     from .channel.assignment import load_assignment
     from .config import ConfigError
     from .devices.base import DeviceError
@@ -108,11 +111,25 @@ def run(args: argparse.Namespace) -> int:
     from .robots.stack import SimStack
     from .teleop import resolve_bag_paths
 
+    if args.rate is not None and not (math.isfinite(args.rate) and 1.0 <= args.rate <= 1000.0):
+        log.error("--rate: the control rate must be a number of Hz in [1, 1000], got %g", args.rate)
+        return 2
+    if not (math.isfinite(args.timeout) and args.timeout > 0):
+        log.error("--timeout: expected a number of seconds > 0, got %g", args.timeout)
+        return 2
+    if args.bag is not None and not os.path.isfile(args.bag):
+        log.error("--bag %s: no such file (nothing was started)", args.bag)
+        return 1
     try:
         profile = load_profile(args.robot)
         assignment = resolve_bag_paths(load_assignment(args.config), args.bag)
     except ConfigError as exc:
         log.error("%s", exc)
+        return 1
+    missing = sorted({str(s.params.get("bag")) for s in assignment.devices.values()
+                      if s.params.get("source") == "bag" and not os.path.isfile(str(s.params.get("bag", "")))})
+    if missing:
+        log.error("%s: recording(s) not found: %s (nothing was started)", assignment.path, ", ".join(missing))
         return 1
     if not any(s.params.get("source") == "bag" for s in assignment.devices.values()):
         log.error("%s has no device with `source: bag`: the demo replays a recording", assignment.path)

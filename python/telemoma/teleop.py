@@ -55,7 +55,9 @@ class TeleopSession:
                 self.devices[name] = cls(name, parts, spec.params, self.channel.submit,
                                          lambda: self.channel.observation)
             except DeviceError as exc:
-                raise DeviceError(f"{spec.where}: device {name!r}: {exc}") from exc
+                err = DeviceError(f"{spec.where}: device {name!r}: {exc}")
+                err.device = name  # type: ignore[attr-defined]
+                raise err from exc
 
     def start(self) -> None:
         self.robot.start()
@@ -193,6 +195,7 @@ def run(args: argparse.Namespace) -> int:
         return 2
     quiet = bool(getattr(args, "quiet", False))
     node: Optional[str] = None
+    settings: Any = None
     try:
         if not (args.check or args.dry_run):
             node = _init_ros(args)
@@ -211,7 +214,8 @@ def run(args: argparse.Namespace) -> int:
         robot = create_robot(profile, dry_run=args.dry_run)
         session = TeleopSession(a, profile, robot, settings.rate_hz)
     except (ConfigError, RobotError, DeviceError, ValueError) as exc:
-        log.error("%s", exc)
+        over = settings.overridden.get(getattr(exc, "device", None) or "", {}) if settings is not None else {}
+        log.error("%s%s", exc, f" (set by {', '.join(sorted(over.values()))})" if over else "")
         return 1
     log.info("%s: %s on %s at %g Hz", node or "dry run", a.path, profile.name, settings.rate_hz)
     return _run_session(args, session, settings, node, quiet)

@@ -3,10 +3,13 @@
 Each device type's `probe()` is called (with a time limit); a device whose module is not part of
 this installation says "not installed", and one whose probe fails says why - never a crash.
 With --types, list the device types, the parts each can drive, and exit without probing.
+Exit code: 0, or 1 when a device type named on the command line is not present (absent, not
+installed or failing); errors go to stderr.
 """
 
 import argparse
 import json
+import sys
 import threading
 from dataclasses import asdict, dataclass
 from typing import List, Optional
@@ -74,10 +77,11 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     unknown = [k for k in args.kinds if k not in DEVICE_TYPES]
     if unknown:
-        print(f"error: unknown device type(s) {', '.join(unknown)}; known: {', '.join(DEVICE_TYPES)}")
+        print(f"error: unknown device type(s) {', '.join(unknown)}; known: {', '.join(DEVICE_TYPES)}",
+              file=sys.stderr)
         return 2
     if not args.timeout > 0:
-        print(f"error: --timeout must be > 0, got {args.timeout}")
+        print(f"error: --timeout must be > 0, got {args.timeout}", file=sys.stderr)
         return 2
     kinds = args.kinds or list(DEVICE_TYPES)
     if args.types:
@@ -95,4 +99,8 @@ def run(args: argparse.Namespace) -> int:
     else:
         for s in statuses:
             print(f"{s.kind:<11} {s.status:<14} {s.message}")
+    missing = [s.kind for s in statuses if s.status != "present"]
+    if args.kinds and missing:  # asked about these devices: say so in the exit code too
+        print(f"error: not present: {', '.join(missing)}", file=sys.stderr)
+        return 1
     return 0

@@ -78,10 +78,39 @@ def _import_openvr() -> Any:
     return openvr
 
 
+_OPENVR_NOISE = ("Unable to read VR Path Registry",)
+
+
+def _without_openvr_noise(fn: Any) -> Any:
+    """Call fn() with the C library's stderr (fd 2) captured: OpenVR prints "Unable to read VR Path
+    Registry" on every failed init, which DeviceError already explains; other lines are passed on."""
+    import os
+    import sys
+    import tempfile
+
+    try:
+        sys.stderr.flush()
+        saved = os.dup(2)
+    except (OSError, ValueError):
+        return fn()
+    with tempfile.TemporaryFile() as tmp:
+        os.dup2(tmp.fileno(), 2)
+        try:
+            return fn()
+        finally:
+            os.dup2(saved, 2)
+            os.close(saved)
+            tmp.seek(0)
+            rest = [ln for ln in tmp.read().decode("utf-8", "replace").splitlines()
+                    if ln.strip() and not any(n in ln for n in _OPENVR_NOISE)]
+            if rest:
+                print("\n".join(rest), file=sys.stderr)
+
+
 def _init_openvr(openvr: Any, application: str) -> Any:
     app = openvr.VRApplication_Background if application == "background" else openvr.VRApplication_Other
     try:
-        return openvr.init(app)
+        return _without_openvr_noise(lambda: openvr.init(app))
     except openvr.OpenVRError as exc:
         raise DeviceError(explain_init_error(exc)) from exc
 

@@ -2,6 +2,8 @@
 
 `telemoma sim --robot tiago|hsr|fetch` (needs a running ROS master). The robot's interfaces, joints,
 timeouts and initial pose come from telemoma/sim/robots/<robot>.yaml (or --config). Ctrl-C stops it.
+`--list` prints what it would expose and exits: no ROS master needed, a running simulator is untouched.
+The node is /telemoma_sim (`--name`, `__name:=`, or `--anonymous` for a unique one).
 """
 
 import argparse
@@ -21,9 +23,11 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="also publish a synthetic head-camera image + camera_info (+ /compressed) at a few Hz")
     p.add_argument("--rate", type=float, metavar="HZ", help="integration rate (default: the config's rate_hz)")
     p.add_argument("--name", default="telemoma_sim", help="ROS node name (default telemoma_sim)")
+    p.add_argument("--anonymous", action="store_true", help="a unique node name (NAME_<pid>_<time>)")
     p.add_argument("--keep-description", action="store_true",
                    help="never set /robot_description (by default it is set from the bundled URDF if absent)")
-    p.add_argument("--list", action="store_true", help="print what the node exposes once it is up, then exit")
+    p.add_argument("--list", action="store_true",
+                   help="print what the simulator exposes and exit (starts no node, needs no ROS master)")
     # roslaunch appends __name:=... __log:=... remappings: accept them here, rospy reads them from sys.argv
     p.add_argument("ros_args", nargs="*", help=argparse.SUPPRESS)
 
@@ -53,6 +57,11 @@ def run(args: argparse.Namespace) -> int:
         import dataclasses
 
         cfg = dataclasses.replace(cfg, rate_hz=args.rate)
+    if args.list:
+        from .listing import exposed
+
+        print("\n".join(exposed(cfg, camera=args.camera, set_description=not args.keep_description)))
+        return 0
 
     import rosgraph
 
@@ -79,13 +88,12 @@ def run(args: argparse.Namespace) -> int:
     except (OSError, ValueError) as exc:
         print(f"telemoma sim: {exc}", file=sys.stderr)
         return 1
-    rospy.init_node(args.name, anonymous=False)
+    from ..rosnode import init_node
+
+    init_node(args.name, anonymous=args.anonymous, disable_signals=False)
     node.start()
-    rospy.loginfo("telemoma sim (%s, %s) ready at %.0f Hz; exposes:\n  %s", cfg.robot, cfg.path, cfg.rate_hz,
-                  "\n  ".join(node.exposed))
-    if args.list:
-        print("\n".join(node.exposed))
-        return 0
+    rospy.loginfo("telemoma sim (%s, %s) ready at %.0f Hz as %s; exposes:\n  %s", cfg.robot, cfg.path, cfg.rate_hz,
+                  rospy.get_name(), "\n  ".join(node.exposed))
     try:
         node.spin()
     finally:

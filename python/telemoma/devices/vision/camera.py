@@ -1,12 +1,14 @@
 """Camera frames and the camera-source interface; `open_source` picks a source from a spec string.
 
-Specs: "realsense" or "realsense:SERIAL" (pyrealsense2), "ros:NAMESPACE" (sensor_msgs image topics,
-e.g. ros:/camera), "bag:PATH" (a ROS 1 bag of those topics), "file:PATH" or a plain path (an image or
-a video, with a constant depth for testing).
+Specs: "realsense" or "realsense:SERIAL" (pyrealsense2), "webcam" or "webcam:N" / "webcam:/dev/videoN"
+(a V4L2/USB webcam through OpenCV, constant depth), "ros:NAMESPACE" (sensor_msgs image topics, e.g.
+ros:/camera), "bag:PATH" (a ROS 1 bag of those topics), "file:PATH" or a plain path (an image or a
+video, with a constant depth for testing). Anything else is a CameraError listing these forms.
 """
 
 import abc
 import math
+import os
 from dataclasses import dataclass
 from typing import Any, Mapping, Optional
 
@@ -77,12 +79,29 @@ class CameraSource(abc.ABC):
         """Release the camera; safe to call twice."""
 
 
+SCHEMES = ("realsense", "webcam", "ros", "bag", "file")
+VALID_SOURCES = ("realsense[:SERIAL], webcam[:N or :/dev/videoN], ros:NAMESPACE, bag:PATH, file:PATH, "
+                 "or the path of an image or video file")
+
+
+def _looks_like_path(spec: str) -> bool:
+    return os.path.exists(spec) or os.sep in spec or os.path.splitext(spec)[1] != ""
+
+
 def open_source(spec: str, params: Optional[Mapping[str, Any]] = None) -> CameraSource:
     """A (not yet started) source for `spec`; see the module docstring for the forms."""
     params = dict(params or {})
     if not isinstance(spec, str) or not spec.strip():
         raise CameraError(f"camera source must be a non-empty string, got {spec!r}")
-    kind, _, arg = spec.partition(":")
+    kind, sep, arg = spec.partition(":")
+    if kind not in SCHEMES and (sep or not _looks_like_path(spec)):
+        raise CameraError(f"unknown camera source {spec!r}; valid: {VALID_SOURCES}")
+    if kind == "webcam":
+        from .webcam import WebcamSource, parse_device
+
+        return WebcamSource(parse_device(arg), width=int(params.get("width", 640)),
+                            height=int(params.get("height", 480)), fps=float(params.get("fps", 30.0)),
+                            depth_m=params.get("depth_m"), hfov_deg=float(params.get("hfov_deg", 60.0)))
     if kind == "realsense":
         from .realsense import RealSenseSource
 

@@ -21,7 +21,7 @@ log = logging.getLogger("telemoma.vision.cli")
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("image", nargs="?", help="a still image (png/jpg) of the operator")
     p.add_argument("--camera", metavar="SOURCE",
-                   help="run live from realsense[:SERIAL], ros:/NAMESPACE, bag:PATH or file:PATH")
+                   help="run live from realsense[:SERIAL], webcam[:N], ros:/NAMESPACE, bag:PATH or file:PATH")
     g = p.add_mutually_exclusive_group()
     g.add_argument("--depth", metavar="DEPTH.png", help="depth aligned to the image: 16-bit PNG in mm")
     g.add_argument("--depth-m", type=float, metavar="METRES", help="a constant depth plane (testing)")

@@ -1,7 +1,7 @@
 """Validated configuration of the vision device (the `params:` of a `type: vision` device).
 
     params:
-      camera: realsense          # realsense[:SERIAL] | ros:/camera | bag:PATH | file:PATH (see camera.py)
+      camera: realsense          # realsense[:SERIAL] | webcam[:N] | ros:/camera | bag:PATH | file:PATH (camera.py)
       camera_params: {}          # per-source settings: width, height, fps, depth_m, hfov_deg, color_topic, ...
       model_complexity: 1        # MediaPipe holistic 0 | 1 | 2
       mirrored: false            # the image is a selfie view (left/right swapped)
@@ -154,7 +154,7 @@ def vision_params(params: Mapping[str, Any], device: str = "vision") -> VisionPa
         raise ParamsError(f"{where}: unknown parameter {unknown[0]!r}; allowed: {', '.join(sorted(_TOP))}")
     camera = params.get("camera", "realsense")
     if not isinstance(camera, str) or not camera:
-        raise ParamsError(f"{where}: camera must be a source string (realsense, ros:/ns, bag:PATH, file:PATH)")
+        raise ParamsError(f"{where}: camera must be a source string (realsense, webcam, ros:/ns, bag:PATH, file:PATH)")
     cp = params.get("camera_params", {}) or {}
     if not isinstance(cp, Mapping):
         raise ParamsError(f"{where}: camera_params must be a mapping")

@@ -171,6 +171,14 @@ class RosCameraSource(CameraSource):
         from sensor_msgs.msg import CameraInfo, CompressedImage, Image
 
         if not rospy.core.is_initialized():
+            import os
+
+            import rosgraph
+
+            uri = os.environ.get("ROS_MASTER_URI", "http://localhost:11311")
+            if not rosgraph.is_master_online():
+                raise CameraError(f"camera source 'ros': no ROS master at ROS_MASTER_URI={uri} to subscribe to "
+                                  f"{self.color}: start roscore and the camera driver (or set ROS_MASTER_URI)")
             raise CameraError(f"camera source 'ros': no ROS node in this process to subscribe to {self.color}")
         img_t = CompressedImage if self._asm.compressed else Image
         self._subs = [
