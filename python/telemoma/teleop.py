@@ -244,6 +244,7 @@ def _run_session(args: argparse.Namespace, session: TeleopSession, settings: Any
     line = statusline.make(quiet, _under_roslaunch(args.ros_args))
     extras: Any = None
     try:
+        log.info("connecting to %s (Ctrl-C stops)", "the dry-run robot" if not node else session.profile.name)
         session.start()
         if node:
             from .node.runtime import NodeRuntime
