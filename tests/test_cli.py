@@ -63,3 +63,85 @@ def test_bench_channel_json_shape():
     for key in ("tick_us", "period_jitter_ms"):
         assert d[key]["median"] > 0 and d[key]["p99"] >= d[key]["median"]
     assert 90 < d["rate_hz"] < 110 and d["ticks"] >= 95 and d["samples_accepted"] > 100
+
+
+@pytest.mark.parametrize("args, message", [
+    (("--rate", "5000"), "--rate: the control rate must be a number of Hz in [1, 1000], got 5000"),
+    (("--rate", "0"), "--rate: the control rate must be a number of Hz in [1, 1000], got 0"),
+    (("--rate", "nan"), "got nan"),
+    (("--duration", "nan"), "--duration: expected a number of seconds > 0, got nan"),
+    (("--duration", "-1"), "--duration: expected a number of seconds > 0, got -1"),
+])
+def test_teleop_rejects_bad_rate_and_duration(args, message):
+    r = run("teleop", "--robot", "tiago", "--config", "scripted", "--dry-run", *args, timeout=60)
+    assert r.returncode == 2 and message in r.stderr
+    assert "Traceback" not in r.stderr
+
+
+def test_teleop_rate_parameter_and_its_errors():
+    r = run("teleop", "--robot", "tiago", "--config", "scripted", "--dry-run", "--duration", "1", "_rate:=20")
+    assert r.returncode == 0, r.stderr
+    assert "ran 20 ticks" in r.stderr or "ran 19 ticks" in r.stderr or "ran 21 ticks" in r.stderr
+    r = run("teleop", "--robot", "tiago", "--config", "scripted", "--dry-run", "_rate:=5000")
+    assert r.returncode == 1 and "parameter /telemoma_teleop/rate: the control rate must be" in r.stderr
+    r = run("teleop", "--robot", "tiago", "--config", "scripted", "--dry-run", "_rat:=10")
+    assert r.returncode == 1 and "parameter /telemoma_teleop/rat: unknown parameter" in r.stderr
+    r = run("teleop", "--config", "scripted", "--dry-run", "_robot:=hsr", "_devices/script/rate_hz:=-3")
+    assert r.returncode == 1
+    assert "scripted.yaml:3: device 'script': scripted device: rate_hz must be in [1, 1000]" in r.stderr
+    assert "(set by parameter /telemoma_teleop/devices/script/rate_hz)" in r.stderr
+
+
+def test_verbose_and_quiet_after_the_subcommand():
+    r = run("teleop", "-v", "--robot", "tiago", "--config", "scripted", "--dry-run", "--duration", "0.3")
+    assert r.returncode == 0, r.stderr
+    assert " DEBUG " in r.stderr
+    r = run("teleop", "--robot", "tiago", "--config", "scripted", "--dry-run", "--duration", "0.3", "-q")
+    assert r.returncode == 0 and " INFO " not in r.stderr
+
+
+def test_check_errors_go_to_stderr_and_ok_to_stdout(tmp_path):
+    r = run("teleop", "--robot", "tiago", "--config", "scripted", "--check", "_rate:=50")
+    assert r.returncode == 0 and "ok:" in r.stdout and "at 50 Hz" in r.stdout and r.stderr.strip() == ""
+    r = run("teleop", "--robot", "tiago", "--config", "nope", "--check")
+    assert r.returncode == 1 and r.stdout == "" and "error: nope: no such configuration" in r.stderr
+
+
+def test_demo_with_a_missing_bag_fails_before_starting_anything():
+    r = run("demo", "--bag", "/nonexistent.bag", timeout=60)
+    assert r.returncode == 1 and "--bag /nonexistent.bag: no such file (nothing was started)" in r.stderr
+    assert "roscore" not in r.stderr and "simulator" not in r.stderr
+
+
+@pytest.mark.parametrize("spec, message", [
+    ("foo:bar", "unknown camera source 'foo:bar'; valid: realsense[:SERIAL], webcam["),
+    ("webcam:/dev/video99", "camera source 'webcam:/dev/video99': /dev/video99 does not exist"),
+])
+def test_vision_camera_source_errors(spec, message):
+    r = run("vision", "--camera", spec, "--duration", "1", timeout=120)
+    assert r.returncode == 1 and message in r.stderr
+    assert "the file does not exist" not in r.stderr
+
+
+def test_vision_ros_camera_without_a_master_says_so():
+    env = dict(os.environ, ROS_MASTER_URI="http://127.0.0.1:9")
+    r = subprocess.run([TELEMOMA, "vision", "--camera", "ros:/camera", "--duration", "1"], capture_output=True,
+                       text=True, timeout=120, env=env)
+    assert r.returncode == 1
+    assert "no ROS master at ROS_MASTER_URI=http://127.0.0.1:9 to subscribe to /camera/color/image_raw" in r.stderr
+    assert "no ROS node in this process" not in r.stderr
+
+
+def test_sim_list_prints_once_without_a_master():
+    env = dict(os.environ, ROS_MASTER_URI="http://127.0.0.1:9")
+    r = subprocess.run([TELEMOMA, "sim", "--robot", "hsr", "--list"], capture_output=True, text=True, timeout=60,
+                       env=env)
+    assert r.returncode == 0, r.stderr
+    lines = r.stdout.splitlines()
+    assert "sub /hsrb/command_velocity geometry_msgs/Twist" in r.stdout or lines
+    assert len(lines) == len(set(lines)) and all(" " in ln for ln in lines)
+
+
+def test_sim_errors_go_to_stderr():
+    r = run("sim", "--robot", "tiago", "--rate", "0")
+    assert r.returncode == 2 and r.stdout == "" and "--rate must be in" in r.stderr

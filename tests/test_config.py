@@ -104,6 +104,6 @@ def test_check_cli_valid_and_invalid(tmp_path):
     bad.write_text("devices:\n  a:\n    type: phone\n    parts: [base]\n")
     r = _check("tiago", str(bad))
     assert r.returncode == 1
-    assert f"error: {bad}:4: device 'a' (type phone) cannot drive 'base'" in r.stdout
+    assert f"error: {bad}:4: device 'a' (type phone) cannot drive 'base'" in r.stderr
     r = _check("tiago", "nope")
-    assert r.returncode == 1 and "no such configuration" in r.stdout
+    assert r.returncode == 1 and "no such configuration" in r.stderr

@@ -34,10 +34,21 @@ def test_json_lists_every_device_type_with_a_status() -> None:
 
 def test_table_and_selection() -> None:
     r = run("keyboard", "scripted")
-    assert r.returncode == 0
+    assert r.returncode == 1  # asked for the keyboard, which is absent here (no terminal)
     lines = r.stdout.strip().splitlines()
     assert [ln.split()[0] for ln in lines] == ["keyboard", "scripted"]
     assert "present" in lines[1]
+    assert "error: not present: keyboard" in r.stderr
+    assert run("scripted").returncode == 0
+
+
+def test_absent_vr_exits_1_without_openvr_noise() -> None:
+    r = run("vr")
+    if "present" == r.stdout.split()[1]:
+        return  # a machine with SteamVR running
+    assert r.returncode == 1 and "error: not present: vr" in r.stderr
+    assert "VR Path Registry" not in r.stderr + r.stdout  # OpenVR's own stderr line is swallowed
+    assert run().returncode == 0  # listing everything is not a question about one device
 
 
 def test_types_lists_what_each_device_drives() -> None:
@@ -49,7 +60,7 @@ def test_types_lists_what_each_device_drives() -> None:
 
 def test_unknown_type_and_bad_timeout_are_errors() -> None:
     r = run("hovercraft")
-    assert r.returncode == 2 and "unknown device type(s) hovercraft" in r.stdout
+    assert r.returncode == 2 and "unknown device type(s) hovercraft" in r.stderr
     assert run("--timeout", "0").returncode == 2
 
 

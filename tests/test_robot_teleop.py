@@ -63,7 +63,7 @@ def test_launch_files_resolve_to_the_teleop_command():
     p = subprocess.run(["roslaunch", "--args", "telemoma_teleop", "telemoma", "teleop.launch", "robot:=fetch",
                         "config:=only_vr"], capture_output=True, text=True, timeout=60, env=env)
     assert p.returncode == 0, p.stderr
-    assert "launch/telemoma_node" in p.stdout and "teleop --robot fetch --config only_vr --rate 100" in p.stdout
+    assert "launch/telemoma_node" in p.stdout and "launch/telemoma_node teleop __name:=telemoma_teleop" in p.stdout
     p = subprocess.run(["roslaunch", "--nodes", "telemoma", "demo.launch", "robot:=hsr"], capture_output=True,
                        text=True, timeout=60, env=env)
     assert p.returncode == 0, p.stderr

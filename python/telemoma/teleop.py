@@ -200,6 +200,7 @@ def run(args: argparse.Namespace) -> int:
         if not (args.check or args.dry_run):
             node = _init_ros(args)
         settings = _settings(args, node)
+        log.debug("settings in force: %s", settings.in_force())
         if args.check:
             return check(settings)
         profile, a = settings.profile, resolve_bag_paths(settings.assignment)
@@ -215,7 +216,11 @@ def run(args: argparse.Namespace) -> int:
         session = TeleopSession(a, profile, robot, settings.rate_hz)
     except (ConfigError, RobotError, DeviceError, ValueError) as exc:
         over = settings.overridden.get(getattr(exc, "device", None) or "", {}) if settings is not None else {}
-        log.error("%s%s", exc, f" (set by {', '.join(sorted(over.values()))})" if over else "")
+        msg = f"{exc}{' (set by ' + ', '.join(sorted(over.values())) + ')' if over else ''}"
+        if args.check:
+            _out(f"error: {msg}", True)
+        else:
+            log.error("%s", msg)
         return 1
     log.info("%s: %s on %s at %g Hz", node or "dry run", a.path, profile.name, settings.rate_hz)
     return _run_session(args, session, settings, node, quiet)
