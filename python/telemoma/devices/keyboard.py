@@ -538,7 +538,8 @@ class KeyboardDevice(Device):
         if not os.isatty(self._fd):
             self._close_fd()
             raise DeviceError(f"keyboard {self.name}: {'stdin' if not self.tty_path else self.tty_path} is not "
-                              "a terminal; run teleop in a terminal (ssh -t works) or set params.tty to one")
+                              "a terminal; run teleop in a terminal (ssh -t works), under roslaunch give "
+                              "launch_prefix:=\"xterm -e\", or set params.tty to one")
         try:
             background = os.tcgetpgrp(self._fd) != os.getpgrp()
         except OSError:  # not our controlling terminal (a pty given in params.tty): no job control
