@@ -145,3 +145,13 @@ def test_sim_list_prints_once_without_a_master():
 def test_sim_errors_go_to_stderr():
     r = run("sim", "--robot", "tiago", "--rate", "0")
     assert r.returncode == 2 and r.stdout == "" and "--rate must be in" in r.stderr
+
+
+def test_end_of_a_replayed_recording_and_silent_streams_are_said():
+    # a device parameter over the config's: the short re-anchor recording instead of the demo session
+    r = run("teleop", "--robot", "tiago", "--config", "demo_vr", "--dry-run", "--duration", "6",
+            "_devices/vr/bag:=tests/data/vr_reanchor.bag", timeout=120)
+    assert r.returncode == 0, r.stderr[-2000:]
+    assert "device vr: the recording tests/data/vr_reanchor.bag has been replayed to its end" in r.stderr
+    assert "base (vr): its stream went silent: the base stops" in r.stderr
+    assert "left_arm (vr): its stream went silent: the arm holds" in r.stderr

@@ -220,10 +220,14 @@ def test_ros_camera_source_reads_image_depth_and_info(ros_node):
     assert (frame.intrinsics.fx, frame.intrinsics.fy, frame.intrinsics.cx) == (50.0, 51.0, 31.5)
 
 
-def test_ros_camera_source_without_a_node_says_so():
+def test_ros_camera_source_without_a_node_says_so(ros_master):
     code = "from telemoma.devices.vision.camera import open_source; open_source('ros:/camera').start()"
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
     assert r.returncode != 0 and "no ROS node in this process to subscribe to /camera/color/image_raw" in r.stderr
+    # and without a master, that is what it says
+    env = dict(os.environ, ROS_MASTER_URI="http://127.0.0.1:9")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60, env=env)
+    assert r.returncode != 0 and "no ROS master at ROS_MASTER_URI=http://127.0.0.1:9" in r.stderr
 
 
 CAMERA_BAG = os.path.join(os.path.dirname(__file__), "data", "vision_camera.bag")

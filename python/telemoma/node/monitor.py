@@ -18,6 +18,10 @@ from .conditions import Condition, Conditions
 log = logging.getLogger("telemoma.status")
 
 
+_FALLBACK = {"base": "the base stops", "left_arm": "the arm holds", "right_arm": "the arm holds",
+             "left_gripper": "the gripper keeps its opening", "right_gripper": "the gripper keeps its opening"}
+
+
 @dataclass
 class PartState:
     part: str
@@ -55,8 +59,7 @@ class Monitor:
         self.tick_event = threading.Event()
         self._rate_window: Deque[Tuple[float, int]] = deque()
         self._latency_ms = -1.0
-        self.stale = Conditions(log, "%s: its stream went silent: it falls back (base stops, arm holds)",
-                                "%s: commands again after %.1f s without")
+        self.stale = Conditions(log, "%s", "%s: commands again after %.1f s without")
         self.estop = Condition(log, "e-stop latched by %s: nothing moves until a reset",
                                "e-stop released (%s) after %.1f s", level=logging.ERROR, end_level=logging.WARNING)
         self.slow = Condition(log, "control loop is slow: %s", "control loop back to its rate (%s) after %.1f s")
@@ -132,8 +135,11 @@ class Monitor:
 
     def warn_changes(self, snap: Snapshot) -> None:
         for st in snap.parts:
-            who = st.owner or "its device"
-            self.stale.update(st.part, st.stale, f"{st.part} ({who})")
+            if st.stale != self.stale.active(st.part):
+                who = st.owner or "its device"
+                what = f"{st.part} ({who})"
+                self.stale.update(st.part, st.stale, f"{what}: its stream went silent: {_FALLBACK.get(st.part, 'holds')}"
+                                  if st.stale else what)
         self.estop.update(snap.estopped, snap.estop_source or "reset")
         running = time.monotonic() - getattr(self, "_t0", time.monotonic()) > 2.0 and snap.ticks > 0
         slow = running and snap.rate_hz < 0.8 * snap.nominal_hz
