@@ -113,9 +113,25 @@ def test_remapped_base_topic_carries_the_base_commands(sim, procs):
                  what="the scripted base twist on /foo_vel")
         assert key.since(0) == [], "nothing may reach the unremapped /key_vel"
         assert p.poll() is None
+        os.killpg(p.pid, signal.SIGINT)
+        out, _ = p.communicate(timeout=30)
+        assert "remapping" not in out  # a remapping that is used is not warned about
     finally:
         foo.close()
         key.close()
+
+
+def test_a_remapping_of_an_unused_name_is_warned_about(sim, procs):
+    from rosgraph_msgs.msg import Log
+
+    rosout = Topic("/rosout", Log)
+    procs.telemoma("teleop", "--robot", "tiago", "--config", "scripted", "/kye_vel:=/foo_vel")
+    try:
+        wait_for(lambda: [m for _, m in rosout.since(0) if m.level == Log.WARN and
+                          "remapping /kye_vel:=/foo_vel: this node uses no name /kye_vel" in m.msg], 60,
+                 what="the unused-remapping warning")
+    finally:
+        rosout.close()
 
 
 def test_remapped_topic_without_a_subscriber_is_reported_by_its_resolved_name(sim, procs):

@@ -138,8 +138,9 @@ class Monitor:
             if st.stale != self.stale.active(st.part):
                 who = st.owner or "its device"
                 what = f"{st.part} ({who})"
-                self.stale.update(st.part, st.stale, f"{what}: its stream went silent: {_FALLBACK.get(st.part, 'holds')}"
-                                  if st.stale else what)
+                fallback = _FALLBACK.get(st.part, "it holds")
+                detail = f"{what}: its stream went silent: {fallback}" if st.stale else what
+                self.stale.update(st.part, st.stale, detail)
         self.estop.update(snap.estopped, snap.estop_source or "reset")
         running = time.monotonic() - getattr(self, "_t0", time.monotonic()) > 2.0 and snap.ticks > 0
         slow = running and snap.rate_hz < 0.8 * snap.nominal_hz

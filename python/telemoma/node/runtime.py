@@ -39,6 +39,7 @@ class NodeRuntime:
         if self.status_line is not None:
             self.status.add_hook(self.status_line.period, self.status_line.show)
         self.status.start()
+        unused_remappings(self.node)
         log.info("status on %s, services %s, end-effector targets on %s", " and ".join(self.status.topics),
                  " and ".join(self.services.names), self.markers.pub.resolved_name)
 
@@ -54,6 +55,25 @@ class NodeRuntime:
             self.status_line.close()
         if self.params is not None:
             self.params.restore()
+
+
+def unused_remappings(node: str) -> List[str]:
+    """Warn about `from:=to` remappings that name nothing this node uses (a typo is otherwise silent)."""
+    import rosgraph
+    import rospy
+
+    try:
+        pubs, subs, srvs = rosgraph.Master(node).getSystemState()
+    except Exception:  # information only
+        return []
+    used = {name for group in (pubs, subs, srvs) for name, nodes in group if node in nodes}
+    out = []
+    for src, dst in sorted(rospy.names.get_resolved_mappings().items()):
+        if src.rsplit("/", 1)[-1].startswith("_") or dst in used:
+            continue
+        out.append(src)
+        log.warning("remapping %s:=%s: this node uses no name %s; the remapping has no effect", src, dst, src)
+    return out
 
 
 class LocalStatus:
