@@ -155,3 +155,14 @@ def test_end_of_a_replayed_recording_and_silent_streams_are_said():
     assert "device vr: the recording tests/data/vr_reanchor.bag has been replayed to its end" in r.stderr
     assert "base (vr): its stream went silent: the base stops" in r.stderr
     assert "left_arm (vr): its stream went silent: the arm holds" in r.stderr
+
+
+def test_profile_flag_and_demo_rate_checked():
+    r = run("teleop", "--robot", "tiago", "--config", "scripted", "--check", "--profile", "configs/robots/hsr.yaml")
+    assert r.returncode == 1 and "robots/hsr.yaml: this profile is for 'hsr', not 'tiago'" in r.stderr
+    r = run("teleop", "--robot", "hsr", "--config", "scripted", "--check", "--profile", "configs/robots/hsr.yaml")
+    assert r.returncode == 0 and "valid for hsr" in r.stdout
+    r = run("teleop", "--robot", "tiago", "--config", "scripted", "--check", "--profile", "nope")
+    assert r.returncode == 1 and "error: nope: no such robot profile" in r.stderr
+    r = run("demo", "--rate", "5000", timeout=60)
+    assert r.returncode == 2 and "--rate: the control rate must be" in r.stderr

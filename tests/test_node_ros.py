@@ -191,8 +191,12 @@ def test_diagnostics_markers_and_stable_node_name(sim, procs):
     from diagnostic_msgs.msg import DiagnosticArray
     from visualization_msgs.msg import MarkerArray
 
+    import rospy
+
     diag, markers = Topic("/diagnostics", DiagnosticArray), Topic("/telemoma/ee_targets", MarkerArray)
-    procs.telemoma("teleop", "--robot", "tiago", "--config", "scripted")
+    if rospy.has_param("/telemoma_teleop"):
+        rospy.delete_param("/telemoma_teleop")  # what earlier tests' `_rate:=` left, as rosrun would
+    p = procs.telemoma("teleop", "--robot", "tiago", "--config", "scripted")
     try:
         wait_for(lambda: any(s.name.startswith("telemoma_teleop: ") for _, a in diag.since(0) for s in a.status), 60,
                  what="teleop diagnostics")
@@ -204,12 +208,26 @@ def test_diagnostics_markers_and_stable_node_name(sim, procs):
                                                                                      "clamped"}
         wait_for(lambda: markers.since(0), 30, what="end-effector target markers")
         frames = {m.header.frame_id for _, a in markers.since(0) for m in a.markers}
-        assert frames == {"torso_lift_link"} or frames, frames
+        assert frames == {"torso_lift_link"}, frames  # Tiago's arm chains start at the torso lift link
         nodes = {n for _, ns in rosgraph.Master("/probe").getSystemState()[0] for n in ns}
         assert "/telemoma_teleop" in nodes
+        assert rospy.get_param("/telemoma_teleop/robot") == "tiago"  # in force while it runs ...
+        os.killpg(p.pid, signal.SIGINT)
+        p.communicate(timeout=30)
+        assert p.returncode == 0 and not rospy.has_param("/telemoma_teleop")  # ... and put back as it was
     finally:
         diag.close()
         markers.close()
+
+
+def test_status_is_published_at_10_hz_also_when_the_loop_is_slower(sim, procs):
+    status = status_topic()
+    procs.telemoma("-q", "teleop", "--robot", "tiago", "--config", "scripted", "--rate", "4")
+    try:
+        rate, last = measured_rate(status, 3.0)
+        assert last.nominal_rate_hz == 4.0 and rate >= 9.0, rate
+    finally:
+        status.close()
 
 
 def test_anonymous_teleop_gets_a_unique_name(sim, procs):

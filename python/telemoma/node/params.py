@@ -19,7 +19,7 @@ import dataclasses
 import math
 import os
 from dataclasses import dataclass, field
-from typing import Any, Dict, List, Mapping, Optional, Sequence
+from typing import Any, Dict, List, Mapping, Optional, Sequence, Tuple
 
 from ..channel.assignment import Assignment, _parse, load_assignment
 from ..config import ConfigError, LoadedYaml, load_yaml
@@ -153,7 +153,7 @@ def _load_profile(robot: str, ref: Any, where: str) -> RobotProfile:
     raise ConfigError(f"{where}: expected a profile name, a YAML path or a mapping, got {ref!r}")
 
 
-def _apply_overrides(a: Assignment, devices: Any, node: str) -> "tuple[Assignment, Dict[str, Dict[str, str]]]":
+def _apply_overrides(a: Assignment, devices: Any, node: str) -> Tuple[Assignment, Dict[str, Dict[str, str]]]:
     where = _param(node, "devices")
     if devices in (None, {}):
         return a, {}
@@ -195,6 +195,8 @@ def resolve(robot_flag: Optional[str], config_flag: Optional[str], rate_flag: Op
     assignment = _load_config(config_ref, _param(node, "config"))
     profile_ref = profile_flag if profile_flag is not None else private.get("profile")
     profile = _load_profile(robot, profile_ref, _param(node, "profile"))
+    if profile.name != robot:
+        raise ConfigError(f"{profile.path}: this profile is for {profile.name!r}, not {robot!r} (its `name:`)")
     if rate_flag is not None:
         rate = check_rate(rate_flag, "--rate")
     elif private.get("rate") is not None:
