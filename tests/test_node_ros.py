@@ -188,10 +188,9 @@ def test_estop_service_stops_the_base_within_0_25_s_latches_and_resets(sim, proc
 
 def test_diagnostics_markers_and_stable_node_name(sim, procs):
     import rosgraph
+    import rospy
     from diagnostic_msgs.msg import DiagnosticArray
     from visualization_msgs.msg import MarkerArray
-
-    import rospy
 
     diag, markers = Topic("/diagnostics", DiagnosticArray), Topic("/telemoma/ee_targets", MarkerArray)
     if rospy.has_param("/telemoma_teleop"):
