@@ -151,8 +151,8 @@ class RosRobot(RobotInterface):
         self._closers: List[Any] = []
         self._throttled: List[Throttled] = []
         self._warned: set = set()
-        self._state_stale = Condition(log, f"%s stopped for more than {self.opt['state_timeout_s']:.2f} s: arms hold",
-                                      "%s are back after %.1f s: arms follow again")
+        self._state_stale = Condition(log, f"%s for more than {self.opt['state_timeout_s']:.2f} s: arms hold",
+                                      "%s: joint states back after %.1f s; arms follow again")
         self._last_t: Optional[float] = None
         self._obs: Optional[Observation] = None
         self._obs_joints_t = -1.0
@@ -332,7 +332,7 @@ class RosRobot(RobotInterface):
         assert self.joints is not None
         stale = self._started and time.monotonic() - self.joints.received > self.opt["state_timeout_s"]
         if stale != self._state_stale.active:  # said when it starts and when it ends, every time
-            self._state_stale.update(stale, f"{self.profile.name}: joint states on {self.joints.topic}")
+            self._state_stale.update(stale, f"{self.profile.name}: no joint state on {self.joints.topic}")
         if stale:
             # Never integrate commands against a state the robot stopped reporting.
             return None
