@@ -248,6 +248,8 @@ def _run_session(args: argparse.Namespace, session: TeleopSession, settings: Any
         rospy.on_shutdown(stop.set)  # e.g. another node took our name: stop (and stop the base)
     line = statusline.make(quiet, _under_roslaunch(args.ros_args))
     extras: Any = None
+    stats: Optional[LoopStats] = None
+    rc = 0
     try:
         log.info("connecting to %s (Ctrl-C stops)", "the dry-run robot" if not node else session.profile.name)
         session.start()
@@ -264,17 +266,17 @@ def _run_session(args: argparse.Namespace, session: TeleopSession, settings: Any
         stats = session.run(duration=args.duration, stop=stop)
     except (RobotError, DeviceError) as exc:
         log.error("%s", exc)
-        session.stop()
-        return 1
+        rc = 1
     except KeyboardInterrupt:
         log.warning("interrupted while connecting: stopped")
-        session.stop()
-        return 130
+        rc = 130
     finally:
         running.set()
         if extras is not None:
             extras.stop()
-    session.stop()  # stops the devices, then the robot: zero twist to the base
-    s = stats.summary(session.rate_hz)
-    log.info("ran %d ticks in %.1f s (%.1f Hz)", s["ticks"], s["duration_s"], s["rate_hz"])
-    return 0
+        session.stop()  # whatever happened: the devices, then the robot (zero twist to the base)
+    if stats is not None:
+        s = stats.summary(session.rate_hz)
+        log.info("ran %d ticks in %.1f s (%.1f Hz, %d overruns)", s["ticks"], s["duration_s"], s["rate_hz"],
+                 s["overruns"])
+    return rc
