@@ -310,6 +310,5 @@ def test_sim_list_equals_what_a_started_simulator_exposes(ros_node, procs, robot
     with open(log, "w") as out:
         p = procs.telemoma("sim", "--robot", robot, "--camera", stdout=out)
         exposed = wait_for(logged, 90, what="the simulator's list of what it exposes")
-    os.killpg(p.pid, signal.SIGINT)
-    p.wait(60)
+    assert p.poll() is None  # procs stops it
     assert exposed == want
