@@ -2,8 +2,9 @@
 
 Settings come from the flags, else the node's private parameters (~robot, ~config, ~rate, ~profile,
 ~devices/NAME/KEY; `_rate:=50` works as in any rospy node), else the YAML files. With --check, only
-validate the configuration against the robot profile and exit 0 (valid) or 1 (errors listed).
-With --dry-run, a built-in robot logs the consolidated commands instead of talking to ROS.
+validate the configuration - its structure, the robot's parts and every device's params - and exit
+0 (valid) or 1 (errors listed, each with file:line or the parameter). With --dry-run, a built-in
+robot logs the consolidated commands instead of talking to ROS.
 """
 
 import argparse
@@ -19,7 +20,7 @@ from .channel.consolidate import Channel
 from .channel.loop import ControlLoop, LoopStats
 from .config import ConfigError
 from .devices.base import Device, DeviceError
-from .devices.registry import device_class
+from .devices.build import build_devices, check_devices
 from .devices.replay import BagReplayer, start_device
 from .robots import ROBOTS, RobotError, RobotInterface, create_robot
 from .robots.profile import RobotProfile
@@ -46,18 +47,10 @@ class TeleopSession:
         self.replayers: List[BagReplayer] = []
         have = set(profile.parts)
         for name, spec in assignment.devices.items():
-            parts = [p for p in spec.parts if p in have]
             for p in spec.parts:
                 if p not in have:
                     log.info("%s has no %s: device %s will not drive it", profile.name, p, name)
-            cls = device_class(spec.kind)
-            try:
-                self.devices[name] = cls(name, parts, spec.params, self.channel.submit,
-                                         lambda: self.channel.observation)
-            except DeviceError as exc:
-                err = DeviceError(f"{spec.where}: device {name!r}: {exc}")
-                err.device = name  # type: ignore[attr-defined]
-                raise err from exc
+        self.devices = build_devices(assignment, have, self.channel.submit, lambda: self.channel.observation)
 
     def start(self) -> None:
         self.robot.start()
@@ -118,6 +111,7 @@ def _out(msg: str, err: bool) -> None:
 def check(settings: Any) -> int:
     a, profile = settings.assignment, settings.profile
     errors, warnings = check_against_robot(a, profile)
+    errors += [_with_params(e, settings) for e in check_devices(a, set(profile.parts))]  # every device's params
     for w in warnings:
         _out(f"warning: {w}", True)
     for e in errors:
@@ -139,6 +133,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--rate", type=float, default=None,
                    help="control rate in Hz, 1..1000 (default: ~rate, else the config's rate_hz, else 100)")
     p.add_argument("--duration", type=float, default=None, help="stop after this many seconds (> 0)")
+    p.add_argument("--host", default=None, help="serve the phone/Quest page on this address or interface (e.g. "
+                   "wlan0, 0.0.0.0 = all) instead of the config's (default: 127.0.0.1, this machine only)")
     p.add_argument("--anonymous", action="store_true",
                    help="a unique node name (telemoma_teleop_<pid>_<time>); default: telemoma_teleop (or __name:=)")
     # roslaunch and rosrun users append remappings and parameters (__name:=..., _rate:=50, /a:=/b).
@@ -154,6 +150,15 @@ def _check_args(args: argparse.Namespace) -> Optional[str]:
     if args.duration is not None and not (math.isfinite(args.duration) and args.duration > 0):
         return f"--duration: expected a number of seconds > 0, got {args.duration:g}"
     return None
+
+
+def _with_params(msg: str, settings: Any) -> str:
+    """A device error about a value that came from a ~devices/NAME/KEY parameter says so."""
+    if settings is None:
+        return msg
+    names = sorted(p for dev, keys in settings.overridden.items() for k, p in keys.items()
+                   if f"device {dev!r}" in msg or f"'{k}'" in msg or f"{k} " in msg or f"{k}:" in msg)
+    return f"{msg} (set by {', '.join(names)})" if names else msg
 
 
 def _under_roslaunch(argv: List[str]) -> bool:
@@ -204,6 +209,10 @@ def run(args: argparse.Namespace) -> int:
         if args.check:
             return check(settings)
         profile, a = settings.profile, resolve_bag_paths(settings.assignment)
+        if args.host:
+            from .devices.web.endpoint import override_host
+
+            a = override_host(a, args.host)
         settings.assignment = a
         errors, _ = check_against_robot(a, profile)
         if errors:
@@ -215,8 +224,7 @@ def run(args: argparse.Namespace) -> int:
         robot = create_robot(profile, dry_run=args.dry_run)
         session = TeleopSession(a, profile, robot, settings.rate_hz)
     except (ConfigError, RobotError, DeviceError, ValueError) as exc:
-        over = settings.overridden.get(getattr(exc, "device", None) or "", {}) if settings is not None else {}
-        msg = f"{exc}{' (set by ' + ', '.join(sorted(over.values())) + ')' if over else ''}"
+        msg = _with_params(str(exc), settings)
         if args.check:
             _out(f"error: {msg}", True)
         else:
@@ -248,6 +256,7 @@ def _run_session(args: argparse.Namespace, session: TeleopSession, settings: Any
         rospy.on_shutdown(stop.set)  # e.g. another node took our name: stop (and stop the base)
     line = statusline.make(quiet, _under_roslaunch(args.ros_args))
     extras: Any = None
+    watch: Any = None
     stats: Optional[LoopStats] = None
     rc = 0
     try:
@@ -262,6 +271,10 @@ def _run_session(args: argparse.Namespace, session: TeleopSession, settings: Any
 
             extras = LocalStatus(session, line)
         extras.start()
+        if node:
+            from .masterwatch import MasterWatch
+
+            watch = MasterWatch().start()  # a lost master is reported within 2 s; the loop keeps running
         running.set()
         stats = session.run(duration=args.duration, stop=stop)
     except (RobotError, DeviceError) as exc:
@@ -275,6 +288,8 @@ def _run_session(args: argparse.Namespace, session: TeleopSession, settings: Any
         if extras is not None:
             extras.stop()
         session.stop()  # whatever happened: the devices, then the robot (zero twist to the base)
+        if watch is not None:
+            watch.stop()
     if stats is not None:
         s = stats.summary(session.rate_hz)
         log.info("ran %d ticks in %.1f s (%.1f Hz, %d overruns)", s["ticks"], s["duration_s"], s["rate_hz"],
