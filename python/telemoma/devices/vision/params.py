@@ -103,7 +103,8 @@ def _show(v: Any) -> str:
 
 
 VISION = Schema(
-    text("camera", "realsense", check=_camera, help="realsense[:SERIAL] | webcam[:N] | ros:/camera | bag:PATH | file:PATH"),
+    text("camera", "realsense", check=_camera,
+         help="realsense[:SERIAL] | webcam[:N] | ros:/camera | bag:PATH | file:PATH"),
     mapping("camera_params", help="per-source settings: width, height, fps, depth_m, hfov_deg, color_topic, ..."),
     choice("model_complexity", 1, (0, 1, 2), help="MediaPipe holistic model"),
     flag("mirrored", False, help="the image is a selfie view (left/right swapped)"),
