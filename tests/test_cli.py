@@ -88,7 +88,7 @@ def test_teleop_rate_parameter_and_its_errors():
     assert r.returncode == 1 and "parameter /telemoma_teleop/rat: unknown parameter" in r.stderr
     r = run("teleop", "--config", "scripted", "--dry-run", "_robot:=hsr", "_devices/script/rate_hz:=-3")
     assert r.returncode == 1
-    assert "scripted.yaml:3: device 'script': scripted device: rate_hz must be in [1, 1000]" in r.stderr
+    assert "scripted.yaml:7: scripted device: rate_hz must be in [1, 1000], got -3" in r.stderr
     assert "(set by parameter /telemoma_teleop/devices/script/rate_hz)" in r.stderr
 
 

@@ -122,8 +122,8 @@ def test_teleop_check_reports_device_params_with_file_and_line(tmp_path) -> None
     r = subprocess.run([TELEMOMA, "-q", "teleop", "--robot", "tiago", "--config", str(cfg), "--check"],
                        capture_output=True, text=True, timeout=120, stdin=subprocess.DEVNULL)
     assert r.returncode == 1, r.stdout + r.stderr
-    assert f"error: {cfg}:6: keyboard device: params.keymap: no key map 'nosuchkeymap'" in r.stdout, r.stdout
-    assert f"error: {cfg}:11: vr device: gain must be in [0, 10], got -3 (device vr)" in r.stdout, r.stdout
+    assert f"error: {cfg}:6: keyboard device: params.keymap: no key map 'nosuchkeymap'" in r.stderr, r.stderr
+    assert f"error: {cfg}:11: vr device: gain must be in [0, 10], got -3 (device vr)" in r.stderr, r.stderr
 
 
 # ------------------------------------------------------------------------------ robot profiles and options
