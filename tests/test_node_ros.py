@@ -104,8 +104,13 @@ def test_roslaunch_rate_argument_runs_the_loop_at_that_rate(sim, procs):
 
 
 def test_remapped_base_topic_carries_the_base_commands(sim, procs):
+    import rospy
     from geometry_msgs.msg import Twist
+    from std_msgs.msg import Empty
 
+    # a controller on /foo_vel: it listens there and publishes something of its own (the graph check
+    # does not count listen-only nodes such as rostopic echo)
+    state = rospy.Publisher("/foo_controller/state", Empty, queue_size=1)
     foo, key = Topic("/foo_vel", Twist), Topic("/key_vel", Twist)
     p = procs.telemoma("teleop", "--robot", "tiago", "--config", "scripted", "/key_vel:=/foo_vel")
     try:
@@ -119,6 +124,7 @@ def test_remapped_base_topic_carries_the_base_commands(sim, procs):
     finally:
         foo.close()
         key.close()
+        state.unregister()
 
 
 def test_a_remapping_of_an_unused_name_is_warned_about(sim, procs):
@@ -169,10 +175,11 @@ def test_estop_service_stops_the_base_within_0_25_s_latches_and_resets(sim, proc
         assert rospy.ServiceProxy("/telemoma/estop", Trigger)().message.startswith("e-stop was already latched")
         r = rospy.ServiceProxy("/telemoma/reset", Trigger)()
         assert r.success and "released" in r.message
+        wait_for(lambda: not status.last().estopped, 10, what="the latch released on /telemoma/status")
+        # like a device's reset: the scripted base input never returns to neutral, so the base stays at rest
         t2 = time.monotonic()
-        wait_for(lambda: any(abs(m.twist.twist.linear.x - 0.1) < 1e-3 for _, m in odom.since(t2)), 30,
-                 what="the base moving again after the reset")
-        assert not status.last().estopped
+        wait_for(lambda: time.monotonic() - t2 > 0.5, 5)
+        assert all(abs(m.twist.twist.linear.x) < 1e-6 for _, m in odom.since(t2))
         assert rospy.ServiceProxy("/telemoma/reset", Trigger)().message == "no e-stop latched: nothing to reset"
         # telemoma's own log lines reach /rosout, at their levels, from the teleop node
         def ours(level, text):

@@ -1,6 +1,7 @@
 """/telemoma/estop and /telemoma/reset (std_srvs/Trigger): the same safety signals a device e-stop
 button and reset send, submitted to the channel, so they behave exactly like them (the latch, the
-base stopped on the next tick, each arm released and engaged again after a reset)."""
+base stopped on the next tick; after a reset each arm must be released and engaged again and every
+other input brought back to neutral)."""
 
 import logging
 from typing import Any, List
@@ -45,7 +46,8 @@ class SafetyServices:
         self.channel.submit(SafetySignal(source=source, reset=True))
         if self.channel.estopped:
             return TriggerResponse(False, "the e-stop is still latched")
-        return TriggerResponse(True, "e-stop released: release and engage each arm again to move it")
+        return TriggerResponse(True, "e-stop released: each arm moves again once released and engaged, every "
+                                     "other part once its input is back to neutral")
 
     def close(self) -> None:
         for s in self._srvs:
