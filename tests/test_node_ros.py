@@ -166,6 +166,7 @@ def test_estop_service_stops_the_base_within_0_25_s_latches_and_resets(sim, proc
         stopped = wait_for(lambda: next((t for t, m in odom.since(t0) if abs(m.twist.twist.linear.x) < 1e-6
                                          and abs(m.twist.twist.angular.z) < 1e-6), None), 5,
                            what="the base at rest")
+        print(f"e-stop service call -> odometry at rest: {stopped - t0:.3f} s")
         assert stopped - t0 < 0.25, f"the base stopped {stopped - t0:.3f} s after the e-stop call"
         # latched: the scripted device keeps sending, the base stays at rest
         t1 = time.monotonic()
