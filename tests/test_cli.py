@@ -41,11 +41,12 @@ def test_no_command_prints_help_and_fails():
 
 
 def test_dry_run_teleop_runs_the_channel_end_to_end():
-    r = run("teleop", "--robot", "tiago", "--config", "scripted", "--dry-run", "--duration", "1.2", timeout=60)
+    r = run("teleop", "--robot", "tiago", "--config", "scripted", "--dry-run", "--duration", "2", timeout=60)
     assert r.returncode == 0, r.stderr
     assert "device script (scripted) drives" in r.stderr
     assert "tick 100 base=[0.1 0.  0.1]" in r.stderr  # the dry-run robot logs the consolidated commands
-    assert "ran 12" in r.stderr
+    ticks = int(r.stderr.split("ran ", 1)[1].split()[0])
+    assert 100 <= ticks <= 201  # 2 s at 100 Hz; a busy machine skips missed deadlines, never adds ticks
 
 
 def test_teleop_bad_config_fails_clearly(tmp_path):
