@@ -16,6 +16,7 @@ COMMANDS: List[Tuple[str, str, str]] = [
     ("replay", "telemoma.replay_cli", "replay a recorded session (--offline: deterministic, commands to a bag)"),
     ("devices", "telemoma.devices.cli", "list which input devices are present and working"),
     ("vision", "telemoma.devices.vision.cli", "body tracking from a still image or a live camera"),
+    ("remote", "telemoma.remote.cli", "remote teleoperation: the robot side's server (remote serve)"),
 ]
 
 # telemoma bench <what>
@@ -25,6 +26,7 @@ BENCHES: List[Tuple[str, str, str]] = [
     ("loop", "telemoma.robots.bench", "device-to-command latency against the simulator"),
     ("vision", "telemoma.bench.vision", "vision pipeline frame rate, jitter and lag"),
     ("vr", "telemoma.bench.web", "phone/Quest WebSocket latency and VR parser cost"),
+    ("remote", "telemoma.bench.remote", "remote link: action round trip, camera frame latency, bandwidth"),
 ]
 
 

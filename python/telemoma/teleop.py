@@ -124,7 +124,7 @@ def check(settings: Any) -> int:
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--robot", choices=ROBOTS, help="robot to drive (default: the ~robot parameter)")
+    p.add_argument("--robot", choices=ROBOTS, help="robot to drive (default: the ~robot parameter; not with --remote)")
     p.add_argument("--config", help="device assignment: a name in configs/ or a YAML path (default: ~config)")
     p.add_argument("--profile", help="robot profile: a name in configs/robots/ or a YAML path (default: ~profile, "
                                      "else configs/robots/ROBOT.yaml)")
@@ -137,6 +137,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    "wlan0, 0.0.0.0 = all) instead of the config's (default: 127.0.0.1, this machine only)")
     p.add_argument("--anonymous", action="store_true",
                    help="a unique node name (telemoma_teleop_<pid>_<time>); default: telemoma_teleop (or __name:=)")
+    from .remote.operator_side import add_remote_arguments
+
+    add_remote_arguments(p)  # --remote, --console, ...
     # roslaunch and rosrun users append remappings and parameters (__name:=..., _rate:=50, /a:=/b).
     p.add_argument("ros_args", nargs="*", help=argparse.SUPPRESS)
 
@@ -198,6 +201,10 @@ def run(args: argparse.Namespace) -> int:
     if err:
         log.error("%s", err)
         return 2
+    if getattr(args, "remote", "") and not args.check:
+        from .remote.operator_side import run_remote
+
+        return run_remote(args)
     quiet = bool(getattr(args, "quiet", False))
     node: Optional[str] = None
     settings: Any = None
@@ -257,6 +264,7 @@ def _run_session(args: argparse.Namespace, session: TeleopSession, settings: Any
     line = statusline.make(quiet, _under_roslaunch(args.ros_args))
     extras: Any = None
     watch: Any = None
+    console: Any = None
     stats: Optional[LoopStats] = None
     rc = 0
     try:
@@ -275,6 +283,10 @@ def _run_session(args: argparse.Namespace, session: TeleopSession, settings: Any
             from .masterwatch import MasterWatch
 
             watch = MasterWatch().start()  # a lost master is reported within 2 s; the loop keeps running
+        if getattr(args, "console", None) not in (None, "off"):
+            from .remote.console import start_local_console
+
+            console = start_local_console(session, args.console)
         running.set()
         stats = session.run(duration=args.duration, stop=stop)
     except (RobotError, DeviceError) as exc:
@@ -290,6 +302,8 @@ def _run_session(args: argparse.Namespace, session: TeleopSession, settings: Any
         session.stop()  # whatever happened: the devices, then the robot (zero twist to the base)
         if watch is not None:
             watch.stop()
+        if console is not None:
+            console.stop()
     if stats is not None:
         s = stats.summary(session.rate_hz)
         log.info("ran %d ticks in %.1f s (%.1f Hz, %d overruns)", s["ticks"], s["duration_s"], s["rate_hz"],
