@@ -38,6 +38,15 @@ interface:                   # robots/tiago.py; every key is optional (the defau
   # cmd_vel_topic: /mobile_base_controller/cmd_vel
   # publish: nonblocking     # never waits on a subscriber (one that stops reading is skipped and reported); `threads`: rospy writer threads
   # connect_timeout_s: 5.0
+cameras:                     # recorded with --record (config/cameras.py); `telemoma sim --camera` publishes them
+  head:                      # the Xtion/Astra head RGB-D camera (shared/ROBOTS.md §1.6)
+    color: /xtion/rgb/image_raw/compressed
+    depth: /xtion/depth/image_raw/compressedDepth
+    frame: xtion_rgb_optical_frame
+    width: 640
+    height: 480
+    rate_hz: 30
+    min_rate_hz: 25
 collision:                   # self-collision avoidance in the tracking IK and the simulator's safe_command
   margin: 0.03               # m kept between the surfaces of every checked pair
   influence: 0.05            # m beyond the margin at which a pair enters the IK as a constraint

@@ -13,10 +13,12 @@ COMMANDS: List[Tuple[str, str, str]] = [
     ("teleop", "telemoma.teleop", "run devices + channel + robot interface (one node)"),
     ("sim", "telemoma.sim.cli", "fake-controller simulator exposing a robot's real ROS interfaces"),
     ("demo", "telemoma.demo", "the whole system on a simulated robot, driven by a recorded session"),
-    ("replay", "telemoma.replay_cli", "replay a recorded session (--offline: deterministic, commands to a bag)"),
+    ("replay", "telemoma.replay_cli", "replay a recorded session (--offline) or episode (--episode) on the robot"),
     ("devices", "telemoma.devices.cli", "list which input devices are present and working"),
     ("vision", "telemoma.devices.vision.cli", "body tracking from a still image or a live camera"),
     ("remote", "telemoma.remote.cli", "remote teleoperation: the robot side's server (remote serve)"),
+    ("record", "telemoma.record.cli", "recorded episodes: list them, repair unfinished bags"),
+    ("export", "telemoma.record.export.cli", "recorded episodes -> robomimic HDF5 or LeRobot v3 dataset"),
 ]
 
 # telemoma bench <what>
@@ -27,6 +29,7 @@ BENCHES: List[Tuple[str, str, str]] = [
     ("vision", "telemoma.bench.vision", "vision pipeline frame rate, jitter and lag"),
     ("vr", "telemoma.bench.web", "phone/Quest WebSocket latency and VR parser cost"),
     ("remote", "telemoma.bench.remote", "remote link: action round trip, camera frame latency, bandwidth"),
+    ("record", "telemoma.bench.record", "control-loop latency with recording off and on (cameras + state)"),
 ]
 
 

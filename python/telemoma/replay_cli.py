@@ -25,6 +25,12 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     mode = p.add_argument_group("mode")
     mode.add_argument("--offline", dest="mode", action="store_const", const="offline",
                       help="deterministic replay on virtual time, no ROS (writes --commands-out)")
+    mode.add_argument("--episode", dest="mode", action="store_const", const="episode",
+                      help="send a recorded episode (telemoma --record) to the simulator or robot; the default "
+                           "for an episode bag (telemoma.record.replay)")
+    from .record.replay import add_episode_arguments
+
+    add_episode_arguments(p)  # --from-current, --tolerance, --yes, --timeout
     p.add_argument("--commands-out", metavar="FILE", default=None,
                    help="offline: write the commands the robot would have received to this bag")
     p.add_argument("--speed", type=float, default=1.0, help="replay speed factor of the recording (1)")
@@ -35,7 +41,11 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     mode = getattr(args, "mode", None)
     if mode is None:
-        log.error("choose a replay mode: --offline (deterministic, writes --commands-out)")
+        from .record.replay import is_episode
+
+        mode = "episode" if is_episode(args.bag) else None
+    if mode is None:
+        log.error("choose a replay mode: --offline (deterministic, writes --commands-out) or --episode")
         return 2
     return MODES[mode](args)
 
@@ -93,3 +103,12 @@ if __name__ == "__main__":
     from .cli import main
 
     sys.exit(main(["replay"] + sys.argv[1:]))
+
+
+def run_episode(args: argparse.Namespace) -> int:
+    from .record.replay import run as run_recorded_episode
+
+    return run_recorded_episode(args)
+
+
+MODES["episode"] = run_episode

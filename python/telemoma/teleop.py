@@ -140,6 +140,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     from .remote.operator_side import add_remote_arguments
 
     add_remote_arguments(p)  # --remote, --console, ...
+    from .record.attach import add_record_arguments
+
+    add_record_arguments(p)  # --record DIR, --task, --operator (telemoma.record)
     # roslaunch and rosrun users append remappings and parameters (__name:=..., _rate:=50, /a:=/b).
     p.add_argument("ros_args", nargs="*", help=argparse.SUPPRESS)
 
@@ -261,6 +264,14 @@ def _run_session(args: argparse.Namespace, session: TeleopSession, settings: Any
         import rospy
 
         rospy.on_shutdown(stop.set)  # e.g. another node took our name: stop (and stop the base)
+    from .record.attach import RecordError, attach
+
+    try:
+        recording = attach(args, session, session.profile, settings.assignment.path, ros=not args.dry_run)
+    except RecordError as exc:
+        log.error("%s", exc)
+        return 1
+    session.recording = str(args.record) if recording is not None else ""  # shown on /telemoma/status
     line = statusline.make(quiet, _under_roslaunch(args.ros_args))
     extras: Any = None
     watch: Any = None
@@ -304,6 +315,8 @@ def _run_session(args: argparse.Namespace, session: TeleopSession, settings: Any
             watch.stop()
         if console is not None:
             console.stop()
+        if recording is not None:
+            recording.stop()
     if stats is not None:
         s = stats.summary(session.rate_hz)
         log.info("ran %d ticks in %.1f s (%.1f Hz, %d overruns)", s["ticks"], s["duration_s"], s["rate_hz"],

@@ -9,6 +9,7 @@ import math
 from dataclasses import dataclass, field
 from typing import Any, Dict, Tuple
 
+from ..config.cameras import CameraSpec
 from ..config.fields import param
 from ..config.params import Rule
 from .schema import MAX_DELTA_M, MAX_DELTA_RAD, MAX_TWIST, SIDES
@@ -52,6 +53,7 @@ class RobotProfile:
     timeouts: Timeouts = field(default_factory=Timeouts)
     interface: Dict[str, Any] = field(default_factory=dict)  # robot-interface specifics (topics, ...)
     path: str = ""
+    cameras: Tuple[CameraSpec, ...] = ()  # recorded camera streams (config/cameras.py)
 
     @property
     def parts(self) -> Tuple[str, ...]:

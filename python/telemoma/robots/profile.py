@@ -11,6 +11,7 @@ from typing import Any, Optional
 from ..channel.profile import Limits, RobotProfile, Timeouts
 from ..channel.schema import SIDES
 from ..config import ConfigError, LoadedYaml, load_yaml
+from ..config.cameras import parse_cameras
 from ..config.fields import schema_of
 from ..config.params import Param, ParamError, Schema, choice, flag, mapping, section, text
 from ..paths import configs_dir
@@ -33,6 +34,8 @@ PROFILE = Schema(
     section("limits", schema_of(Limits), cls=Limits, help="per-tick and velocity limits"),
     section("timeouts", schema_of(Timeouts), cls=Timeouts, help="staleness timeouts (s)"),
     mapping("interface", help="robot-interface options (robots/<robot>.py SPEC)"),
+    mapping("cameras", help="camera streams recorded with --record and published by `sim --camera` "
+                            "(config/cameras.py)"),
     mapping("collision", help="self-collision shapes, pairs and margin (telemoma.kinematics.collision)"),
 )
 _REQUIRED = {"arms": "a non-empty list of distinct sides from ('left', 'right')", "base": "'omni' or 'diff'",
@@ -62,7 +65,8 @@ def parse_profile(robot: str, y: LoadedYaml) -> RobotProfile:
         parse_collision(y, d["collision"])
     return RobotProfile(name=str(v["name"] or robot), arms=tuple(v["arms"]), base=v["base"], torso=v["torso"],
                         head=v["head"], limits=v["limits"], timeouts=v["timeouts"],
-                        interface=dict(v["interface"] or {}), path=y.path)
+                        interface=dict(v["interface"] or {}), path=y.path,
+                        cameras=parse_cameras(d.get("cameras"), y.where("cameras")))
 
 
 def load_profile(robot: str, path: Optional[str] = None) -> RobotProfile:
