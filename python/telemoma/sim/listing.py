@@ -59,4 +59,11 @@ def exposed(cfg: SimConfig, camera: bool = False, set_description: bool = True) 
         out += [f"pub {cfg.camera.image} sensor_msgs/Image", f"pub {cfg.camera.info} sensor_msgs/CameraInfo"]
         if _cv2():
             out.append(f"pub {cfg.camera.image}/compressed sensor_msgs/CompressedImage")
+    if camera:
+        from .rgbd import robot_cameras
+
+        for spec in robot_cameras(cfg.robot):  # the robot profile's RGB-D cameras (sim/rgbd.py)
+            out.append(f"pub {spec.color} sensor_msgs/CompressedImage (jpeg)")
+            if spec.depth:
+                out.append(f"pub {spec.depth} sensor_msgs/CompressedImage (png 16UC1)")
     return out
