@@ -13,6 +13,8 @@ APT_PACKAGES=(
   python3-rosservice python3-rosparam python3-actionlib python3-actionlib-msgs python3-genpy
   python3-genmsg python3-std-msgs python3-std-srvs python3-geometry-msgs python3-sensor-msgs
   python3-nav-msgs python3-trajectory-msgs python3-tf2-msgs python3-visualization-msgs
+  python3-diagnostic-msgs
+  rviz xvfb xauth            # launch/telemoma.rviz: rviz:=true, and its headless load test
   liborocos-kdl-dev liburdfdom-dev libeigen3-dev libusb-1.0-0 g++ make
   catkin catkin-tools catkin-lint   # the robot-PC path: a catkin workspace (tests/test_catkin.py) ...
   pybind11-dev python3-dev python3-numpy python3-yaml   # ... builds the extension for the system python3

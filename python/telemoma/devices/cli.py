@@ -5,10 +5,13 @@ this installation says "not installed", and one whose probe fails says why - nev
 With --types, list the device types, the parts each can drive, and exit without probing. With
 --params TYPE (or `all`), print the parameters each device type declares: name, allowed values,
 default and meaning (--markdown: the tables in the README).
+Exit code: 0, or 1 when a device type named on the command line is not present (absent, not
+installed or failing); errors go to stderr.
 """
 
 import argparse
 import json
+import sys
 import threading
 from dataclasses import asdict, dataclass
 from typing import List, Optional
@@ -96,15 +99,17 @@ def params_text(kinds: List[str], markdown: bool = False) -> str:
 def run(args: argparse.Namespace) -> int:
     unknown = [k for k in args.kinds if k not in DEVICE_TYPES]
     if unknown:
-        print(f"error: unknown device type(s) {', '.join(unknown)}; known: {', '.join(DEVICE_TYPES)}")
+        print(f"error: unknown device type(s) {', '.join(unknown)}; known: {', '.join(DEVICE_TYPES)}",
+              file=sys.stderr)
         return 2
     if not args.timeout > 0:
-        print(f"error: --timeout must be > 0, got {args.timeout}")
+        print(f"error: --timeout must be > 0, got {args.timeout}", file=sys.stderr)
         return 2
     kinds = args.kinds or list(DEVICE_TYPES)
     if args.params is not None:
         if args.params != "all" and args.params not in DEVICE_TYPES:
-            print(f"error: unknown device type {args.params}; known: {', '.join(DEVICE_TYPES)} (or all)")
+            print(f"error: unknown device type {args.params}; known: {', '.join(DEVICE_TYPES)} (or all)",
+                  file=sys.stderr)
             return 2
         print(params_text(list(DEVICE_TYPES) if args.params == "all" else [args.params], args.markdown), end="")
         return 0
@@ -123,4 +128,8 @@ def run(args: argparse.Namespace) -> int:
     else:
         for s in statuses:
             print(f"{s.kind:<11} {s.status:<14} {s.message}")
+    missing = [s.kind for s in statuses if s.status != "present"]
+    if args.kinds and missing:  # asked about these devices: say so in the exit code too
+        print(f"error: not present: {', '.join(missing)}", file=sys.stderr)
+        return 1
     return 0

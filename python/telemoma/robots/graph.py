@@ -10,14 +10,15 @@ from ..rosnode import init_node
 from .base import RobotError
 
 
-def ensure_node(name: str = "telemoma_teleop") -> str:
-    """Initialise this process's rospy node once (rospy allows one); returns the node name."""
+def ensure_node(name: str = "telemoma_teleop", anonymous: bool = False) -> str:
+    """Initialise this process's rospy node once (rospy allows one); returns the node name. The name
+    is stable unless `anonymous` (or `__name:=` on the command line)."""
     import rospy
 
     if not rospy.core.is_initialized():
         check_master()
         # disable_signals: the teleop session owns SIGINT/SIGTERM so it can stop the base first.
-        init_node(name, anonymous=True, disable_signals=True)
+        init_node(name, anonymous=anonymous, disable_signals=True)
     return rospy.get_name()
 
 

@@ -18,6 +18,7 @@ import numpy as np
 
 from .. import clock as _clock
 from ..channel.schema import Action, Observation
+from ..node.conditions import Condition
 from .arm_collision import arm_collisions
 from .base import RobotError, RobotInterface
 from .description import build_chain, load_description
@@ -82,6 +83,8 @@ class RosRobot(RobotInterface):
         self._throttled: List[Throttled] = []
         self._order: List[PartController] = []
         self._warned: set = set()
+        self._state_stale = Condition(log, f"%s for more than {self.opt['state_timeout_s']:.2f} s: arms hold",
+                                      "%s: joint states back after %.1f s; arms follow again", clock=self.clock.now)
         self._last_t: Optional[float] = None
         self._obs: Optional[Observation] = None
         self._obs_joints_t = -1.0
@@ -261,11 +264,11 @@ class RosRobot(RobotInterface):
         """The arm's measured chain configuration; None when absent or older than state_timeout_s."""
         assert self.joints is not None
         if self._started:
-            age = self.clock.now() - self.joints.received
-            if age > self.opt["state_timeout_s"]:
+            stale = self.clock.now() - self.joints.received > self.opt["state_timeout_s"]
+            if stale != self._state_stale.active:  # said when it starts and when it ends, every time
+                self._state_stale.update(stale, f"{self.profile.name}: no joint state on {self.joints.topic}")
+            if stale:
                 # Never integrate commands against a state the robot stopped reporting.
-                self.warn_once("stale_state", "%s: no joint state on %s for %.1f s; arms hold", self.profile.name,
-                               self.joints.topic, age)
                 return None
         q = self.joints.positions(a.state_names)
         if q is None or not a.virtual:

@@ -76,7 +76,13 @@ class RosTransport:
 
     # -- start-up
     def wait_for(self, requirements: Sequence[Requirement], timeout: float, robot: str) -> None:
-        wait_for_graph(requirements, timeout, robot)
+        """The graph check on the names after remapping (what rospy's publishers and subscribers use)."""
+        import dataclasses
+
+        import rospy
+
+        wait_for_graph([dataclasses.replace(r, name=rospy.resolve_name(r.name)) for r in requirements], timeout,
+                       robot)
 
     def description(self, param: str) -> Optional[str]:
         """The robot description from the parameter server, or None when it has none."""

@@ -194,7 +194,8 @@ def open_terminal(tty_path: Optional[str], who: str) -> Tuple[int, bool]:
     try:
         if not os.isatty(fd):
             raise DeviceError(f"{who}: {'stdin' if not tty_path else tty_path} is not a terminal; run teleop in "
-                              "a terminal (ssh -t works) or set params.tty to one")
+                              "a terminal (ssh -t works), under roslaunch give launch_prefix:=\"xterm -e\", or set "
+                              "params.tty to one")
         try:
             background = os.tcgetpgrp(fd) != os.getpgrp()
         except OSError:  # not our controlling terminal (a pty given in params.tty): no job control

@@ -1,7 +1,7 @@
 """Validated configuration of the vision device (the `params:` of a `type: vision` device).
 
     params:
-      camera: realsense          # realsense[:SERIAL] | ros:/camera | bag:PATH | file:PATH (see camera.py)
+      camera: realsense          # realsense[:SERIAL] | webcam[:N] | ros:/camera | bag:PATH | file:PATH (camera.py)
       camera_params: {}          # per-source settings: width, height, fps, depth_m, hfov_deg, color_topic, ...
       model_complexity: 1        # MediaPipe holistic 0 | 1 | 2
       mirrored: false            # the image is a selfie view (left/right swapped)
@@ -94,7 +94,7 @@ class VisionParams:
 
 def _camera(v: str) -> str:
     if not v:
-        raise ValueError("camera must be a source string (realsense, ros:/ns, bag:PATH, file:PATH)")
+        raise ValueError("camera must be a source string (realsense, webcam, ros:/ns, bag:PATH, file:PATH)")
     return v
 
 
@@ -103,7 +103,8 @@ def _show(v: Any) -> str:
 
 
 VISION = Schema(
-    text("camera", "realsense", check=_camera, help="realsense[:SERIAL] | ros:/camera | bag:PATH | file:PATH"),
+    text("camera", "realsense", check=_camera,
+         help="realsense[:SERIAL] | webcam[:N] | ros:/camera | bag:PATH | file:PATH"),
     mapping("camera_params", help="per-source settings: width, height, fps, depth_m, hfov_deg, color_topic, ..."),
     choice("model_complexity", 1, (0, 1, 2), help="MediaPipe holistic model"),
     flag("mirrored", False, help="the image is a selfie view (left/right swapped)"),
