@@ -72,10 +72,11 @@ if(TELEMOMA_CATKIN)
   set_target_properties(_kinematics PROPERTIES
     LIBRARY_OUTPUT_DIRECTORY ${CATKIN_DEVEL_PREFIX}/${CATKIN_PACKAGE_PYTHON_DESTINATION})
   # control_msgs and topic_tools' MuxSelect for a ROS without them (Debian): generated into the source
-  # package as scripts/setup.sh does; a robot PC's installed packages still win at import time.
+  # package as scripts/setup.sh does; a robot PC's installed packages still win at import time. No .pth
+  # into the system Python: importing telemoma.msgs puts the generated roots on sys.path itself.
   add_custom_target(${PROJECT_NAME}_msgs ALL
     COMMAND ${CMAKE_COMMAND} -E env PYTHONPATH=${CMAKE_CURRENT_SOURCE_DIR}/python
-            ${PYTHON_EXECUTABLE} -m telemoma.msgs.generate --quiet
+            ${PYTHON_EXECUTABLE} -m telemoma.msgs.generate --quiet --no-pth
     WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}
     COMMENT "telemoma: generating control_msgs/topic_tools Python classes")
   install(TARGETS _kinematics LIBRARY DESTINATION ${CATKIN_PACKAGE_PYTHON_DESTINATION})

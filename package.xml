@@ -33,6 +33,8 @@
   <exec_depend>trajectory_msgs</exec_depend>
   <exec_depend>tf2_msgs</exec_depend>
   <exec_depend>visualization_msgs</exec_depend>
+  <exec_depend>diagnostic_msgs</exec_depend>
+  <exec_depend>rviz</exec_depend>
   <exec_depend>control_msgs</exec_depend>
   <exec_depend>topic_tools</exec_depend>
 </package>

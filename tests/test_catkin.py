@@ -12,7 +12,7 @@ import time
 
 import pytest
 
-from conftest import ROOT, free_port
+from conftest import ROOT, VENV_BIN, free_port
 
 pytestmark = [pytest.mark.slow, pytest.mark.ros, pytest.mark.timeout(1800)]  # the build: minutes on 2 busy cores
 
@@ -78,9 +78,21 @@ def test_devel_space_imports_the_extension_with_the_system_python(workspace) -> 
     assert root == os.path.join(workspace, "src", "telemoma")  # configs/, urdf/ found in the package
 
 
+def user_site_rosbags(workspace: str) -> str:
+    """What `pip3 install --user rosbags` gives a robot PC: rosbags (pure Python) in a directory of its own;
+    its imports (numpy, lz4, typing_extensions) come from Debian's packages."""
+    target = os.path.join(workspace, "user-site")
+    if not os.path.isdir(os.path.join(target, "rosbags")):
+        r = subprocess.run([os.path.join(VENV_BIN, "pip"), "install", "-q", "--no-deps", "--target", target,
+                            "rosbags"], text=True, capture_output=True, timeout=600)
+        assert r.returncode == 0, r.stdout + r.stderr
+    return target
+
+
 def test_roslaunch_demo_runs_from_the_workspace(workspace) -> None:
     port = free_port()
-    env = dict(CLEAN_ENV, ROS_HOME=workspace, ROS_MASTER_URI=f"http://127.0.0.1:{port}", ROS_IP="127.0.0.1")
+    env = dict(CLEAN_ENV, ROS_HOME=workspace, ROS_MASTER_URI=f"http://127.0.0.1:{port}", ROS_IP="127.0.0.1",
+               PYTHONPATH=user_site_rosbags(workspace))
     script = f"source devel/setup.bash && exec roslaunch -p {port} telemoma demo.launch robot:=tiago"
     p = subprocess.Popen(["bash", "-c", script], cwd=workspace, env=env, stdout=subprocess.PIPE,
                          stderr=subprocess.STDOUT, text=True, start_new_session=True)
