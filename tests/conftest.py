@@ -134,6 +134,25 @@ class Processes:
                     p.wait(5)
 
 
+@pytest.fixture(autouse=True)
+def _fresh_node_parameters(request: pytest.FixtureRequest) -> Iterator[None]:
+    """rospy keeps `_rate:=50`-style arguments on the master as ~parameters (as rosrun does): a test that
+    starts teleop that way must not set the rate of every later teleop on the shared master."""
+    yield
+    if "ros_master" not in request.fixturenames and "ros_node" not in request.fixturenames:
+        return
+    import xmlrpc.client
+
+    uri = os.environ.get("ROS_MASTER_URI", "")
+    for name in ("/telemoma_teleop",):
+        try:
+            code, _, exists = xmlrpc.client.ServerProxy(uri).hasParam("/pytest", name)
+            if code == 1 and exists:
+                xmlrpc.client.ServerProxy(uri).deleteParam("/pytest", name)
+        except OSError:
+            pass
+
+
 @pytest.fixture
 def procs() -> Iterator[Processes]:
     p = Processes()

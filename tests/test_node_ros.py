@@ -78,7 +78,7 @@ def test_rate_parameter_from_the_command_line_is_in_force_and_on_the_status_topi
         assert last.nominal_rate_hz == 50.0 and last.node == "/telemoma_teleop"
         assert 35.0 < rate < 55.0, rate  # 50 Hz, not the default 100
         assert 35.0 < last.rate_hz < 55.0
-        tree = rospy.get_param("/telemoma_teleop")
+        tree = rospy.get_param("/telemoma_teleop/in_force")
         assert tree["rate"] == 50.0 and tree["robot"] == "tiago" and tree["config"] == "scripted"
         assert tree["config_file"].endswith("configs/scripted.yaml")
         assert tree["devices"]["script"]["rate_hz"] == 50 and tree["profile_file"].endswith("robots/tiago.yaml")
@@ -218,10 +218,10 @@ def test_diagnostics_markers_and_stable_node_name(sim, procs):
         assert frames == {"torso_lift_link"}, frames  # Tiago's arm chains start at the torso lift link
         nodes = {n for _, ns in rosgraph.Master("/probe").getSystemState()[0] for n in ns}
         assert "/telemoma_teleop" in nodes
-        assert rospy.get_param("/telemoma_teleop/robot") == "tiago"  # in force while it runs ...
+        assert rospy.get_param("/telemoma_teleop/in_force/robot") == "tiago"  # in force while it runs ...
         os.killpg(p.pid, signal.SIGINT)
         p.communicate(timeout=30)
-        assert p.returncode == 0 and not rospy.has_param("/telemoma_teleop")  # ... and put back as it was
+        assert p.returncode == 0 and not rospy.has_param("/telemoma_teleop/in_force")  # ... and removed as it was
     finally:
         diag.close()
         markers.close()

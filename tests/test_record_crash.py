@@ -106,7 +106,7 @@ def test_full_disk_stops_recording_once_and_the_loop_goes_on(sim, procs, tmp_pat
     assert tele.returncode == 0, out[-3000:]
     assert out.count("RECORDING STOPPED") == 1 + out.count("  RECORDING STOPPED")  # one log line (+ summary)
     assert "No space left on device" in out
-    m = re.search(r"ran (\d+) ticks in ([\d.]+) s \(([\d.]+) Hz\)", out)
+    m = re.search(r"ran (\d+) ticks in ([\d.]+) s \(([\d.]+) Hz", out)
     assert m and float(m.group(3)) > 40.0, out[-2000:]  # nominal 50 Hz: the loop kept its rate
 
 

@@ -117,7 +117,7 @@ class ControlLoop:
         self.robot = robot
         self.rate_hz = rate_hz
         self.period = 1.0 / rate_hz
-        self.on_tick = on_tick
+        self.on_tick = on_tick  # see add_tick_listener: recording, the node's monitor and a console all listen
         self.keep_stats = keep_stats
         self.clock = resolve_clock(clock)  # deadlines: wall time live, virtual time in an offline replay
         self.stats = LoopStats()
@@ -125,6 +125,20 @@ class ControlLoop:
 
     def stop(self) -> None:
         self._stop.set()
+
+    def add_tick_listener(self, fn: Callable[[Action], None]) -> None:
+        """Calls `fn(action)` after every tick, after the listeners added before it (assigning `on_tick`
+        would drop them: recording and the node's monitor both listen)."""
+        prev = self.on_tick
+        if prev is None:
+            self.on_tick = fn
+            return
+
+        def both(action: Action) -> None:
+            prev(action)
+            fn(action)
+
+        self.on_tick = both
 
     def tick(self) -> Action:
         obs = self.robot.observe()

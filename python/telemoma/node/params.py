@@ -28,7 +28,7 @@ from ..robots.profile import ROBOTS, RobotProfile, load_profile, parse_profile
 
 # private parameters read as input; the *_file ones are written back for information only
 INPUTS = ("robot", "config", "rate", "profile", "devices")
-INFO = ("config_file", "profile_file")
+INFO = ("config_file", "profile_file", "in_force")  # written by the node, never read as settings
 RATE_RANGE = (1.0, 1000.0)
 
 
@@ -208,15 +208,16 @@ def resolve(robot_flag: Optional[str], config_flag: Optional[str], rate_flag: Op
 
 
 class PublishedParams:
-    """Writes what is in force into the node's private namespace; `restore()` puts back what was there."""
+    """Writes what is in force under `~in_force` (never over the inputs `~rate`, `~config`…, so a node that
+    died without cleaning up cannot turn its own resolved values into the next start's settings);
+    `restore()` removes it again."""
 
     def __init__(self, settings: NodeSettings) -> None:
         import rospy
 
-        self._before = ros_private_params()
         self._tree = settings.in_force()
         try:
-            rospy.set_param("~", self._tree)
+            rospy.set_param("~in_force", self._tree)
         except Exception as exc:  # the parameter tree is information: never a reason not to drive
             import logging
 
@@ -226,9 +227,7 @@ class PublishedParams:
         import rospy
 
         try:
-            if rospy.has_param("~"):
-                rospy.delete_param("~")
-            if self._before:
-                rospy.set_param("~", self._before)
+            if rospy.has_param("~in_force"):
+                rospy.delete_param("~in_force")
         except Exception:  # the master may be gone at shutdown
             pass

@@ -28,7 +28,7 @@ class NodeRuntime:
         from .status import StatusPublisher
 
         s = self.session
-        s.loop.on_tick = self.monitor.on_tick
+        s.loop.add_tick_listener(self.monitor.on_tick)
         if getattr(s.robot, "on_publish", "absent") is None:
             s.robot.on_publish = self.monitor.on_publish
         self.params = PublishedParams(self.settings)
@@ -84,7 +84,7 @@ class LocalStatus:
 
         self.monitor = Monitor(session)
         self.line = status_line
-        session.loop.on_tick = self.monitor.on_tick
+        session.loop.add_tick_listener(self.monitor.on_tick)
         if getattr(session.robot, "on_publish", "absent") is None:
             session.robot.on_publish = self.monitor.on_publish
         self._stop = threading.Event()

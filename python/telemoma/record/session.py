@@ -176,7 +176,7 @@ class RecordingSession:
         self.writer.start()
         for name, dev in self.session.devices.items():
             self._tap_device(name, dev)
-        self.session.loop.on_tick = self.on_tick
+        self.session.loop.add_tick_listener(self.on_tick)
         if ros:
             self._subscribe()
         if self.settings.start_now:

@@ -1,14 +1,11 @@
 """The robot side's WebSocket server: authenticates operators, feeds the channel, sends state back.
 
-It runs its own asyncio loop in a thread; the control loop (ControlLoop, another thread) never waits
-on it. Per connection: a nonce challenge answered with HMAC(token) within HELLO_TIMEOUT_S; then only
-the controlling operator's actions reach the channel (control.py), each one size-capped (the library
-closes a connection that sends more), rate-capped (token bucket; the excess is dropped), validated
-into channel samples (protocol.py), checked for an increasing seq and a fresh timestamp (the clock
-offset to the client is measured by pings; a command older than max_age_s is dropped, never replayed)
-and stamped with its arrival time, so the channel's staleness timeouts measure link silence. A
-closed link stops the robot at once; a silent one stops it after the staleness timeout; a link whose
-pings go unanswered for link_timeout_s is closed.
+Its own asyncio loop runs in a thread; the control loop never waits on it. Per connection: a nonce challenge
+answered with HMAC(token) within HELLO_TIMEOUT_S; then only the controlling operator's actions reach the channel
+(control.py), size-capped, rate-capped (token bucket; excess dropped), validated into channel samples (protocol.py),
+checked for an increasing seq and a fresh timestamp (clock offset measured by pings; older than max_age_s: dropped,
+never replayed) and stamped on arrival, so the channel's staleness timeouts measure link silence. A closed link
+stops the robot at once, a silent one after the staleness timeout; unanswered pings close it after link_timeout_s.
 """
 
 import asyncio
@@ -89,6 +86,7 @@ class RemoteServer:
         self._error = ""
         self.stats = {"connections": 0, "refused": 0, "actions": 0, "late": 0, "invalid": 0, "rate_limited": 0}
         self.refusals: List[str] = []  # recent refusal reasons with peers (tests, status)
+        self._refusal_kinds: Dict[Tuple[str, str], int] = {}
 
     # ------------------------------------------------------------------ lifecycle
     def start(self) -> None:
@@ -161,7 +159,10 @@ class RemoteServer:
         self.stats["refused"] += 1
         n = self.stats["refused"]
         self.refusals = (self.refusals + [f"{peer}: {why}"])[-50:]
-        if n <= 20 or n % _LOG_EVERY == 0:
+        key = (peer.rsplit(":", 1)[0], why.split(":", 1)[0][:40])  # per address and kind: one flood hides no other
+        kinds = self._refusal_kinds = self._refusal_kinds if len(self._refusal_kinds) < 4096 else {}  # bounded
+        k = kinds[key] = kinds.get(key, 0) + 1
+        if k <= 3 or k % _LOG_EVERY == 0:
             log.warning("refused %s: %s%s", peer, why, f" ({n} refusals so far)" if n > 20 else "")
 
     def _admit(self, connection: Any, request: Any) -> Any:
@@ -276,13 +277,15 @@ class RemoteServer:
     async def _receive(self, op: Operator, sync: ClockSync) -> None:
         s = self.settings
         bucket = TokenBucket(s.max_rate_hz, s.burst)
-        last_seq, consecutive, flood = -1, 0, 0
+        last_seq, consecutive, flood, win_t = -1, 0, 0, now()
         source = f"remote:{op.name}"
         async for raw in op.ws:
             t = now()
             if not bucket.allow():
                 self.stats["rate_limited"] += 1
                 op.counts["rate_limited"] += 1
+                if t - win_t > 1.0:  # drops counted per second: the allowed trickle must not reset it
+                    win_t, flood = t, 0
                 flood += 1
                 if flood % _LOG_EVERY == 1:
                     log.warning("operator %s sends faster than %.0f messages/s: dropping the excess (%d so far)",
@@ -291,7 +294,6 @@ class RemoteServer:
                     await self._refuse(op.ws, op.peer, "flooding: message rate far above the cap")
                     return
                 continue
-            flood = 0
             try:
                 msg = loads(raw)
                 kind = msg["type"]
