@@ -28,7 +28,7 @@ from ..robots.profile import ROBOTS, RobotProfile, load_profile, parse_profile
 
 # private parameters read as input; the *_file ones are written back for information only
 INPUTS = ("robot", "config", "rate", "profile", "devices")
-INFO = ("config_file", "profile_file", "in_force")  # written by the node, never read as settings
+INFO = ("in_force",)  # written by the node (what is in force), never read as settings
 RATE_RANGE = (1.0, 1000.0)
 
 
