@@ -86,10 +86,19 @@ class TwistMux:
 
     def _on_twist(self, msg: Twist, name: str) -> None:
         if self.selector.on_input(name, rospy.get_time()) and self.pub is not None:
-            self.pub.publish(msg)
+            _forward(self.pub, msg)
 
     def _on_lock(self, msg: Bool, name: str) -> None:
         self.selector.on_lock(name, bool(msg.data), rospy.get_time())
+
+
+def _forward(pub: rospy.Publisher, msg: Twist) -> None:
+    """Publish an input on the output; at shutdown the output closes under a late input: drop that one."""
+    try:
+        pub.publish(msg)
+    except rospy.ROSException:
+        if not rospy.is_shutdown():
+            raise
 
 
 class CmdVelMux:
@@ -120,7 +129,7 @@ class CmdVelMux:
 
     def _on_twist(self, msg: Twist, topic: str) -> None:
         if topic == self.selected and self.pub is not None:
-            self.pub.publish(msg)
+            _forward(self.pub, msg)
 
     def _on_select(self, req):
         resolved = rospy.resolve_name(req.topic) if req.topic != self.NONE else self.NONE

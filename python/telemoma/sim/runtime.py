@@ -62,6 +62,8 @@ class SimContext:
             try:
                 s.flush_status(now, force)  # type: ignore[attr-defined]
             except Exception as exc:
+                if rospy.is_shutdown():  # topics close at shutdown: logging it would fail on /rosout too
+                    return
                 rospy.logerr_throttle(1.0, f"sim: status publish failed: {exc!r}")
 
     # ---- the action thread ------------------------------------------------------------------------
