@@ -229,7 +229,8 @@ def test_oversized_message_closes_that_connection_only(session, caplog):
             for _ in range(5):
                 ws.recv(timeout=3)
         wait_for(lambda: "larger than" in caplog.text, 3, what="the oversized-message log line")
-    assert not session.channel.consolidate().arms["right"].engaged
+    # the log line comes before the server's disconnect handling: wait for the disengage it causes
+    wait_for(lambda: not session.channel.consolidate().arms["right"].engaged, 5, what="the arm to disengage")
     ws2 = session.phone("right")
     welcome(ws2)
     ws2.close()
