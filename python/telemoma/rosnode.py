@@ -54,3 +54,14 @@ def init_node(name: str, anonymous: bool = False, disable_signals: bool = True) 
             lg.disabled = False
     _add_rosout_handler()
     return rospy.get_name()
+
+
+def shutting_down() -> bool:
+    """True from the moment rospy begins to shut down.
+
+    rospy closes every topic in a pre-shutdown hook, before `rospy.is_shutdown()` turns true, so a
+    publish racing the shutdown fails on a closed topic while is_shutdown() still says False.
+    """
+    import rospy
+
+    return rospy.core.is_shutdown_requested() or rospy.is_shutdown()

@@ -14,6 +14,8 @@ from typing import Optional
 
 import rospy
 
+from ..rosnode import shutting_down
+
 STATUS_PERIOD_S = 0.02  # a transition is visible on <ns>/status within 20 ms
 
 
@@ -51,7 +53,7 @@ def _server_class():
                 msg.status_list = [GoalStatus(goal_id=st.status.goal_id, status=st.status.status,
                                               text=st.status.text) for st in keep]
             msg.header.stamp = stamp
-            if not rospy.is_shutdown():
+            if not shutting_down():
                 self.status_pub.publish(msg)
             return True
 

@@ -17,6 +17,7 @@ from std_msgs.msg import Bool, String
 
 from telemoma.msgs import mux_select_srv
 
+from ..rosnode import shutting_down
 from .config import CmdVelMuxConfig, MuxInput, TwistMuxConfig
 
 
@@ -97,7 +98,7 @@ def _forward(pub: rospy.Publisher, msg: Twist) -> None:
     try:
         pub.publish(msg)
     except rospy.ROSException:
-        if not rospy.is_shutdown():
+        if not shutting_down():
             raise
 
 

@@ -10,6 +10,7 @@ from sensor_msgs.msg import JointState
 
 from telemoma.paths import project_root
 
+from ..rosnode import shutting_down
 from .base_controller import BaseController
 from .collision_check import make_check
 from .config import SimConfig
@@ -166,6 +167,8 @@ class SimNode:
             try:
                 self.tick(now, dt)
             except Exception as exc:  # a bug in one part must not take the simulated robot away
+                if shutting_down():  # topics (and /rosout) closed under this tick
+                    break
                 rospy.logerr_throttle(1.0, f"sim: tick failed: {exc!r}")
             delay = next_wall - time.monotonic()
             if delay > 0:

@@ -14,6 +14,7 @@ from typing import Callable, Deque, List, Optional
 import rospy
 
 from ..clock import Clock, RosClock
+from ..rosnode import shutting_down
 from .action_server import STATUS_PERIOD_S
 from .joints import JointStore
 
@@ -62,7 +63,7 @@ class SimContext:
             try:
                 s.flush_status(now, force)  # type: ignore[attr-defined]
             except Exception as exc:
-                if rospy.is_shutdown():  # topics close at shutdown: logging it would fail on /rosout too
+                if shutting_down():  # topics close at shutdown: logging it would fail on /rosout too
                     return
                 rospy.logerr_throttle(1.0, f"sim: status publish failed: {exc!r}")
 
