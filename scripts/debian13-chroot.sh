@@ -107,6 +107,31 @@ EOF
   : > "$ROOTDIR/etc/apt/sources.list"
 fi
 cp -L /etc/resolv.conf "$ROOTDIR/etc/resolv.conf"
+# This machine's trust store: certificates in its bundle that the root's lacks (e.g. a site's TLS proxy CA,
+# without which pip cannot reach PyPI) become local CAs of the root, as they are of this machine.
+HOST_BUNDLE=${SSL_CERT_FILE:-/etc/ssl/certs/ca-certificates.crt}
+if [ -r "$HOST_BUNDLE" ] && command -v python3 >/dev/null; then
+  mkdir -p "$ROOTDIR/usr/local/share/ca-certificates"
+  n=$(python3 - "$HOST_BUNDLE" "$ROOTDIR/etc/ssl/certs/ca-certificates.crt" "$ROOTDIR/usr/local/share/ca-certificates" <<'PYEOF'
+import os, re, sys
+pem = re.compile(r"-----BEGIN CERTIFICATE-----.*?-----END CERTIFICATE-----", re.S)
+host = pem.findall(open(sys.argv[1]).read())
+root = set(pem.findall(open(sys.argv[2]).read())) if os.path.exists(sys.argv[2]) else set()
+for f in os.listdir(sys.argv[3]):
+    if f.startswith("telemoma-host-"):
+        os.remove(os.path.join(sys.argv[3], f))
+extra = [c for c in host if c not in root]
+for i, c in enumerate(extra):
+    with open(os.path.join(sys.argv[3], f"telemoma-host-{i:03d}.crt"), "w") as out:
+        out.write(c + "\n")
+print(len(extra))
+PYEOF
+)
+  if [ "$n" != 0 ]; then
+    chroot "$ROOTDIR" update-ca-certificates >/dev/null 2>&1 || die "update-ca-certificates failed in $ROOTDIR"
+    say "this machine's trust store: $n certificate(s) the root lacked added as local CAs"
+  fi
+fi
 grep -q localhost "$ROOTDIR/etc/hosts" 2>/dev/null || printf '127.0.0.1\tlocalhost\n::1\tlocalhost\n' > "$ROOTDIR/etc/hosts"
 
 # 2. A fresh clone, with ../shared beside it (read-only, as CI has it).
@@ -152,10 +177,17 @@ for d in "$@"; do
 done
 exec chroot "$R" /usr/bin/env -i HOME=/root LANG=C.UTF-8 TERM="${TERM:-dumb}" CI=true \
   PATH=/usr/local/sbin:/usr/local/bin:/usr/sbin:/usr/bin:/sbin:/bin \
-  TELEMOMA_SLOW="$TELEMOMA_SLOW" bash -c "$cmd"
+  TELEMOMA_SLOW="$TELEMOMA_SLOW" $PASS_ENV bash -c "$cmd"
 EOF
 )
 export TELEMOMA_SLOW=$SLOW
+# Of this machine's environment (CI runs with it) only what says where the CA bundle and proxy are.
+PASS_ENV=""
+for v in SSL_CERT_FILE SSL_CERT_DIR PIP_CERT REQUESTS_CA_BUNDLE CURL_CA_BUNDLE GIT_SSL_CAINFO \
+         http_proxy https_proxy no_proxy HTTP_PROXY HTTPS_PROXY NO_PROXY; do
+  [ -n "${!v:-}" ] && PASS_ENV+=" $v=$(printf %q "${!v}")"
+done
+export PASS_ENV
 if [ "$SHELL_ONLY" = 1 ]; then
   exec unshare -m --propagation private bash -c "$INNER" inner "$ROOTDIR" "$SHARED" "$CMD" "${PYBINDS[@]}"
 fi

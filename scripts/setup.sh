@@ -52,7 +52,18 @@ for c in "${TELEMOMA_PYTHON:-}" python3.11 /usr/bin/python3.11 /root/.pyenv/vers
     PY=$("$c" -c 'import sys; print(sys.executable)'); break  # the real binary, not a pyenv shim
   fi
 done
-[ -n "$PY" ] || die "no CPython 3.11 with venv found; install python3.11 (or set TELEMOMA_PYTHON) and rerun"
+if [ -z "$PY" ]; then
+  sys_py=$(python3 -c 'import platform; print(platform.python_version())' 2>/dev/null || echo none)
+  hint="Debian 12: apt-get install python3.11 python3.11-venv"
+  case "$(cut -d. -f1 /etc/debian_version)" in
+    13|trixie*) hint="Debian 13 has no python3.11 package (its python3 is $sys_py, and mediapipe 0.10.21 and \
+numpy<2 have no wheels for 3.13): install a CPython 3.11 another way, e.g. pyenv (\`pyenv install 3.11\`, \
+found in /root/.pyenv/versions/3.11*) or a source build (./configure --prefix=/usr/local && make altinstall)";;
+  esac
+  die "no CPython 3.11 with venv found (looked for: ${TELEMOMA_PYTHON:+\$TELEMOMA_PYTHON=$TELEMOMA_PYTHON, }python3.11 on \
+PATH, /usr/bin/python3.11, /root/.pyenv/versions/3.11*/bin/python3.11, /usr/local/bin/python3.11). $hint; or set \
+TELEMOMA_PYTHON=/path/to/python3.11, and rerun"
+fi
 
 if [ ! -x .venv/bin/python ]; then
   say "creating .venv with $PY"

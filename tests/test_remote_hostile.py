@@ -134,6 +134,14 @@ def test_hostile_clients_are_refused_and_logged_while_the_operator_keeps_its_rat
         link.stop()
 
 
+def test_the_remote_server_sends_no_tls_session_ticket(side):
+    """A ticket would arrive as the client writes its first message: see tests/test_web_tls.py."""
+    with _connect(side) as ws:
+        json.loads(ws.recv(5))  # the challenge: the server has written
+        assert ws.socket.version() == "TLSv1.3"
+        assert not ws.socket.session.has_ticket
+
+
 def test_replayed_and_late_actions_are_dropped(side):
     ws, welcome = authed(side, "replayer")
     try:

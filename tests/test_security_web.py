@@ -27,7 +27,6 @@ from telemoma.devices.web.certs import local_addresses
 from telemoma.devices.web.protocol import ProtocolError, parse_message
 from telemoma.robots import load_profile
 from test_phone_server import _ctx, client_ms, drain, pose, welcome
-from web_attacker import connect_admitted
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 ATTACKER = os.path.join(HERE, "web_attacker.py")
@@ -228,7 +227,7 @@ def test_a_list_as_message_type_is_a_protocol_error_not_a_crash(default_phone):
         with pytest.raises(ProtocolError):
             parse_message(text)
     srv = default_phone["server"]
-    with connect_admitted(f"wss://127.0.0.1:{default_phone['port']}/ws", ssl=_ctx(), open_timeout=5) as ws:
+    with connect(f"wss://127.0.0.1:{default_phone['port']}/ws", ssl=_ctx(), open_timeout=5) as ws:
         ws.send(json.dumps({"v": 1, "type": "hello", "role": "phone", "token": srv.token, "t": client_ms()}))
         welcome(ws)
         for _ in range(3):

@@ -12,7 +12,6 @@ import socket
 import ssl
 import sys
 import time
-from typing import Any
 
 
 def _ctx() -> ssl.SSLContext:
@@ -22,30 +21,14 @@ def _ctx() -> ssl.SSLContext:
     return ctx
 
 
-def connect_admitted(url: str, deadline_s: float = 20.0, **kw: Any):
-    """`connect()`, retried while the opening handshake itself fails (seen twice in one clean run: the client's
-    TLS write of the upgrade request raised `[SSL] internal error` before any message was sent). Only for
-    clients whose test is about what happens after they are admitted; refusal tests use plain connect()."""
-    from websockets.exceptions import ConnectionClosedError
-    from websockets.sync.client import connect
-
-    end = time.monotonic() + deadline_s
-    while True:
-        try:
-            return connect(url, **kw)
-        except (ssl.SSLError, ConnectionClosedError, ConnectionResetError, EOFError):
-            if time.monotonic() > end:
-                raise
-            time.sleep(0.2)
-
-
 def drive(port: int, token: str) -> dict:
     from websockets.exceptions import ConnectionClosed
+    from websockets.sync.client import connect
 
     seen = []
     sent = 0
     try:
-        with connect_admitted(f"wss://127.0.0.1:{port}/ws", ssl=_ctx(), open_timeout=5) as ws:
+        with connect(f"wss://127.0.0.1:{port}/ws", ssl=_ctx(), open_timeout=5) as ws:
             ws.send(json.dumps({"v": 1, "type": "hello", "role": "phone", "arm": "auto", "token": token,
                                 "t": time.monotonic() * 1e3}))
             try:
@@ -70,8 +53,9 @@ def drive(port: int, token: str) -> dict:
 
 
 def flood(port: int, token: str, n: int) -> dict:
+    from websockets.sync.client import connect
 
-    with connect_admitted(f"wss://127.0.0.1:{port}/ws", ssl=_ctx(), open_timeout=5) as ws:
+    with connect(f"wss://127.0.0.1:{port}/ws", ssl=_ctx(), open_timeout=5) as ws:
         ws.send(json.dumps({"v": 1, "type": "hello", "role": "phone", "arm": "right", "token": token,
                             "t": time.monotonic() * 1e3}))
         welcome = json.loads(ws.recv(timeout=5))

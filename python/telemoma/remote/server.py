@@ -92,12 +92,10 @@ class RemoteServer:
     def start(self) -> None:
         ctx = None
         if self.settings.tls:
-            from ..devices.web.certs import default_cert_dir, ensure_certificate, fingerprint
+            from ..devices.web.certs import default_cert_dir, ensure_certificate, fingerprint, server_context
 
             self.cert_path, key = ensure_certificate(self.settings.cert_dir or default_cert_dir())
-            ctx = ssl.SSLContext(ssl.PROTOCOL_TLS_SERVER)
-            ctx.minimum_version = ssl.TLSVersion.TLSv1_2
-            ctx.load_cert_chain(self.cert_path, key)
+            ctx = server_context(self.cert_path, key)
             self.fingerprint = fingerprint(self.cert_path)
         self._thread = threading.Thread(target=self._main, args=(ctx,), name="remote-server", daemon=True)
         self._thread.start()

@@ -10,6 +10,7 @@ import ipaddress
 import logging
 import os
 import socket
+import ssl
 from typing import List, Tuple
 
 log = logging.getLogger("telemoma.web")
@@ -108,3 +109,21 @@ def fingerprint(cert_path: str) -> str:
     with open(cert_path, "rb") as f:
         cert = x509.load_pem_x509_certificate(f.read())
     return ":".join(f"{b:02X}" for b in cert.fingerprint(hashes.SHA256()))
+
+
+def server_context(cert_path: str, key_path: str) -> ssl.SSLContext:
+    """The TLS context of the page and remote servers: TLS 1.2 or newer, and no TLS 1.3 session tickets.
+
+    A TLS 1.3 server sends its session tickets after the handshake, so they reach the client just as it
+    writes its first request. A client that reads and writes one TLS connection from two threads (websockets'
+    sync client: a reader thread, the caller writing) then runs OpenSSL's read and write on one connection at
+    once, which OpenSSL does not allow: now and then the upgrade request is lost (the client waits out its
+    open timeout) or its write fails with `[SSL] internal error`. These servers never resume sessions (one
+    long-lived connection per device), so they send none, and the reader has nothing to process while the
+    writer writes. (A TLS 1.2 ticket comes inside the handshake, before either thread starts.)
+    """
+    ctx = ssl.SSLContext(ssl.PROTOCOL_TLS_SERVER)
+    ctx.minimum_version = ssl.TLSVersion.TLSv1_2
+    ctx.num_tickets = 0
+    ctx.load_cert_chain(cert_path, key_path)
+    return ctx

@@ -30,7 +30,7 @@ from ...channel.schema import now
 from ..base import DeviceError
 from .access import announce, is_loopback, session_token, token_ok
 from .admission import Admission, listen
-from .certs import default_cert_dir, ensure_certificate, fingerprint, local_addresses
+from .certs import default_cert_dir, ensure_certificate, fingerprint, local_addresses, server_context
 from .clock import SenderClock
 from .endpoint import Endpoint, ServerSettings
 from .pages import http_response
@@ -137,9 +137,7 @@ class WebServer:
             self.cert_path, key_path = ensure_certificate(cert_dir)
         except OSError as exc:
             raise DeviceError(f"cannot create the page's TLS certificate in {cert_dir}: {exc}") from exc
-        ctx = ssl.SSLContext(ssl.PROTOCOL_TLS_SERVER)
-        ctx.minimum_version = ssl.TLSVersion.TLSv1_2
-        ctx.load_cert_chain(self.cert_path, key_path)
+        ctx = server_context(self.cert_path, key_path)
         self._thread = threading.Thread(target=self._main, args=(ctx,), name=f"web-{self.port}", daemon=True)
         self._thread.start()
         if not self._ready.wait(10.0):
