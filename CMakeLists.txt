@@ -24,6 +24,17 @@ if(TELEMOMA_CATKIN)
   find_package(catkin REQUIRED)
   catkin_python_setup()
   catkin_package()
+  if(Python_FOUND AND NOT Python_INCLUDE_DIRS)
+    # Debian 13's catkin finds its Python with FindPython, the interpreter only; pybind11 then takes that
+    # Python as found and compiles without Python.h. Give it that Python's header directory (a second
+    # find_package(Python) is what catkin_lint calls a duplicate). Noetic's and Debian 12's catkin use
+    # FindPythonInterp: pybind11 finds the headers itself there.
+    execute_process(COMMAND ${Python_EXECUTABLE} -c "import sysconfig; print(sysconfig.get_paths()['include'])"
+      OUTPUT_VARIABLE Python_INCLUDE_DIRS OUTPUT_STRIP_TRAILING_WHITESPACE RESULT_VARIABLE _telemoma_py_rc)
+    if(NOT _telemoma_py_rc EQUAL 0 OR NOT EXISTS "${Python_INCLUDE_DIRS}/Python.h")
+      message(FATAL_ERROR "no Python.h for ${Python_EXECUTABLE} (${Python_INCLUDE_DIRS}): install python3-dev")
+    endif()
+  endif()
 else()
   find_package(Python 3.8 REQUIRED COMPONENTS Interpreter Development.Module)
 endif()

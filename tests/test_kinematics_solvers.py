@@ -306,7 +306,7 @@ def test_torso_mapper():
 # ------------------------------------------------------------------------------------------------- errors
 def test_chain_errors_raise_value_error_with_clear_messages():
     u = kin.bundled_urdf("fetch")
-    with pytest.raises(ValueError, match="malformed URDF: .*end tag"):
+    with pytest.raises(ValueError, match="malformed URDF: .*(end tag|MISMATCHED_ELEMENT)"):  # tinyxml2 9 | 10
         kin.Chain("<robot name='x'><link name='a'></robot>", "a", "a")
     with pytest.raises(ValueError, match="malformed URDF: .*root"):
         kin.Chain("<robot name='x'><link name='a'/><link name='b'/></robot>", "a", "b")
