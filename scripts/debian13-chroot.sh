@@ -28,6 +28,7 @@ Options:
                     bare  none: a plain trixie (system Python 3.13 only); set-up then stops and says
                           how to provide a 3.11, and the Python 3.8 leg skips saying why
   --slow 0|1      TELEMOMA_SLOW for the run (default 1: include the catkin and `pip install .[vision]` tests)
+  --py38 0|1      TELEMOMA_PY38 for the run (default 1: the Python 3.8 leg runs, or skips saying why)
   --ref REF       commit to clone (default: HEAD; uncommitted changes are NOT tested)
   --log FILE      full log of the run (default: /tmp/telemoma-deb13-<UTC time>.log)
   --shell         open an interactive shell in the prepared root instead of running CI
@@ -44,6 +45,7 @@ SUITE=trixie
 MIRROR=http://deb.debian.org/debian
 PYMODE=host
 SLOW=1
+PY38=1
 REF=""
 LOG=""
 SHELL_ONLY=0
@@ -55,6 +57,7 @@ while [ $# -gt 0 ]; do
     --mirror) MIRROR=${2:?--mirror needs a URL}; shift 2;;
     --python) PYMODE=${2:?--python needs host or bare}; shift 2;;
     --slow) SLOW=${2:?--slow needs 0 or 1}; shift 2;;
+    --py38) PY38=${2:?--py38 needs 0 or 1}; shift 2;;
     --ref) REF=${2:?--ref needs a commit}; shift 2;;
     --log) LOG=${2:?--log needs a file}; shift 2;;
     --shell) SHELL_ONLY=1; shift;;
@@ -65,6 +68,7 @@ while [ $# -gt 0 ]; do
 done
 case "$PYMODE" in host|bare) ;; *) die "--python must be host or bare (got $PYMODE)";; esac
 case "$SLOW" in 0|1) ;; *) die "--slow must be 0 or 1 (got $SLOW)";; esac
+case "$PY38" in 0|1) ;; *) die "--py38 must be 0 or 1 (got $PY38)";; esac
 [ "$(id -u)" -eq 0 ] || die "needs root (debootstrap, chroot and mounts); rerun with sudo"
 SRC=$(cd "$(dirname "$0")/.." && pwd)
 REF=${REF:-$(git -C "$SRC" rev-parse HEAD)}
@@ -134,9 +138,14 @@ PYEOF
 fi
 grep -q localhost "$ROOTDIR/etc/hosts" 2>/dev/null || printf '127.0.0.1\tlocalhost\n::1\tlocalhost\n' > "$ROOTDIR/etc/hosts"
 
-# 2. A fresh clone, with ../shared beside it (read-only, as CI has it).
-CI_DIR=$ROOTDIR/root/ci
-rm -rf "$CI_DIR"
+# 2. A fresh clone, with ../shared beside it (read-only, as CI has it), in a folder of this run's own
+# (runs may overlap; the folders of runs no longer alive are removed).
+for d in "$ROOTDIR"/root/ci-*; do
+  [ -d "$d" ] || continue
+  kill -0 "${d##*/ci-}" 2>/dev/null || rm -rf "$d"
+done
+CI_NAME=ci-$$
+CI_DIR=$ROOTDIR/root/$CI_NAME
 mkdir -p "$CI_DIR/shared"
 say "cloning $(git -C "$SRC" log -1 --format='%h %s' "$REF" | cut -c1-100)"
 git clone -q --no-hardlinks "$SRC" "$CI_DIR/telemoma"
@@ -155,32 +164,32 @@ fi
 rm -rf "$ROOTDIR/root/.pyenv"
 
 if [ "$SHELL_ONLY" = 1 ]; then
-  CMD='cd /root/ci/telemoma && exec bash -i'
+  CMD="cd /root/$CI_NAME/telemoma && exec bash -i"
 elif [ ${#PYARGS[@]} -gt 0 ]; then
-  CMD='cd /root/ci/telemoma && bash scripts/setup.sh && bash scripts/test.sh'$(printf ' %q' "${PYARGS[@]}")
+  CMD="cd /root/$CI_NAME/telemoma && bash scripts/setup.sh && bash scripts/test.sh"$(printf ' %q' "${PYARGS[@]}")
 else
-  CMD='cd /root/ci/telemoma && bash .ci/run'
+  CMD="cd /root/$CI_NAME/telemoma && bash .ci/run"
 fi
 # Mounts live in a private mount namespace: they vanish with it, on success, failure or interrupt.
 INNER=$(cat <<'EOF'
 set -euo pipefail
-R=$1; shift; shared=$1; shift; cmd=$1; shift
+R=$1; shift; shared=$1; shift; cmd=$1; shift; ci=$1; shift
 mount -t proc proc "$R/proc"
 mount -t sysfs sys "$R/sys"
 mount --bind /dev "$R/dev"
 mount --bind /dev/pts "$R/dev/pts"
 mount -t tmpfs -o mode=1777,size=2g shm "$R/dev/shm"      # chromium's shared memory
 mount -t tmpfs -o mode=1777 tmp "$R/tmp"
-if [ -n "$shared" ]; then mount --bind "$shared" "$R/root/ci/shared"; mount -o remount,bind,ro "$R/root/ci/shared"; fi
+if [ -n "$shared" ]; then mount --bind "$shared" "$R/root/$ci/shared"; mount -o remount,bind,ro "$R/root/$ci/shared"; fi
 for d in "$@"; do
   mkdir -p "$R$d"; mount --bind "$d" "$R$d"; mount -o remount,bind,ro "$R$d"
 done
 exec chroot "$R" /usr/bin/env -i HOME=/root LANG=C.UTF-8 TERM="${TERM:-dumb}" CI=true \
   PATH=/usr/local/sbin:/usr/local/bin:/usr/sbin:/usr/bin:/sbin:/bin \
-  TELEMOMA_SLOW="$TELEMOMA_SLOW" $PASS_ENV bash -c "$cmd"
+  TELEMOMA_SLOW="$TELEMOMA_SLOW" TELEMOMA_PY38="$TELEMOMA_PY38" $PASS_ENV bash -c "$cmd"
 EOF
 )
-export TELEMOMA_SLOW=$SLOW
+export TELEMOMA_SLOW=$SLOW TELEMOMA_PY38=$PY38
 # Of this machine's environment (CI runs with it) only what says where the CA bundle and proxy are.
 PASS_ENV=""
 for v in SSL_CERT_FILE SSL_CERT_DIR PIP_CERT REQUESTS_CA_BUNDLE CURL_CA_BUNDLE GIT_SSL_CAINFO \
@@ -189,12 +198,12 @@ for v in SSL_CERT_FILE SSL_CERT_DIR PIP_CERT REQUESTS_CA_BUNDLE CURL_CA_BUNDLE G
 done
 export PASS_ENV
 if [ "$SHELL_ONLY" = 1 ]; then
-  exec unshare -m --propagation private bash -c "$INNER" inner "$ROOTDIR" "$SHARED" "$CMD" "${PYBINDS[@]}"
+  exec unshare -m --propagation private bash -c "$INNER" inner "$ROOTDIR" "$SHARED" "$CMD" "$CI_NAME" "${PYBINDS[@]}"
 fi
-say "running in trixie: $CMD (TELEMOMA_SLOW=$SLOW, python: $PYMODE${PYBINDS[*]:+ ${PYBINDS[*]}}); log: $LOG"
+say "running in trixie: $CMD (TELEMOMA_SLOW=$SLOW TELEMOMA_PY38=$PY38, python: $PYMODE${PYBINDS[*]:+ ${PYBINDS[*]}}); log: $LOG"
 t0=$(date +%s)
 rc=0
-unshare -m --propagation private bash -c "$INNER" inner "$ROOTDIR" "$SHARED" "$CMD" "${PYBINDS[@]}" \
+unshare -m --propagation private bash -c "$INNER" inner "$ROOTDIR" "$SHARED" "$CMD" "$CI_NAME" "${PYBINDS[@]}" \
   < /dev/null > "$LOG" 2>&1 || rc=$?
 secs=$(( $(date +%s) - t0 ))
 say "finished: exit $rc after ${secs} s ($(date -u +%FT%TZ)); commit $(git -C "$SRC" rev-parse --short "$REF")"
