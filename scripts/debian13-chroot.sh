@@ -161,7 +161,7 @@ if [ "$PYMODE" = host ]; then
     if [ -n "$d" ]; then PYBINDS+=("$d"); else say "note: no pyenv CPython $v on this host; the run goes without it"; fi
   done
 fi
-rm -rf "$ROOTDIR/root/.pyenv"
+# (Their mount points stay as empty folders: removing one would unmount it under a run still going.)
 
 if [ "$SHELL_ONLY" = 1 ]; then
   CMD="cd /root/$CI_NAME/telemoma && exec bash -i"
