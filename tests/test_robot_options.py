@@ -118,3 +118,44 @@ def test_fetch_cartesian_twist_path_moves_the_gripper_and_stops(ros_node):
         robot.stop()
         state.close()
         sim.stop()
+
+
+def test_fetch_cartesian_twist_reaches_the_target_when_ticks_jitter(ros_node):
+    """A velocity interface integrates each twist over the *next* interval: with ticks alternating
+    5 ms / 35 ms, an open-loop delta/dt (the measured past interval) sent about 3.6x the path. The part
+    closes the loop on the target pose, so the path comes out as commanded however the ticks fall."""
+    import rospy
+
+    if rospy.has_param("/robot_description"):
+        rospy.delete_param("/robot_description")
+    sim = Sim("fetch")
+    state = State("fetch")
+    profile = load_profile("fetch")
+    robot = create_robot(profile, connect_timeout_s=20.0, arm_controller="cartesian_twist")
+    try:
+        robot.start()
+        wait_for(lambda: state.joints, 5, what="joint states")
+        side, p0, _ = chain_state(robot, state)
+        step = np.array([0.0004, 0.0, -0.0004, 0, 0, 0])
+        for k in range(100):  # 50 moving ticks (2 cm, 2 cm), then 50 holding ticks
+            delta = step if 0 < k <= 50 else np.zeros(6)
+            act = ArmAction(mode="delta", delta=delta, engaged=True, reanchor=k == 0, stamp=now())
+            robot.apply(Action(stamp=now(), arms={side: act}, grippers={side: None}, base=np.zeros(3)))
+            time.sleep(0.005 if k % 2 else 0.035)
+        # the holding ticks ended with the target reached: the remaining error decays within them
+        robot.apply(Action(stamp=now(), arms={}, grippers={side: None}, base=np.zeros(3)))  # released
+        names = robot.arms[side].state_names
+        seen = [state.q(names)]
+
+        def settled() -> bool:  # two readings a joint-state period or more apart agree: the arm stopped
+            time.sleep(0.05)
+            seen.append(state.q(names))
+            return np.abs(seen[-1] - seen[-2]).max() < 1e-5
+
+        wait_for(settled, 10, what="the arm at rest after the release")
+        _, p1, _ = chain_state(robot, state)
+        assert np.linalg.norm((p1 - p0) - np.array([0.02, 0.0, -0.02])) < 0.004, p1 - p0
+    finally:
+        robot.stop()
+        state.close()
+        sim.stop()
