@@ -13,6 +13,8 @@ import pytest
 from conftest import wait_for
 from telemoma.channel.consolidate import Channel
 from telemoma.channel.schema import ArmCommand, BaseCommand, SafetySignal
+from telemoma.clock import VirtualClock
+from telemoma.clock import use as use_clock
 from telemoma.config import ConfigError
 from telemoma.devices.base import DeviceError
 from telemoma.devices.can_safety import CanSafetyDevice, checksum, parse_frame_text, parse_frames
@@ -309,18 +311,22 @@ def test_frame_text_parsing() -> None:
 
 
 def test_recorded_session_replay() -> None:
+    """On the virtual clock (as `telemoma replay --offline` runs it): recorded frames and the device's
+    own supervision ticks come in bag-time order, however slow the machine."""
     samples: List[SafetySignal] = []
-    t0 = [0.0]
-    dev = CanSafetyDevice("safety", [], {"layout": LAYOUT, "deadman": True},
-                          lambda s: samples.append((time.monotonic() - t0[0], s)))
-    rep = BagReplayer(dev, os.path.join(DATA, "can_session.bag"))
-    t0[0] = time.monotonic()
-    rep.start()
-    try:
-        assert rep.finished.wait(10)
-    finally:
-        rep.stop()
-        dev.stop()
+    vclock = VirtualClock(100.0)
+    t0 = vclock.now()
+    with use_clock(vclock):
+        dev = CanSafetyDevice("safety", [], {"layout": LAYOUT, "deadman": True},
+                              lambda s: samples.append((vclock.now() - t0, s)))
+        rep = BagReplayer(dev, os.path.join(DATA, "can_session.bag"))
+        rep.schedule(vclock)
+        try:
+            vclock.advance_to(t0 + max(rep.duration, 2.5) + 0.2)
+        finally:
+            dev.stop()
+    assert rep.delivered == len(rep.messages)
+    assert vclock.pending <= 1  # the stopped ticker leaves at most its last, inert, entry
 
     def at(t0_: float, t1_: float):  # bag time; the first sample may precede the pedal's first frame
         return [s for t, s in samples if t0_ <= t < t1_]

@@ -39,6 +39,7 @@ import threading
 from dataclasses import dataclass, field
 from typing import Any, Dict, List, Optional, Tuple
 
+from .. import clock as _clock
 from ..channel.schema import SafetySignal, now
 from ..config.params import Schema, anything, choice, flag, integer, number, text
 from .base import REPLAY_PARAMS, Device, DeviceError, DeviceParamError, Probe
@@ -350,11 +351,28 @@ class CanSafetyDevice(Device):
                 pass
 
     def _ensure_ticker(self) -> None:
-        """Replay: supervise at rate_hz between recorded frames, so a silent recording latches."""
-        if not self.worker.running and not self.worker.stopping:
+        """Replay: supervise at rate_hz between recorded frames, so a silent recording latches. On a
+        virtual clock (offline replay) the supervision is scheduled on that clock, not on a thread
+        that sleeps in wall time, so the replay does not depend on the machine's speed."""
+        clk = _clock.current()
+        if getattr(clk, "virtual", False):
+            if not self._virtual_ticker:
+                self._virtual_ticker = True
+                self._virtual_tick(clk, clk.now())
+        elif not self.worker.running and not self.worker.stopping:
             self.worker.start(lambda: self.worker.every(self.rate, self.supervise))
 
+    _virtual_ticker = False
+
+    def _virtual_tick(self, clk: Any, t: float) -> None:
+        if not self._virtual_ticker:  # stopped
+            return
+        self.supervise(t)
+        nxt = t + 1.0 / self.rate
+        clk.call_at(nxt, lambda: self._virtual_tick(clk, nxt))
+
     def stop(self) -> None:
+        self._virtual_ticker = False
         self.worker.stop()
         self._close_bus()
 
