@@ -17,6 +17,7 @@ APT_PACKAGES=(
   rviz xvfb xauth            # launch/telemoma.rviz: rviz:=true, and its headless load test
   liborocos-kdl-dev liburdfdom-dev libeigen3-dev libusb-1.0-0 g++ make
   catkin catkin-tools catkin-lint   # the robot-PC path: a catkin workspace (tests/test_catkin.py) ...
+  ros-environment   # ... whose devel/setup.bash sets ROS_PACKAGE_PATH (Debian 13: only a catkin Recommends)
   pybind11-dev python3-dev python3-numpy python3-yaml   # ... builds the extension for the system python3
   python3-lz4 python3-typing-extensions   # rosbags' imports for the system python3 (catkin path)
   chromium chromium-driver   # headless browser for the phone/Quest page tests
