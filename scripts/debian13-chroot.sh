@@ -174,6 +174,7 @@ fi
 INNER=$(cat <<'EOF'
 set -euo pipefail
 R=$1; shift; shared=$1; shift; cmd=$1; shift; ci=$1; shift
+mount --bind "$R" "$R"       # the root is a mount point, as / is on a machine (`ip netns exec` remounts it)
 mount -t proc proc "$R/proc"
 mount -t sysfs sys "$R/sys"
 mount --bind /dev "$R/dev"
