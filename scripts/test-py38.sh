@@ -62,4 +62,7 @@ say "numpy $("$VPY" -c 'import numpy; print(numpy.__version__)'), PyYAML $("$VPY
 junit=()
 [ -n "${TELEMOMA_JUNIT:-}" ] && junit=(--junitxml="${TELEMOMA_JUNIT}-py38.xml")
 say "pytest (${#PY38_TESTS[@]} modules, -m 'not ros')"
-"$VPY" -m pytest -p no:cacheprovider -m "not ros" "${junit[@]}" "${PY38_TESTS[@]}" "$@"
+# Only the leg's own pytest plugin: with Debian's packages on sys.path, pytest would also load their pytest11
+# entry points, built for the system Python (Debian 13's typeguard 4 cannot import on 3.8).
+PYTEST_DISABLE_PLUGIN_AUTOLOAD=1 "$VPY" -m pytest -p pytest_timeout -p no:cacheprovider -m "not ros" "${junit[@]}" \
+  "${PY38_TESTS[@]}" "$@"
