@@ -1,6 +1,7 @@
 #include "benchmark.hpp"
 
 #include <chrono>
+#include <ctime>
 #include <memory>
 
 #include "errors.hpp"
@@ -11,6 +12,11 @@ namespace telemoma {
 
 namespace {
 using clock_type = std::chrono::steady_clock;
+inline double thread_cpu_us() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return ts.tv_sec * 1e6 + ts.tv_nsec * 1e-3;
+}
 inline double elapsed_us(clock_type::time_point a, clock_type::time_point b) {
   return std::chrono::duration<double, std::micro>(b - a).count();
 }
@@ -78,10 +84,13 @@ TrackingBench bench_tracking(TrackingIK& ik, const Eigen::MatrixXd& targets, con
     q = seeds.row(i).transpose();
     int t = 0;
     for (; t < max_ticks; ++t) {
+      const double c0 = thread_cpu_us();
       const auto t0 = clock_type::now();
       ik.step(q.data(), R, p, dt, res);
       const auto t1 = clock_type::now();
+      const double c1 = thread_cpu_us();
       const double us = elapsed_us(t0, t1);
+      out.tick_cpu_us.push_back(c1 - c0);
       if (t == 0) out.first_tick_us.push_back(us);
       out.tick_us.push_back(us);
       q = res.q;

@@ -23,6 +23,7 @@ BenchRun bench_global(const ModelPtr& mp, const std::string& solver, const Eigen
 struct TrackingBench {
   std::vector<double> first_tick_us;  // wall time of the first tick of each query
   std::vector<double> tick_us;        // wall time of every tick
+  std::vector<double> tick_cpu_us;    // CPU time of the thread for every tick (preemption excluded)
   std::vector<int> ticks;             // ticks until pos_error <= pos_tol and rot_error <= rot_tol (or max_ticks)
   std::vector<double> final_pos_error, final_rot_error;
 };

@@ -119,7 +119,107 @@ void SelfCollision::update() {
     const Vec3& pl = link_p_[b.link];
     b.a = Ra.transpose() * (pl + Rl * sh.a - pa);
     b.b = Ra.transpose() * (pl + Rl * sh.b - pa);
+    b.half = 0.5 * (b.b - b.a).norm();
   }
+}
+
+CollisionWork SelfCollision::make_work() const {
+  CollisionWork w;
+  const size_t n = bodies_.size();
+  w.a.assign(n, Vec3::Zero());
+  w.b.assign(n, Vec3::Zero());
+  w.c.assign(n, Vec3::Zero());
+  w.R.assign(n, 0.0);
+  return w;
+}
+
+void SelfCollision::place_all(const Data& data, CollisionWork& w) const {
+  require(w.a.size() == bodies_.size(), "CollisionWork was not made by this SelfCollision (make_work())");
+  for (size_t i = 0; i < bodies_.size(); ++i) {
+    const Body& b = bodies_[i];
+    place(b, data, w.a[i], w.b[i]);
+    w.c[i] = 0.5 * (w.a[i] + w.b[i]);
+    w.R[i] = b.half + spec_.shapes[b.shape].radius;
+  }
+}
+
+double SelfCollision::pair_distance_placed(const Pair& pr, const CollisionWork& w, Vec3& c1, Vec3& c2) const {
+  closest_segment_points(w.a[pr.b1], w.b[pr.b1], w.a[pr.b2], w.b[pr.b2], c1, c2);
+  return (c1 - c2).norm() - spec_.shapes[bodies_[pr.b1].shape].radius - spec_.shapes[bodies_[pr.b2].shape].radius;
+}
+
+int SelfCollision::insert_row(const Data& data, int i, double d, const Vec3& c1, const Vec3& c2, const Vec3& mid1,
+                              const Vec3& mid2, CollisionRow* out, int k, int max_rows) const {
+  const int n = chain_->dof;
+  int pos = k;
+  while (pos > 0 && out[pos - 1].distance > d) --pos;
+  if (pos >= max_rows) return k;
+  const int last = std::min(k, max_rows - 1);
+  for (int s = last; s > pos; --s) out[s] = out[s - 1];
+  if (k < max_rows) ++k;
+  CollisionRow& r = out[pos];
+  r.distance = d;
+  r.pair = i;
+  r.grad.head(n).setZero();
+  Vec3 nrm = c1 - c2;
+  const double len = nrm.norm();
+  if (len > 1e-9) {
+    nrm /= len;
+  } else {  // segments intersect: push apart along the line between the two bodies' midpoints
+    nrm = mid1 - mid2;
+    nrm = nrm.norm() > 1e-9 ? Vec3(nrm.normalized()) : Vec3::UnitZ();
+  }
+  add_grad(bodies_[pairs_[i].b1], data, c1, nrm, 1.0, r.grad.data());
+  add_grad(bodies_[pairs_[i].b2], data, c2, nrm, -1.0, r.grad.data());
+  return k;
+}
+
+int SelfCollision::rows(const Data& data, CollisionWork& w, double below, CollisionRow* out, int max_rows) const {
+  place_all(data, w);
+  int k = 0;
+  for (size_t i = 0; i < pairs_.size(); ++i) {
+    const Pair& pr = pairs_[i];
+    // broad phase: the bounding spheres' distance is a lower bound of the surface distance
+    if ((w.c[pr.b1] - w.c[pr.b2]).norm() - w.R[pr.b1] - w.R[pr.b2] >= below) {
+      ++w.culled;
+      continue;
+    }
+    ++w.narrow;
+    Vec3 c1, c2;
+    const double d = pair_distance_placed(pr, w, c1, c2);
+    if (!(d < below) || max_rows <= 0) continue;
+    k = insert_row(data, static_cast<int>(i), d, c1, c2, w.c[pr.b1], w.c[pr.b2], out, k, max_rows);
+  }
+  return k;
+}
+
+double SelfCollision::min_distance(const Data& data, CollisionWork& w, int* min_pair) const {
+  place_all(data, w);
+  double dmin = std::numeric_limits<double>::infinity();
+  int pmin = -1;
+  Vec3 c1, c2;
+  if (w.hint >= 0 && w.hint < static_cast<int>(pairs_.size())) {
+    dmin = pair_distance_placed(pairs_[w.hint], w, c1, c2);
+    pmin = w.hint;
+    ++w.narrow;
+  }
+  for (size_t i = 0; i < pairs_.size(); ++i) {
+    if (static_cast<int>(i) == w.hint) continue;
+    const Pair& pr = pairs_[i];
+    if ((w.c[pr.b1] - w.c[pr.b2]).norm() - w.R[pr.b1] - w.R[pr.b2] >= dmin) {
+      ++w.culled;
+      continue;
+    }
+    ++w.narrow;
+    const double d = pair_distance_placed(pr, w, c1, c2);
+    if (d < dmin) {
+      dmin = d;
+      pmin = static_cast<int>(i);
+    }
+  }
+  w.hint = pmin;
+  if (min_pair) *min_pair = pmin;
+  return dmin;
 }
 
 void SelfCollision::place(const Body& body, const Data& data, Vec3& a, Vec3& b) const {

@@ -37,6 +37,15 @@ struct CollisionRow {
   int pair = -1;
 };
 
+// Per-caller scratch of SelfCollision's fast path (make_work() sizes it; then no allocation): every body
+// placed once per query in the chain base frame, with its bounding sphere (broad phase).
+struct CollisionWork {
+  std::vector<Vec3> a, b, c;  // segment end points and midpoint per body
+  std::vector<double> R;      // bounding-sphere radius per body (half length + capsule radius)
+  int hint = -1;              // nearest pair of the last min_distance() (checked first: tighter culling)
+  long narrow = 0, culled = 0;  // pair tests done exactly / skipped by the bounding-sphere bound (counters)
+};
+
 class SelfCollision {
  public:
   SelfCollision(TreePtr tree, ModelPtr chain, const CollisionSpec& spec);
@@ -49,6 +58,11 @@ class SelfCollision {
   // most max_rows); returns their number. min_distance/min_pair: the nearest of all checked pairs.
   int rows(const Data& data, double below, CollisionRow* out, int max_rows, double* min_distance, int* min_pair) const;
   double min_distance(const Data& data, int* min_pair) const;
+  // The same with the broad phase: bodies placed once into `work`, a pair whose bounding spheres are
+  // farther apart than `below` (rows) or than the nearest pair found so far (min_distance) is skipped.
+  CollisionWork make_work() const;
+  int rows(const Data& data, CollisionWork& work, double below, CollisionRow* out, int max_rows) const;
+  double min_distance(const Data& data, CollisionWork& work, int* min_pair) const;
   // Closest points (chain base frame) of pair i; returns the surface distance.
   double closest_points(const Data& data, int i, Vec3& c1, Vec3& c2) const;
 
@@ -66,6 +80,7 @@ class SelfCollision {
     int link;    // tree link
     int anchor;  // chain joint whose child frame carries the body, -1: the chain's root frame
     Vec3 a, b;   // end points in the anchor frame (update())
+    double half = 0.0;  // half the segment length
   };
   struct Pair {
     int b1, b2;
@@ -73,6 +88,11 @@ class SelfCollision {
   void place(const Body& body, const Data& data, Vec3& a, Vec3& b) const;
   void add_grad(const Body& body, const Data& data, const Vec3& point, const Vec3& n, double sign, double* g) const;
   double pair_distance(const Pair& pr, const Data& data, Vec3& c1, Vec3& c2) const;
+  void place_all(const Data& data, CollisionWork& w) const;
+  double pair_distance_placed(const Pair& pr, const CollisionWork& w, Vec3& c1, Vec3& c2) const;
+  // One candidate row (sorted insert into the nearest max_rows); returns the new count.
+  int insert_row(const Data& data, int i, double d, const Vec3& c1, const Vec3& c2, const Vec3& mid1,
+                 const Vec3& mid2, CollisionRow* out, int k, int max_rows) const;
 
   TreePtr tree_;
   ModelPtr chain_;

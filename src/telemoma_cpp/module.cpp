@@ -616,6 +616,7 @@ PYBIND11_MODULE(_kinematics, m) {
           py::dict d;
           d["first_tick_us"] = py::array_t<double>(r.first_tick_us.size(), r.first_tick_us.data());
           d["tick_us"] = py::array_t<double>(r.tick_us.size(), r.tick_us.data());
+          d["tick_cpu_us"] = py::array_t<double>(r.tick_cpu_us.size(), r.tick_cpu_us.data());
           d["ticks"] = py::array_t<int>(r.ticks.size(), r.ticks.data());
           d["final_pos_error"] = py::array_t<double>(r.final_pos_error.size(), r.final_pos_error.data());
           d["final_rot_error"] = py::array_t<double>(r.final_rot_error.size(), r.final_rot_error.data());

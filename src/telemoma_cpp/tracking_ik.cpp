@@ -6,6 +6,17 @@
 #include "errors.hpp"
 #include "kinematics.hpp"
 
+#ifdef TELEMOMA_PROFILE
+#include <cstdio>
+namespace { struct Prof { long hist_rounds[64] = {}; long hist_k[16] = {}; long hist_ncand[16]={}; long sat=0, steps=0, releases=0;
+  ~Prof(){ std::fprintf(stderr, "steps %ld\nrounds:", steps); for(int i=0;i<64;++i) if(hist_rounds[i]) std::fprintf(stderr," %d:%ld",i,hist_rounds[i]);
+  std::fprintf(stderr,"\nk:"); for(int i=0;i<16;++i) if(hist_k[i]) std::fprintf(stderr," %d:%ld",i,hist_k[i]);
+  std::fprintf(stderr,"\nncand:"); for(int i=0;i<16;++i) if(hist_ncand[i]) std::fprintf(stderr," %d:%ld",i,hist_ncand[i]); std::fprintf(stderr,"\nreleases %ld\n", releases);} } g_prof; }
+#define PROF(x) x
+#else
+#define PROF(x)
+#endif
+
 namespace telemoma {
 
 namespace {
@@ -28,15 +39,29 @@ struct StackInput {
   const CollisionRow* rows;
   const double* target;
   int ncand;
+  const int* warm;  // candidates active at the start (the last tick's active pairs), nwarm of them
+  int nwarm;
+  int* active_out;  // the final active candidates (kMaxCollisionRows)
 };
+// Hard bound on the active-set rounds of one tick (saturations + constraint rounds + releases); the
+// clamp and the safety net after the solve keep the step inside the box and out of the margin.
+constexpr int kMaxRounds = 8;
 
 // Returns the number of collision constraints taken (k); dq: the step before the final clamp.
-template <typename MA, typename MJ, typename VR>
+// kLatePosture (the collision path): the posture is added once after the active set is found, scaled
+// down where it would leave the box or break a candidate constraint (one factorisation per round
+// instead of two).
+template <typename MA, typename MJ, typename VR, bool kLatePosture>
 int solve_stack(const StackInput& in, VecX& dq) {
   const int n = in.m.dof;
   std::array<int, kMaxCollisionRows> active{};
-  std::array<char, kMaxCollisionRows * 2> is_active{};
+  std::array<char, kMaxCollisionRows * 2> is_active{};  // 1: active, 2: released this tick (not re-added)
   int k = 0;
+  for (int w = 0; w < in.nwarm && k < kMaxCollisionRows; ++w) {
+    active[k++] = in.warm[w];
+    is_active[in.warm[w]] = 1;
+  }
+  int releases = 0;
 
   // Weighted damped least squares; joints that would leave the box are saturated one at a time and the
   // remaining joints re-solve the rest of the task (saturation in the null space); violated collision
@@ -50,7 +75,7 @@ int solve_stack(const StackInput& in, VecX& dq) {
   MA A(6, 6), B(6, 6);
   MJ JW(6, n), JP(6, n);
   Eigen::LDLT<MA> ldlt;
-  for (int round = 0; round <= n + kMaxCollisionRows; ++round) {
+  for (int round = 0; round < kMaxRounds; ++round) {
     const int rows = k + 6;
     Ja.resize(rows, n);
     t.resize(rows);
@@ -81,7 +106,24 @@ int solve_stack(const StackInput& in, VecX& dq) {
     ldlt.compute(A);
     y.noalias() = ldlt.solve(r);
     dq.noalias() = dq_sat + JW.transpose() * y;
-    if (in.posture_gain > 0) {
+    // A constraint whose multiplier is negative holds the step back from moving away from the obstacle
+    // (it would be satisfied without it): release it, the most negative first (a warm start from the last
+    // tick, or one made unnecessary by a later one).
+    int release = -1;
+    double most_negative = -1e-12;
+    for (int c = 0; c < k; ++c)
+      if (y[c] < most_negative) {
+        most_negative = y[c];
+        release = c;
+      }
+    if (release >= 0) {
+      is_active[active[release]] = 2;
+      for (int c = release; c + 1 < k; ++c) active[c] = active[c + 1];
+      --k;
+      ++releases;
+      continue;
+    }
+    if (in.posture_gain > 0 && !kLatePosture) {
       JP.noalias() = Ja * wp.asDiagonal();
       B.resize(rows, rows);
       B.noalias() = JP * Ja.transpose();
@@ -107,20 +149,65 @@ int solve_stack(const StackInput& in, VecX& dq) {
       free_[worst] = 0;
       continue;
     }
-    int violated = -1;
-    double worst_v = 1e-9;
-    for (int c = 0; c < in.ncand && k < kMaxCollisionRows; ++c) {
-      if (is_active[c]) continue;
-      const double v = in.target[c] - in.rows[c].grad.head(n).dot(dq);
-      if (v > worst_v) {
-        worst_v = v;
-        violated = c;
-      }
+    // Every violated constraint joins at once (the most violated first while there is room).
+    std::array<double, kMaxCollisionRows * 2> viol{};
+    for (int c = 0; c < in.ncand; ++c)
+      viol[c] = is_active[c] ? 0.0 : in.target[c] - in.rows[c].grad.head(n).dot(dq);
+    int added = 0;
+    while (k < kMaxCollisionRows) {
+      int violated = -1;
+      double worst_v = 1e-9;
+      for (int c = 0; c < in.ncand; ++c)
+        if (!is_active[c] && viol[c] > worst_v) {
+          worst_v = viol[c];
+          violated = c;
+        }
+      if (violated < 0) break;
+      is_active[violated] = 1;
+      active[k++] = violated;
+      ++added;
     }
-    if (violated < 0) break;
-    is_active[violated] = 1;
-    active[k++] = violated;
+    if (added == 0) {
+      PROF(g_prof.hist_rounds[round]++;)
+      break;
+    }
   }
+  if (kLatePosture && in.posture_gain > 0) {
+    const int rows = k + 6;  // Ja, wp: as in the last round (a release re-solves before it ends)
+    Ja.resize(rows, n);
+    for (int c = 0; c < k; ++c) Ja.row(c) = in.rows[active[c]].grad.head(n).transpose();
+    Ja.bottomRows(6) = in.J;
+    for (int i = 0; i < n; ++i) {
+      const bool primary = free_[i] && in.weights[i] <= 1.0;
+      z[i] = primary ? in.posture_step[i] : 0.0;
+      wp[i] = primary ? in.winv[i] : 0.0;
+    }
+    JP.noalias() = Ja * wp.asDiagonal();
+    B.resize(rows, rows);
+    B.noalias() = JP * Ja.transpose();
+    B.diagonal().array() += 1e-10;
+    ldlt.compute(B);
+    y.resize(rows);
+    y.noalias() = Ja * z;
+    r.resize(rows);
+    r.noalias() = ldlt.solve(y);
+    VecX zp = z - JP.transpose() * r;
+    double alpha = 1.0;
+    for (int i = 0; i < n; ++i) {
+      if (zp[i] > 1e-15 && dq[i] + zp[i] > in.hi[i]) alpha = std::min(alpha, std::max(0.0, (in.hi[i] - dq[i]) / zp[i]));
+      if (zp[i] < -1e-15 && dq[i] + zp[i] < in.lo[i]) alpha = std::min(alpha, std::max(0.0, (in.lo[i] - dq[i]) / zp[i]));
+    }
+    for (int c = 0; c < in.ncand; ++c) {
+      if (is_active[c] == 1) continue;
+      const double g = in.rows[c].grad.head(n).dot(zp);
+      const double slack = in.rows[c].grad.head(n).dot(dq) - in.target[c];
+      if (g < -1e-15 && slack + g < 0) alpha = std::min(alpha, std::max(0.0, slack / -g));
+    }
+    dq.noalias() += alpha * zp;
+  }
+  PROF(g_prof.releases += releases;)
+  (void)releases;
+  for (int c = 0; c < k; ++c) in.active_out[c] = active[c];
   return k;
 }
 
@@ -149,6 +236,7 @@ TrackingIK::TrackingIK(ModelPtr model, const TrackingOptions& options, std::shar
   require(std::isfinite(opt_.gain) && opt_.gain > 0 && opt_.gain <= 1, "gain must be in (0, 1]");
   require(std::isfinite(opt_.collision_damping) && opt_.collision_damping >= 0, "collision_damping must be >= 0");
   winv_ = opt_.weights.cwiseInverse();
+  if (collision_) work_ = collision_->make_work();
 }
 
 void TrackingIK::step_delta(const double* q, const Vec3& dp, const Vec3& dw, double dt, TrackingResult& out) {
@@ -226,17 +314,27 @@ void TrackingIK::step(const double* q_in, const Mat3& Rt, const Vec3& pt, double
   std::array<double, kMaxCollisionRows * 2> target{};
   if (collision_) {
     const CollisionSpec& cs = collision_->spec();
-    ncand = collision_->rows(data_, cs.margin + cs.influence, rows_, kMaxCollisionRows * 2, nullptr, nullptr);
+    ncand = collision_->rows(data_, work_, cs.margin + cs.influence, rows_, kMaxCollisionRows * 2);
     const double push_max = 0.5 * opt_.max_linear_speed * dt;  // how fast a pair inside the margin is pushed out
     for (int c = 0; c < ncand; ++c)
       target[c] = std::min(cs.margin + kCollisionBuffer - rows_[c].distance, push_max);
   }
+  // Warm start: the pairs that were active constraints last tick and are candidates again.
+  std::array<int, kMaxCollisionRows> warm{}, active{};
+  int nwarm = 0;
+  for (int w = 0; w < n_active_pairs_; ++w)
+    for (int c = 0; c < ncand; ++c)
+      if (rows_[c].pair == active_pairs_[w]) warm[nwarm++] = c;
   VecX dq(n);
   const StackInput in{m, J, dx, lo, hi, posture_step, winv_, opt_.weights, lambda2, opt_.collision_damping,
-                      opt_.posture_gain, dt, rows_, target.data(), ncand};
+                      opt_.posture_gain, dt, rows_, target.data(), ncand, warm.data(), nwarm, active.data()};
   // No pair near: the fixed-size 6-row solve (as fast as without a collision model).
-  int k = ncand == 0 ? solve_stack<Mat6, Mat6X, Vec6>(in, dq) : solve_stack<MatA, MatJ, VecR>(in, dq);
+  int k = ncand == 0 ? solve_stack<Mat6, Mat6X, Vec6, false>(in, dq)
+                      : solve_stack<MatA, MatJ, VecR, true>(in, dq);
+  n_active_pairs_ = k;
+  for (int c = 0; c < k; ++c) active_pairs_[c] = rows_[active[c]].pair;
   for (int i = 0; i < n; ++i) dq[i] = std::min(hi[i], std::max(lo[i], dq[i]));
+  PROF(g_prof.steps++; g_prof.hist_k[k]++; g_prof.hist_ncand[ncand]++;)
 
   // Safety net: saturation after a constraint was taken may leave a pair approaching past its margin;
   // then the whole step is shortened until no checked pair does (to first order).
@@ -276,7 +374,7 @@ void TrackingIK::step(const double* q_in, const Mat3& Rt, const Vec3& pt, double
   out.clamped = clamped || k > 0;
   out.min_distance = INFINITY;
   out.min_pair = -1;
-  if (collision_) out.min_distance = collision_->min_distance(data_, &out.min_pair);
+  if (collision_) out.min_distance = collision_->min_distance(data_, work_, &out.min_pair);
   out.base_twist.setZero();
   if (m.virtual_base) {
     const double yaw = q[2], c = std::cos(yaw), s = std::sin(yaw);

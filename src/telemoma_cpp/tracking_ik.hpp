@@ -4,6 +4,7 @@
 // allocates nothing.
 #pragma once
 
+#include <array>
 #include <memory>
 
 #include "collision.hpp"
@@ -57,6 +58,9 @@ class TrackingIK {
   Data data_;
   Eigen::VectorXd winv_;
   CollisionRow rows_[kMaxCollisionRows * 2];
+  CollisionWork work_;                              // collision broad-phase scratch (sized once)
+  std::array<int, kMaxCollisionRows> active_pairs_{};  // pairs active at the end of the last tick
+  int n_active_pairs_ = 0;
 };
 
 }  // namespace telemoma
