@@ -135,14 +135,49 @@ def test_hsr_hand_toward_the_base():
 
 
 def test_profiles_declare_pairs_and_the_default_margin():
-    for robot in ("tiago", "hsr"):
+    for robot in ("tiago", "hsr", "fetch"):
         cfg = load_collision(robot)
         assert cfg is not None and cfg.margin == pytest.approx(0.03) and cfg.pairs
         assert all(a != b for a, b in cfg.pairs)
     tiago = load_collision("tiago")
     assert ("arm_left_3_link", "torso_lift_link") not in tiago.pairs  # excluded: adjacent
     assert ("gripper_left_base_link", "gripper_right_base_link") in tiago.pairs
-    assert load_collision("fetch") is None  # Fetch: no collision section yet
+    # within one arm: the wrist and gripper off the upper arm / shoulder (not the adjacent links)
+    assert ("gripper_left_base_link", "arm_left_1_link") in tiago.pairs
+    assert ("arm_left_7_link", "arm_left_3_link") in tiago.pairs
+    assert ("arm_left_7_link", "arm_left_6_link") not in tiago.pairs
+    fetch = load_collision("fetch")
+    assert ("gripper_link", "torso_lift_link") in fetch.pairs and ("gripper_link", "shoulder_pan_link") in fetch.pairs
+
+
+@pytest.mark.parametrize("robot,chains", [("tiago", ("left", "right", "left_torso", "right_torso")),
+                                          ("hsr", ("whole_body",)), ("fetch", ("arm", "arm_torso"))])
+def test_home_pose_is_clear_of_the_margin(robot, chains):
+    """The simulator's home pose keeps every checked pair (body and within-arm) beyond the margin."""
+    init = yaml.safe_load(open(f"{project_root()}/python/telemoma/sim/robots/{robot}.yaml"))["initial_positions"]
+    for name in chains:
+        chain = kin.chain_for(robot, name)
+        sc = collision_for(robot, chain)
+        sc.set_positions({k: v for k, v in init.items() if k not in chain.joint_names})
+        d, pair = sc.distance(np.array([init.get(n, 0.0) for n in chain.joint_names]))
+        assert d > sc.margin, f"{robot}/{name}: {pair} {d:.3f} m at home"
+
+
+def test_fetch_hand_at_its_torso():
+    """Fetch's hand driven into its torso stops at the margin (fitted capsules of the Fetch meshes)."""
+    init = yaml.safe_load(open(f"{project_root()}/python/telemoma/sim/robots/fetch.yaml"))["initial_positions"]
+    arm = kin.chain_for("fetch", "arm")
+    sc = collision_for("fetch", arm)
+    sc.set_positions({k: v for k, v in init.items() if k not in arm.joint_names})
+    q0 = np.array([init[n] for n in arm.joint_names])
+    d, pair, c_arm, c_obst = sc.closest(q0)
+    n = (c_arm - c_obst) / np.linalg.norm(c_arm - c_obst)
+    p0, quat = arm.fk(q0)
+    stream = [(p0 - min(1.0, k / 100) * (d + 0.05) * n, quat) for k in range(250)]
+    d_free, _, _ = _track(arm, q0, iter(stream), sc, False)
+    assert d_free < sc.margin
+    d_on, _, hits = _track(arm, q0, iter(stream), sc, True)
+    assert d_on >= sc.margin and hits > 0
 
 
 @pytest.mark.parametrize("bad,message", [

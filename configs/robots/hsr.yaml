@@ -54,7 +54,8 @@ collision:                   # self-collision avoidance in the tracking IK and t
     base_link:               # cylinder r 0.215, 0.3 high
       - {capsule: [[-0.07, 0, 0.15], [0.07, 0, 0.15]], radius: 0.15}
       - {capsule: [[0, -0.07, 0.15], [0, 0.07, 0.15]], radius: 0.15}
-    arm_flex_link: [{to: arm_roll_link, radius: 0.05}]
+    arm_flex_link:           # fitted (scripts/fit_collision_shapes.py) to hsr_meshes arm_v0/arm_flex.stl (366 vertices)
+      - {capsule: [[-0.0007, 0.0087, 0.0037], [-0.0007, 0.0087, 0.2186]], radius: 0.0646}
     wrist_flex_link: [{sphere: [0, 0, 0], radius: 0.045}]
     wrist_roll_link: [{sphere: [0, 0, 0.015], radius: 0.045}]
     hand_palm_link: [{capsule: [[0, 0, -0.04], [0, 0, 0.06]], radius: 0.05}]
@@ -62,3 +63,5 @@ collision:                   # self-collision avoidance in the tracking IK and t
     hand: [wrist_flex_link, wrist_roll_link, hand_palm_link]
   pairs:
     - [hand, base_link]
+  # No pair within the arm: the hand cannot reach the arm links beyond its adjacent ones except in the
+  # folded home pose, where the wrist sits 2.7 cm from arm_flex_link by design.

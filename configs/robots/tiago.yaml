@@ -50,6 +50,11 @@ cameras:                     # recorded with --record (config/cameras.py); `tele
 collision:                   # self-collision avoidance in the tracking IK and the simulator's safe_command
   margin: 0.03               # m kept between the surfaces of every checked pair
   influence: 0.05            # m beyond the margin at which a pair enters the IK as a constraint
+  # Written by hand from the project URDF's primitives and link origins (arm links: capsules between joint
+  # origins). scripts/fit_collision_shapes.py fits arm links 1-6 to tiago_description's collision meshes
+  # (radii 0.042-0.068 m); those larger capsules are not in use yet: with them several pairs hold the left
+  # hand at once in tests/test_kinematics_collision.py's right-hand scenario (free-direction error 10-25 mm
+  # measured against the nearest pair's normal only).
   shapes:                    # capsules/spheres (link frame) fitted to urdf/tiago_dual.urdf's links
     base_link:               # box 0.6 x 0.5 x 0.25 at z 0.05
       - {capsule: [[-0.15, 0.1, 0.05], [0.15, 0.1, 0.05]], radius: 0.15}
@@ -83,6 +88,10 @@ collision:                   # self-collision avoidance in the tracking IK and t
                 gripper_right_base_link]
     left_shoulder: [arm_left_1_link, arm_left_2_link]
     right_shoulder: [arm_right_1_link, arm_right_2_link]
+    left_wrist: [arm_left_6_link, arm_left_7_link, gripper_left_base_link]
+    right_wrist: [arm_right_6_link, arm_right_7_link, gripper_right_base_link]
+    left_upper: [arm_left_1_link, arm_left_2_link, arm_left_3_link]
+    right_upper: [arm_right_1_link, arm_right_2_link, arm_right_3_link]
     body: [base_link, torso_fixed_link, torso_lift_link, head_2_link]
   pairs:
     - [left_arm, right_arm]
@@ -90,6 +99,8 @@ collision:                   # self-collision avoidance in the tracking IK and t
     - [right_arm, left_shoulder]
     - [left_arm, body]
     - [right_arm, body]
+    - [left_wrist, left_upper]   # within one arm: the wrist and gripper off the upper arm and shoulder
+    - [right_wrist, right_upper]
   exclude:                   # adjacent: the upper arm starts at the shoulder, next to the torso top
     - [arm_left_3_link, torso_lift_link]
     - [arm_right_3_link, torso_lift_link]
