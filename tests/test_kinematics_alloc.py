@@ -49,11 +49,15 @@ CHILD = textwrap.dedent("""
     out = {}
     for label, robot, name, coll in (("tiago_left", "tiago", "left", False),
                                      ("tiago_left_collision", "tiago", "left", True),
+                                     ("tiago_left_collision_in_margin", "tiago", "left", "in_margin"),
+                                     ("fetch_arm_collision", "fetch", "arm", True),
                                      ("hsr_whole_body_collision", "hsr", "whole_body", True)):
         chain = kin.chain_for(robot, name)
         sc = collision_for(robot, chain) if coll else None
         ik = kin.TrackingIK(chain, weights=kin.default_weights(chain), collision=sc)
         q = np.array(chain.nominal)
+        if coll == "in_margin":  # a seed inside the margin: constraints, warm start and releases every tick
+            q = next(c for c in chain.random_configurations(2000, 5) if sc.distance(c)[0] < 0.5 * sc.margin)
         pos, quat = chain.fk(q)
         pos = np.asarray(pos) + 0.05  # far enough that every tick works (limits, scaling)
         res = kin.TrackingResult()

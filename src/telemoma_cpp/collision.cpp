@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <stdexcept>
 
 #include "errors.hpp"
 
@@ -134,7 +135,8 @@ CollisionWork SelfCollision::make_work() const {
 }
 
 void SelfCollision::place_all(const Data& data, CollisionWork& w) const {
-  require(w.a.size() == bodies_.size(), "CollisionWork was not made by this SelfCollision (make_work())");
+  // (no std::string built on the hot path: require() would allocate its message)
+  if (w.a.size() != bodies_.size()) throw std::invalid_argument("CollisionWork was not made by this SelfCollision");
   for (size_t i = 0; i < bodies_.size(); ++i) {
     const Body& b = bodies_[i];
     place(b, data, w.a[i], w.b[i]);
