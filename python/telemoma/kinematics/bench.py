@@ -16,7 +16,9 @@ the same limits; reported as missing when it does not import).
 `tracking`: seeds at random configurations, targets FK of the seed with every joint perturbed by at most
 0.02 rad (or m). `tracking_ik` times one TrackingIK tick (the per-tick teleoperation solver) on the same
 queries and counts the 10 ms ticks to eps 1e-5 (same independent check); with `--collisions` it runs
-with the robot's self-collision model on and off (other joints at the simulator's home pose).
+with the robot's self-collision model on and off (other joints at the simulator's home pose). The same
+ticks are also timed inside C++ (`cpp_tick_*`: wall and thread CPU time, the latter without preemption
+on a busy machine), over all seeds and over the seeds that start inside the margin.
 
 Run: python -m telemoma.kinematics.bench --robot tiago --chain left --queries 10000 --collisions --json
 """
@@ -234,11 +236,24 @@ def _tracking_ik(chain: Any, check: Checker, targets: List[np.ndarray], seeds: n
         "converged_rate": round(100.0 * float(np.mean(converged)), 3),
         "mean_ticks": round(float(np.mean(ticks)), 2),
     }
+    # The same queries timed inside C++ (the issue's per-tick budget): wall and thread CPU time per tick.
+    rows = np.array([np.r_[T[:3, 3], _quat_xyzw(T[:3, :3])] for T in targets])
+    cpp = kin.bench_tracking(kin.TrackingIK(chain, weights=kin.default_weights(chain), collision=collision),
+                             rows, np.asarray(seeds, dtype=float), 0.01, 200, 1e-5, 1e-5)
+    wall, cpu = np.asarray(cpp["tick_us"]), np.asarray(cpp["tick_cpu_us"])
+    out["cpp_tick_median_us"] = round(float(np.median(wall)), 3)
+    out["cpp_tick_p99_us"] = round(float(np.percentile(wall, 99)), 3)
+    out["cpp_tick_cpu_p99_us"] = round(float(np.percentile(cpu, 99)), 3)
     if collision is not None:
         free = ~np.asarray(in_collision, dtype=bool)
         out["seeds_within_margin"] = int(np.sum(~free))
         out["converged_rate_clear_seeds"] = round(100.0 * float(np.mean(np.asarray(converged)[free])), 3) \
             if free.any() else 0.0
+        owner = np.repeat(np.arange(len(seeds)), np.asarray(cpp["ticks"]))
+        inside = ~free[owner]
+        if inside.any():
+            out["cpp_tick_p99_us_seeds_within_margin"] = round(float(np.percentile(wall[inside], 99)), 3)
+            out["cpp_tick_cpu_p99_us_seeds_within_margin"] = round(float(np.percentile(cpu[inside], 99)), 3)
     return out
 
 
@@ -289,7 +304,8 @@ def benchmark(robot: str, chain_name: str, queries: int, args: argparse.Namespac
     result["tracking"] = _run_solvers(solvers, check, t_targets, q0, args.timeout_ms, "tracking")
     result["tracking_ik"] = _tracking_ik(chain, check, t_targets, q0)
     t = result["tracking_ik"]
-    _progress(f"tracking_ik tick median {t['tick_median_us']:.2f} us p99 {t['tick_p99_us']:.2f} us, "
+    _progress(f"tracking_ik tick median {t['tick_median_us']:.2f} us p99 {t['tick_p99_us']:.2f} us (C++: p99 "
+              f"{t['cpp_tick_p99_us']:.2f} us wall, {t['cpp_tick_cpu_p99_us']:.2f} us CPU), "
               f"converged {t['converged_rate']:.2f} % in {t['mean_ticks']:.1f} ticks")
     if args.collisions:
         sc = _collision_model(robot, chain, urdf)
@@ -299,7 +315,8 @@ def benchmark(robot: str, chain_name: str, queries: int, args: argparse.Namespac
         else:
             result["tracking_ik_collisions"] = c = _tracking_ik(chain, check, t_targets, q0, sc)
             c["pairs"] = sc.num_pairs
-            _progress(f"tracking_ik+collisions tick median {c['tick_median_us']:.2f} us p99 {c['tick_p99_us']:.2f} us,"
+            _progress(f"tracking_ik+collisions tick median {c['tick_median_us']:.2f} us p99 {c['tick_p99_us']:.2f} us "
+                      f"(C++: p99 {c['cpp_tick_p99_us']:.2f} us wall, {c['cpp_tick_cpu_p99_us']:.2f} us CPU),"
                       f" converged {c['converged_rate']:.2f} % ({c['converged_rate_clear_seeds']:.2f} % of the "
                       f"{queries - c['seeds_within_margin']} seeds clear of the margin)")
     return result
@@ -318,7 +335,8 @@ def _print_table(res: Dict[str, Any]) -> None:
         t = res.get(key)
         if t:
             print(f"  {key:<22} tick mean {t['tick_mean_us']:.2f}  median {t['tick_median_us']:.2f}  p99 "
-                  f"{t['tick_p99_us']:.2f} us  converged {t['converged_rate']:.2f} %  mean ticks {t['mean_ticks']:.1f}")
+                  f"{t['tick_p99_us']:.2f} us  C++ p99 {t['cpp_tick_p99_us']:.2f} us wall / {t['cpp_tick_cpu_p99_us']:.2f} us "
+                  f"CPU  converged {t['converged_rate']:.2f} %  mean ticks {t['mean_ticks']:.1f}")
 
 
 def run(args: argparse.Namespace) -> int:
