@@ -6,8 +6,13 @@ import struct
 import numpy as np
 import pytest
 
-from telemoma.kinematics.capsule_fit import (fit_capsule, fit_capsules, primitive_points, read_mesh_vertices,
-                                             segment_distance)
+from telemoma.kinematics.capsule_fit import (
+    fit_capsule,
+    fit_capsules,
+    primitive_points,
+    read_mesh_vertices,
+    segment_distance,
+)
 
 
 def _inside(points, caps):

@@ -335,8 +335,9 @@ def _print_table(res: Dict[str, Any]) -> None:
         t = res.get(key)
         if t:
             print(f"  {key:<22} tick mean {t['tick_mean_us']:.2f}  median {t['tick_median_us']:.2f}  p99 "
-                  f"{t['tick_p99_us']:.2f} us  C++ p99 {t['cpp_tick_p99_us']:.2f} us wall / {t['cpp_tick_cpu_p99_us']:.2f} us "
-                  f"CPU  converged {t['converged_rate']:.2f} %  mean ticks {t['mean_ticks']:.1f}")
+                  f"{t['tick_p99_us']:.2f} us  C++ p99 {t['cpp_tick_p99_us']:.2f} us wall / "
+                  f"{t['cpp_tick_cpu_p99_us']:.2f} us CPU  converged {t['converged_rate']:.2f} %  "
+                  f"mean ticks {t['mean_ticks']:.1f}")
 
 
 def run(args: argparse.Namespace) -> int:
