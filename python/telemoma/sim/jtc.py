@@ -5,9 +5,11 @@ Behaviour as the real controller: a trajectory runs over its time_from_start and
 one from its start time; a new goal or a topic command preempts the active goal; cancelling stops the
 joints where they are; results carry the real error codes. The simulated joints follow the desired
 state no faster than their URDF velocity limits (position limits: the soft limits where the URDF has
-them). Bad commands are refused with a log line and change nothing. A trajectory on a `safe_command`
-topic is checked for self-collision point by point (sim/collision_check.py) and stopped before the first
-point that would collide, as PAL's safe_command does.
+them). Bad commands are refused with a log line and change nothing. A trajectory on a guarded input
+(a `safe_command` topic, a `safe_..._controller` action: sim/collision_check.py) is checked for
+self-collision point by point with the IK's margin and stopped before the first point that would come
+closer, as PAL's safe_command path does; such an action goal ends aborted (PATH_TOLERANCE_VIOLATED,
+the pair in the error string) once the arm has stopped.
 """
 
 import math
@@ -21,6 +23,7 @@ from telemoma.msgs import control_msgs, control_srvs
 
 from . import trajectory as tj
 from .action_server import batched_action_server
+from .collision_check import guarded
 from .config import ControllerConfig
 from .runtime import SimContext
 
@@ -42,6 +45,7 @@ class _Goal:
         self.path_tol = path_tol
         self.goal_time = goal_time
         self.last_feedback = 0.0
+        self.stopped = ""  # why a guarded goal was cut short (self-collision), "" otherwise
 
 
 class JointTrajectoryController:
@@ -84,8 +88,8 @@ class JointTrajectoryController:
             self.exposed.append(f"srv {qname} control_msgs/QueryTrajectoryState")
         for action in self.cfg.actions:
             name = _resolve(self.cfg.ns, action)
-            server = batched_action_server(name, self.cm.FollowJointTrajectoryAction, self._on_goal,
-                                           self._on_cancel)
+            server = batched_action_server(name, self.cm.FollowJointTrajectoryAction,
+                                           lambda gh, name=name: self._on_goal(gh, name), self._on_cancel)
             server.start()
             self.ctx.add_server(server)
             self._servers.append(server)
@@ -138,26 +142,27 @@ class JointTrajectoryController:
             except tj.TrajectoryRejected as exc:
                 rospy.logwarn_throttle(1.0, f"{self.name}: rejected trajectory on {topic}: {exc}")
                 return
-            if topic.endswith("safe_command"):
-                traj = self._safe(traj, topic)
+            if guarded(topic):
+                traj, _ = self._safe(traj, topic)
             self._preempt_goal(f"preempted by a trajectory on {topic}")
             self._take(traj)
 
-    def _safe(self, traj: tj.Trajectory, topic: str) -> tj.Trajectory:
-        """`traj` stopped before its first point that would collide (lock held)."""
+    def _safe(self, traj: tj.Trajectory, topic: str):
+        """(`traj` stopped before its first point that would collide, why or "") (lock held)."""
         check = getattr(self.ctx, "collision", None)
         if check is None:
-            return traj
+            return traj, ""
         hit = check.first_collision(self.ctx.store.all_positions(), self.joints, traj.q[1:])
         if hit is None:
-            return traj
+            return traj, ""
         k, d, pair = hit
         self.collision_stops += 1
-        rospy.logwarn_throttle(1.0, f"{self.name}: {topic}: point {k} would collide ({pair[0]} - {pair[1]} "
-                                    f"{d * 100:.1f} cm); stopped before it")
-        return tj.truncate(traj, k)
+        why = (f"point {k} would collide ({pair[0]} - {pair[1]} {d * 100:.1f} cm, margin "
+               f"{check.threshold * 100:.1f} cm); stopped before it")
+        rospy.logwarn_throttle(1.0, f"{self.name}: {topic}: {why}")
+        return tj.truncate(traj, k), why
 
-    def _on_goal(self, gh) -> None:
+    def _on_goal(self, gh, action: str = "") -> None:
         goal = gh.get_goal()
         result = self.cm.FollowJointTrajectoryResult()
         with self.ctx.lock:
@@ -174,10 +179,14 @@ class JointTrajectoryController:
                 rejected = True
             else:
                 rejected = False
+                stopped = ""
+                if guarded(action):
+                    traj, stopped = self._safe(traj, action)
                 self._preempt_goal("preempted by a new goal")
                 gt = goal.goal_time_tolerance.to_sec()
                 self._take(traj)
                 self.goal = _Goal(gh, goal_tol, path_tol, gt if gt > 0 else self.cfg.goal_time)
+                self.goal.stopped = stopped
         # our lock is released: talking to actionlib is safe now
         if rejected:
             gh.set_rejected(result, result.error_string)
@@ -268,7 +277,9 @@ class JointTrajectoryController:
                 self.ctx.defer(lambda: gh.publish_feedback(fb))
             return
         final_err = np.abs(self.traj.goal - actual)
-        if np.all(final_err <= self.goal.goal_tol):
+        if np.all(final_err <= self.goal.goal_tol) and self.goal.stopped:
+            self._finish_goal(tj.PATH_TOLERANCE_VIOLATED, "self-collision: " + self.goal.stopped)
+        elif np.all(final_err <= self.goal.goal_tol):
             self._finish_goal(tj.SUCCESSFUL, "")
         elif now > self.traj.end + self.goal.goal_time:
             i = int(np.argmax(final_err - self.goal.goal_tol))

@@ -1,6 +1,7 @@
 # Fake controllers for PAL Tiago++ (tiago_dual, omni base, Robotiq 2F-85 grippers as on TeleMoMa's robot).
 # Names, joints and timeouts: shared/ROBOTS.md §1. Interfaces marked UNCONFIRMED there are PAL-internal;
-# the simulator serves them with the plain controller's behaviour (safe_command = command, no collision check).
+# the simulator serves them with the plain controller's behaviour, plus the self-collision check of the safe_ inputs
+# (sim/collision_check.py, the IK's margin).
 robot: tiago
 urdf: tiago_dual.urdf
 rate_hz: 100                 # integration tick
