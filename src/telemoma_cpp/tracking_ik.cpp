@@ -6,12 +6,28 @@
 #include "errors.hpp"
 #include "kinematics.hpp"
 
+// Profiling counters (build with -DTELEMOMA_PROFILE): histograms of the active-set rounds, the active
+// constraints and the candidates per tick, printed to stderr at exit. Compiled out otherwise.
 #ifdef TELEMOMA_PROFILE
 #include <cstdio>
-namespace { struct Prof { long hist_rounds[64] = {}; long hist_k[16] = {}; long hist_ncand[16]={}; long sat=0, steps=0, releases=0;
-  ~Prof(){ std::fprintf(stderr, "steps %ld\nrounds:", steps); for(int i=0;i<64;++i) if(hist_rounds[i]) std::fprintf(stderr," %d:%ld",i,hist_rounds[i]);
-  std::fprintf(stderr,"\nk:"); for(int i=0;i<16;++i) if(hist_k[i]) std::fprintf(stderr," %d:%ld",i,hist_k[i]);
-  std::fprintf(stderr,"\nncand:"); for(int i=0;i<16;++i) if(hist_ncand[i]) std::fprintf(stderr," %d:%ld",i,hist_ncand[i]); std::fprintf(stderr,"\nreleases %ld\n", releases);} } g_prof; }
+namespace {
+struct Prof {
+  long hist_rounds[64] = {}, hist_k[16] = {}, hist_ncand[16] = {};
+  long steps = 0, releases = 0;
+  static void print(const char* name, const long* h, int n) {
+    std::fprintf(stderr, "%s:", name);
+    for (int i = 0; i < n; ++i)
+      if (h[i]) std::fprintf(stderr, " %d:%ld", i, h[i]);
+    std::fprintf(stderr, "\n");
+  }
+  ~Prof() {
+    std::fprintf(stderr, "steps %ld releases %ld\n", steps, releases);
+    print("rounds", hist_rounds, 64);
+    print("active", hist_k, 16);
+    print("candidates", hist_ncand, 16);
+  }
+} g_prof;
+}  // namespace
 #define PROF(x) x
 #else
 #define PROF(x)
