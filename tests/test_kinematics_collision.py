@@ -16,11 +16,52 @@ import yaml
 
 from telemoma import kinematics as kin
 from telemoma.config import ConfigError, load_yaml
-from telemoma.kinematics.collision import collision_for, load_collision, parse_collision
+from telemoma.kinematics.collision import CollisionConfig, collision_for, load_collision, parse_collision
 from telemoma.paths import project_root
 
 SIM_INIT = {r: yaml.safe_load(open(f"{project_root()}/python/telemoma/sim/robots/{r}.yaml"))["initial_positions"]
             for r in ("tiago", "hsr")}
+
+
+_ENV = {}  # id(SelfCollision) -> (robot, positions of the joints outside the chain) for _contact_normals
+
+
+def _contact_normals(chain, sc):
+    """q -> unit normals (obstacle to arm) of every checked pair within margin + 5 mm of contact: one
+    single-pair model per pair, so that the free directions are those none of the touching pairs blocks."""
+    robot, others = _ENV[id(sc)]
+    cfg = load_collision(robot)
+    singles = []
+    for pr in cfg.pairs:
+        one = collision_for(robot, chain, config=CollisionConfig(cfg.margin, cfg.influence, cfg.shapes, (pr,)))
+        if one.num_pairs:
+            one.set_positions(others)
+            singles.append(one)
+
+    def normals(q):
+        out = []
+        for one in singles:
+            d, _, a, o = one.closest(q)
+            if d < sc.margin + 5e-3 and np.linalg.norm(a - o) > 1e-9:
+                out.append((a - o) / np.linalg.norm(a - o))
+        return out
+    return normals
+
+
+def _free_part(e, normals):
+    """|e minus its projection on the cone of the directions into the obstacles (-normals)|: the part of
+    the tracking error no touching pair blocks (exact: the projection lies on a face of <= 3 generators)."""
+    from itertools import combinations
+
+    best = float(np.linalg.norm(e))
+    G = [-np.asarray(n) for n in normals]
+    for k in (1, 2, 3):
+        for sub in combinations(G, k):
+            A = np.array(sub).T
+            lam, *_ = np.linalg.lstsq(A, e, rcond=None)
+            if np.all(lam >= -1e-12):
+                best = min(best, float(np.linalg.norm(e - A @ lam)))
+    return best
 
 
 def _tiago_left(right_shift=0.0):
@@ -37,6 +78,7 @@ def _tiago_left(right_shift=0.0):
         assert ok
         others.update(zip(right.joint_names, q_r2))
     sc.set_positions(others)
+    _ENV[id(sc)] = ("tiago", others)
     return left, sc, np.array([init[n] for n in left.joint_names])
 
 
@@ -59,6 +101,7 @@ def _track(chain, q0, stream, sc, use_collision, weights=None, virtual=False):
     res = kin.TrackingResult()
     q = q0.copy()
     dmin, worst_free, hits = math.inf, 0.0, 0
+    normals = _contact_normals(chain, sc) if use_collision and id(sc) in _ENV else None
     for pos, quat in stream:
         ik.step(q, pos, quat, 0.01, out=res)
         q = np.array(res.q)
@@ -67,10 +110,13 @@ def _track(chain, q0, stream, sc, use_collision, weights=None, virtual=False):
         dmin = min(dmin, d)
         hits += bool(res.collision)
         if use_collision:
-            # free directions: orthogonal to the contact normal of the nearest pair
-            n = (c_arm - c_obst) / max(np.linalg.norm(c_arm - c_obst), 1e-12)
+            # free directions: orthogonal to the contact normals of every pair touching the margin (the
+            # nearest pair's alone without the per-pair models)
+            ns = normals(q) if normals is not None else []
+            if not ns:
+                ns = [(c_arm - c_obst) / max(np.linalg.norm(c_arm - c_obst), 1e-12)]
             e = np.asarray(pos) - chain.fk(q)[0]
-            worst_free = max(worst_free, float(np.linalg.norm(e - (e @ n) * n)))
+            worst_free = max(worst_free, _free_part(e, ns))
     return dmin, worst_free, hits
 
 

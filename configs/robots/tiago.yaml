@@ -50,12 +50,13 @@ cameras:                     # recorded with --record (config/cameras.py); `tele
 collision:                   # self-collision avoidance in the tracking IK and the simulator's safe_command
   margin: 0.03               # m kept between the surfaces of every checked pair
   influence: 0.05            # m beyond the margin at which a pair enters the IK as a constraint
-  # Written by hand from the project URDF's primitives and link origins (arm links: capsules between joint
-  # origins). scripts/fit_collision_shapes.py fits arm links 1-6 to tiago_description's collision meshes
-  # (radii 0.042-0.068 m); those larger capsules are not in use yet: with them several pairs hold the left
-  # hand at once in tests/test_kinematics_collision.py's right-hand scenario (free-direction error 10-25 mm
-  # measured against the nearest pair's normal only).
-  shapes:                    # capsules/spheres (link frame) fitted to urdf/tiago_dual.urdf's links
+  # Arm links 1-6: capsules fitted by scripts/fit_collision_shapes.py to the vertices of tiago_description's
+  # collision meshes (pal-robotics/tiago_robot, meshes/arm/*_collision*.dae, with the left/right mirror
+  # scales of ../shared/reference/urdf/tiago_dual.urdf, whose link frames urdf/tiago_dual.urdf repeats:
+  # checked by the script), the smallest enclosing capsule found. Base, torso, head, arm 7 and the Robotiq
+  # grippers (their meshes are not in the public packages read): from the project URDF's primitives,
+  # written by hand (the box / cylinder each covers is named).
+  shapes:                    # capsules/spheres in the link frame
     base_link:               # box 0.6 x 0.5 x 0.25 at z 0.05
       - {capsule: [[-0.15, 0.1, 0.05], [0.15, 0.1, 0.05]], radius: 0.15}
       - {capsule: [[-0.15, -0.1, 0.05], [0.15, -0.1, 0.05]], radius: 0.15}
@@ -65,20 +66,32 @@ collision:                   # self-collision avoidance in the tracking IK and t
       - {capsule: [[0, -0.07, -0.1], [0, 0.07, -0.1]], radius: 0.13}
     head_2_link:             # box 0.15 x 0.2 x 0.2 at (0.05, 0.08, 0)
       - {sphere: [0.05, 0.08, 0], radius: 0.13}
-    arm_left_1_link: [{to: arm_left_2_link, radius: 0.055}]
-    arm_left_2_link: [{to: arm_left_3_link, radius: 0.055}]
-    arm_left_3_link: [{to: arm_left_4_link, radius: 0.055}]
-    arm_left_4_link: [{to: arm_left_5_link, radius: 0.05}]
-    arm_left_5_link: [{to: arm_left_6_link, radius: 0.05}]
-    arm_left_6_link: [{sphere: [0, 0, 0], radius: 0.05}]
+    arm_left_1_link:  # arm_1_collision.dae (48 vertices)
+      - {capsule: [[0.0061, 0.0046, -0.0040], [0.1287, -0.0444, 0.0295]], radius: 0.062}
+    arm_left_2_link:  # arm_2_collision.dae (67 vertices)
+      - {capsule: [[0.0411, -0.0006, 0.0010], [0.0027, 0.0054, -0.0213]], radius: 0.0633}
+    arm_left_3_link:  # arm_3_collision.dae (47 vertices)
+      - {capsule: [[-0.0201, 0.0044, 0.2236], [-0.0071, -0.0099, 0.0211]], radius: 0.0684}
+    arm_left_4_link:  # arm_4_collision.dae (56 vertices)
+      - {capsule: [[0.1522, -0.0157, -0.0330], [-0.0002, -0.0009, -0.0221]], radius: 0.0685}
+    arm_left_5_link:  # arm_5_collision-wrist-2017.dae (58 vertices)
+      - {capsule: [[0.0010, 0.0002, -0.1316], [0.0010, 0.0002, -0.0014]], radius: 0.0672}
+    arm_left_6_link:  # arm_6_collision-wrist-2017.dae (48 vertices)
+      - {capsule: [[-0.0335, 0.0019, -0.0014], [0.0016, -0.0001, -0.0016]], radius: 0.0422}
     arm_left_7_link: [{to: arm_left_tool_link, radius: 0.045}]
     gripper_left_base_link: [{capsule: [[0, 0, 0.02], [0, 0, 0.11]], radius: 0.05}]
-    arm_right_1_link: [{to: arm_right_2_link, radius: 0.055}]
-    arm_right_2_link: [{to: arm_right_3_link, radius: 0.055}]
-    arm_right_3_link: [{to: arm_right_4_link, radius: 0.055}]
-    arm_right_4_link: [{to: arm_right_5_link, radius: 0.05}]
-    arm_right_5_link: [{to: arm_right_6_link, radius: 0.05}]
-    arm_right_6_link: [{sphere: [0, 0, 0], radius: 0.05}]
+    arm_right_1_link:  # arm_1_collision.dae (48 vertices)
+      - {capsule: [[0.0061, 0.0046, 0.0040], [0.1287, -0.0444, -0.0295]], radius: 0.062}
+    arm_right_2_link:  # arm_2_collision.dae (67 vertices)
+      - {capsule: [[0.0411, -0.0006, -0.0010], [0.0027, 0.0054, 0.0213]], radius: 0.0633}
+    arm_right_3_link:  # arm_3_collision.dae (47 vertices)
+      - {capsule: [[-0.0201, 0.0044, -0.2236], [-0.0071, -0.0099, -0.0211]], radius: 0.0684}
+    arm_right_4_link:  # arm_4_collision.dae (56 vertices)
+      - {capsule: [[-0.1522, 0.0157, 0.0330], [0.0002, 0.0009, 0.0221]], radius: 0.0685}
+    arm_right_5_link:  # arm_5_collision-wrist-2017.dae (58 vertices)
+      - {capsule: [[-0.0010, -0.0002, 0.0014], [-0.0010, -0.0002, 0.1316]], radius: 0.0672}
+    arm_right_6_link:  # arm_6_collision-wrist-2017.dae (48 vertices)
+      - {capsule: [[0.0335, 0.0019, -0.0014], [-0.0016, -0.0001, -0.0016]], radius: 0.0422}
     arm_right_7_link: [{to: arm_right_tool_link, radius: 0.045}]
     gripper_right_base_link: [{capsule: [[0, 0, 0.02], [0, 0, 0.11]], radius: 0.05}]
   groups:
