@@ -46,4 +46,6 @@ def test_the_control_loop_reports_through_the_bounded_stats():
     st = loop.run(max_ticks=100)
     assert st.ticks == 100 and len(st.tick_s) == 100 and len(st.period_s) == 99
     s = st.summary(200.0)
-    assert 100.0 < s["rate_hz"] < 220.0 and time.monotonic() - t0 < 30
+    # the achieved rate is this machine's; it is the counted periods' rate and never beats the nominal
+    assert 0.0 < s["rate_hz"] <= 200.0 * 1.05 and s["rate_hz"] == pytest.approx(99 / sum(st.period_s.recent()))
+    assert time.monotonic() - t0 < 99 / s["rate_hz"] + 30
