@@ -130,7 +130,7 @@ def test_malformed_xr_and_wrong_role_messages(quest, caplog):
         json.dumps({"v": 1, "type": "pose", "seq": 9, "t": 0, "tracking": "lost", "buttons": {"engage": True}}),
     ]
     why = ["buttons[0]: 2.0 is not a finite number", "at most 16 numbers", "unknown key(s) middle",
-           "sends XRFrame messages, not PhonePose"]
+           "sends XRFrame or EpisodeButton messages, not PhonePose"]
     with caplog.at_level(logging.WARNING, logger="telemoma.web"):
         for m, w in zip(bad, why):
             ws.send(m)
@@ -167,3 +167,105 @@ def test_quest_replays_a_vr_raw_bag():
     assert rep is not None and rep.finished.wait(5)
     moved = np.sum([s.delta for s in out if s.engaged], axis=0)
     assert moved[:3] == pytest.approx([0.10, 0.0, 0.05], abs=2e-3)
+
+
+def episode(seq: int, event: Any) -> str:
+    return json.dumps({"v": 1, "type": "episode", "seq": seq, "t": client_ms(), "event": event})
+
+
+def test_episode_buttons_are_validated_and_become_the_raw_episode_topic(quest):
+    """The Quest page's episode buttons: one validated `episode` message per click -> a press and a
+    release on the raw `episode` topic (Joy [start, success, failure, discard]); bad ones are refused."""
+    dev, ch, open_ws = quest
+    seen: List[Any] = []
+    orig = dev.handle_raw
+
+    def tap(topic: str, msg: Any, stamp: float) -> None:
+        if topic == "episode":
+            seen.append(list(msg.buttons))
+        orig(topic, msg, stamp)
+
+    dev.handle_raw = tap
+    ws = open_ws()
+    welcome(ws)
+    for k, event in enumerate(("start", "success", "failure", "discard")):
+        ws.send(episode(k, event))
+    wait_for(lambda: dev.episode_presses == 4, 5, what="four episode button presses")
+    assert seen == [[1, 0, 0, 0], [0] * 4, [0, 1, 0, 0], [0] * 4, [0, 0, 1, 0], [0] * 4, [0, 0, 0, 1], [0] * 4]
+    bad = [(episode(10, "pause"), "episode.event: expected one of start, success, failure, discard"),
+           (episode(11, 1), "episode.event: expected one of"),
+           (json.dumps({"v": 1, "type": "episode", "seq": 12, "t": client_ms()}), "missing event"),
+           (json.dumps({"v": 1, "type": "episode", "seq": 13, "t": client_ms(), "event": "start", "x": 1}),
+            "unknown key(s) x"),
+           (episode(3, "start"), "replayed or reordered")]  # seq shared with the xr stream: no replay
+    for m, why in bad:
+        ws.send(m)
+        reply = json.loads(ws.recv(timeout=5))
+        assert reply["type"] == "error" and why in reply["message"], reply
+    assert dev.episode_presses == 4 and len(seen) == 8  # nothing refused reached the device
+    # the robot is not driven by episode buttons: nothing engaged, base still
+    act = ch.consolidate()
+    assert not any(a.engaged for a in act.arms.values()) and np.all(act.base == 0)
+
+
+def test_phone_connections_cannot_send_episode_messages(tmp_path):
+    from telemoma.devices.phone import PhoneDevice
+
+    port = free_port()
+    a = parse_assignment(f"""
+devices:
+  phone:
+    type: phone
+    parts: [right_arm, right_gripper]
+    params: {{port: {port}, cert_dir: {tmp_path}}}
+""")
+    ch = Channel(load_profile("tiago"), a, rate_hz=100.0)
+    dev = PhoneDevice("phone", ["right_arm", "right_gripper"], a.devices["phone"].params, ch.submit)
+    dev.start()
+    try:
+        with connect(f"wss://127.0.0.1:{port}/ws", ssl=_ctx(), open_timeout=20) as ws:
+            ws.send(json.dumps({"v": 1, "type": "hello", "role": "phone", "token": dev.server.token}))
+            welcome(ws)
+            ws.send(episode(0, "start"))
+            reply = json.loads(ws.recv(timeout=5))
+            assert reply["type"] == "error" and "sends PhonePose messages, not EpisodeButton" in reply["message"]
+    finally:
+        dev.stop()
+
+
+def test_quest_episode_buttons_drive_a_recording_session(tmp_path):
+    """Through the real server into a RecordingSession: Rec starts an episode, Success saves it."""
+    from telemoma.record.session import RecordingSession, RecordSettings
+    from telemoma.robots import create_robot
+    from telemoma.teleop import TeleopSession
+
+    port = free_port()
+    a = parse_assignment(f"""
+devices:
+  quest:
+    type: quest_web
+    parts: [left_arm, right_arm, left_gripper, right_gripper, base, torso]
+    params: {{port: {port}, cert_dir: {tmp_path}}}
+""")
+    profile = load_profile("tiago")
+    session = TeleopSession(a, profile, create_robot(profile, dry_run=True))
+    rec = RecordingSession(RecordSettings(str(tmp_path / "eps"), start_now=False), session, "", profile)
+    rec.start(ros=False)
+    dev = session.devices["quest"]
+    dev.start()
+    try:
+        with connect(f"wss://127.0.0.1:{port}/ws", ssl=_ctx(), open_timeout=20) as ws:
+            ws.send(json.dumps({"v": 1, "type": "hello", "role": "quest", "token": dev.server.token}))
+            welcome(ws)
+            ws.send(episode(0, "start"))
+            wait_for(lambda: rec.recording, 5, what="the Rec button to start an episode")
+            ws.send(episode(1, "start"))  # a second Rec while recording is refused, nothing changes
+            ws.send(episode(2, "success"))
+            wait_for(lambda: not rec.recording, 5, what="the Success button to end it")
+            with rec.finished:
+                assert rec.finished.wait_for(lambda: len(rec.episodes) == 1, timeout=30)
+    finally:
+        dev.stop()
+        rec.stop()
+    assert [m["outcome"] for m in rec.episodes] == ["success"] and rec.episodes[0]["index"] == 1
+    assert os.path.exists(tmp_path / "eps" / "episode_0001.bag")

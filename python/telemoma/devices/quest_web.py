@@ -12,6 +12,11 @@ menu = re-align) is the same:
   B/Y, as with Touch controllers through SteamVR (the Quest keeps its own menu button);
 - hands: grip = thumb-middle pinch, trigger = thumb-index pinch, no sticks.
 
+The page's episode buttons (Rec / Success / Failure / Discard, outside the VR view) send one
+`episode` message per click; it becomes the raw topic `episode` (sensor_msgs/Joy, buttons = [start,
+success, failure, discard]: a press, then a release), which drives recording (telemoma.record) and
+is recorded and replayed like the rest of the stream.
+
     params: port, host, token, cert_dir, silence_ms, max_age_ms, max_rate_hz, burst, max_connections...
     (as the phone) + every key of vr_params.VRMappingParams (gain, gripper_mode, base_max_vel, ...)
 
@@ -27,15 +32,16 @@ import numpy as np
 from ..channel.schema import SIDES, BaseCommand
 from .base import REPLAY_PARAMS, Probe
 from .vr_mapping import VRStreamDevice
-from .vr_msgs import joy_msg, pose_msg
+from .vr_msgs import VR_RAW_TOPICS, joy_msg, pose_msg
 from .vr_params import VR_MAPPING
 from .web.endpoint import probe_web
 from .web.params import WEB_PARAMS, ServedEndpoint, configure_endpoint, server_settings
-from .web.protocol import Message, XRFrame, XRInput, hand_pinch
+from .web.protocol import EPISODE_EVENTS, EpisodeButton, Message, XRFrame, XRInput, hand_pinch
 
 _NAN_POS = np.full(3, math.nan)
 _NO_ROT = np.array([0.0, 0.0, 0.0, 1.0])
 PARAMS = WEB_PARAMS + VR_MAPPING + REPLAY_PARAMS
+EPISODE_TOPIC = "episode"  # raw topic of the page's episode buttons (Joy buttons in EPISODE_EVENTS order)
 
 
 def _at(values: Tuple[float, ...], i: int) -> float:
@@ -65,6 +71,7 @@ class QuestWebDevice(VRStreamDevice, ServedEndpoint):
     kind = "quest_web"
     role = "quest"
     PARAMS = PARAMS
+    RAW_TOPICS = dict(VR_RAW_TOPICS, **{EPISODE_TOPIC: "sensor_msgs/Joy"})
 
     def __init__(self, *args: Any, **kwargs: Any) -> None:
         super().__init__(*args, **kwargs)
@@ -72,6 +79,7 @@ class QuestWebDevice(VRStreamDevice, ServedEndpoint):
         configure_endpoint(self, self.values)
         self.side = None
         self.frames = 0
+        self.episode_presses = 0
 
     @classmethod
     def probe(cls) -> Probe:
@@ -84,6 +92,11 @@ class QuestWebDevice(VRStreamDevice, ServedEndpoint):
         self.stop_serving()
 
     def on_message(self, msg: Message, stamp: float) -> None:
+        if isinstance(msg, EpisodeButton):
+            self.log.info("Quest page: episode button %r", msg.event)
+            self.handle_raw(EPISODE_TOPIC, joy_msg([], [int(e == msg.event) for e in EPISODE_EVENTS]), stamp)
+            self.handle_raw(EPISODE_TOPIC, joy_msg([], [0] * len(EPISODE_EVENTS)), stamp)  # released
+            return
         assert isinstance(msg, XRFrame)
         if msg.head is not None:
             self.handle_raw("hmd/pose", pose_msg(msg.head.position, msg.head.orientation), stamp)
@@ -93,6 +106,12 @@ class QuestWebDevice(VRStreamDevice, ServedEndpoint):
             pos, quat = pose_from_xr(inp)
             self.handle_raw(f"{side}/pose", pose_msg(pos, quat), stamp)
         self.frames += 1
+
+    def handle_raw(self, topic: str, msg: Any, stamp: float) -> None:
+        if topic == EPISODE_TOPIC:
+            self.episode_presses += int(any(getattr(msg, "buttons", ()) or ()))
+            return  # episode buttons drive the recorder (its tap), not the robot
+        super().handle_raw(topic, msg, stamp)
 
     def on_silent(self, reason: str, stamp: float) -> None:
         # (the server has logged why)

@@ -123,8 +123,12 @@ def bag_time_range(path: str) -> Tuple[float, float]:
 class CameraFrames:
     topic: str
     stamps: np.ndarray  # header stamps (s, wall), ascending
-    data: List[bytes]
-    formats: List[str]
+    data: Any  # BagFrames (read on demand) or a list of bytes; data[i] = frame i's compressed bytes
+
+    def close(self) -> None:
+        close = getattr(self.data, "close", None)
+        if close is not None:
+            close()
 
 
 @dataclass
@@ -154,8 +158,7 @@ def read_episode(path: str, camera_topics: Sequence[str] = (), meta_only: bool =
     wanted = {topics.EPISODE: topics.EPISODE_TYPE}
     if not meta_only:
         wanted.update({topics.ACTION: topics.ACTION_TYPE, topics.OBSERVATION: topics.OBSERVATION_TYPE})
-        wanted.update({t: topics.COMPRESSED_IMAGE for t in camera_topics})
-    msgs = read_topics(path, wanted)
+    msgs = read_topics(path, wanted)  # camera frames: read on demand below
     metas = [m for t, m, _ in msgs if t == topics.EPISODE]
     if not metas:
         raise BagReadError(f"{path}: no {topics.EPISODE} message: not a TeleMoMa episode")
@@ -177,13 +180,32 @@ def read_episode(path: str, camera_topics: Sequence[str] = (), meta_only: bool =
     stamps = np.array([_stamp(m.header) for m in a])
     if np.any(np.diff(stamps) < 0):
         raise BagReadError(f"{path}: tick timestamps go backwards")
+    return Episode(path, meta, a, o, stamps, camera_frames(path, camera_topics))
+
+
+def camera_frames(path: str, camera_topics: Sequence[str]) -> Dict[str, CameraFrames]:
+    """Each camera topic's frame stamps now, its data on demand (framestream.BagFrames)."""
+    from .framestream import BagFrames
+
     cams: Dict[str, CameraFrames] = {}
+    if not camera_topics:
+        return cams
+    r = _open(path)
+    try:
+        conns = _checked_connections(path, r, {t: topics.COMPRESSED_IMAGE for t in camera_topics})
+    finally:
+        r.close()
     for topic in camera_topics:
-        frames = sorted(((_stamp(m.header), bytes(m.data), m.format) for t, m, _ in msgs if t == topic),
-                        key=lambda x: x[0])
-        cams[topic] = CameraFrames(topic, np.array([f[0] for f in frames]), [f[1] for f in frames],
-                                   [f[2] for f in frames])
-    return Episode(path, meta, a, o, stamps, cams)
+        mine = [c for c in conns if c.topic == topic]
+        if not mine:  # (rosbags reads every connection when given none)
+            cams[topic] = CameraFrames(topic, np.zeros(0), [])
+            continue
+        try:
+            frames = BagFrames(path, topic, _open, mine)
+        except Exception as exc:  # noqa: BLE001 - truncated chunk, short message
+            raise BagReadError(f"{path}: corrupt camera data on {topic} ({exc})") from exc
+        cams[topic] = CameraFrames(topic, frames.stamps, frames)
+    return cams
 
 
 def decode_color(data: bytes) -> np.ndarray:

@@ -3,12 +3,16 @@
 States: idle (nothing written) and recording (one open bag, DIR/episode_NNNN.active.bag). Events:
 start (idle -> recording; while recording it is refused), success / failure (the bag is closed with
 its final metadata and renamed DIR/episode_NNNN.bag), discard (closed and deleted). The session keeps
-running between episodes. Taps run on their producers' threads and only enqueue (never wait):
+running between episodes. The bag is written by a separate recorder process (`child`, fed through
+`link.ProcLink`), so image traffic and bag serialisation never take this process's GIL. Taps run on
+their producers' threads and only enqueue (never wait):
 
 - the control loop's tick: the consolidated action and the observation's fields (-> Action,
-  Observation messages, converted on the writer thread);
-- every device's `handle_raw` (live or replayed): its raw message on /telemoma/raw/<kind>/...;
-- ROS subscriptions (raw bytes, type name and md5 checked): cameras, /tf, /tf_static, /joint_states.
+  Observation messages, converted in the recorder process);
+- every device's `handle_raw` (live or replayed): its raw message on /telemoma/raw/<kind>/...
+  (serialised on the device's thread);
+- the recorder process subscribes itself (raw bytes, type name and md5 checked): cameras, /tf,
+  /tf_static, the joint states.
 """
 
 import json
@@ -22,15 +26,17 @@ from typing import Any, Dict, List, Optional, Tuple
 
 from ..channel.schema import Action
 from . import convert, topics
-from .metadata import EpisodeTally, QualitySettings, episode_metadata, software_version
+from .link import ProcLink, RecorderStartError
+from .metadata import QualitySettings, software_version
 from .repair import repair_dir
-from .writer import BagWriter, Close, Item, Open
 
 log = logging.getLogger("telemoma.record")
 GIL_SWITCH_S = 0.001
-# episode buttons every device of a kind has: the phone page's Rec / Success / Failure / Discard
+# episode buttons every device of a kind has: the phone and Quest pages' Rec / Success / Failure / Discard
 DEFAULT_BUTTONS: Dict[str, Dict[Tuple[str, int], str]] = {
     "phone": {("joy", 3): "start", ("joy", 4): "success", ("joy", 5): "failure", ("joy", 6): "discard"},
+    "quest_web": {("episode", 0): "start", ("episode", 1): "success", ("episode", 2): "failure",
+                  ("episode", 3): "discard"},
 }
 
 
@@ -75,32 +81,13 @@ def next_index(directory: str) -> int:
     return best + 1
 
 
-def _joints(msg: Any) -> Any:
-    return None if msg is None else (msg.name, msg.position, msg.velocity)
+def _raw(msg: Any) -> Tuple[str, bytes, str, str]:
+    """A genpy message serialised (on the producer's thread): what the recorder writes as is."""
+    import io
 
-
-class TickRecord:
-    """One control tick as enqueued by the loop; expanded into Action + Observation by the writer."""
-
-    __slots__ = ("rec", "action", "obs", "tick", "joints", "tally", "t")
-
-    def __init__(self, rec: "RecordingSession", action: Action, obs: Any, tick: int, joints: Any,
-                 tally: EpisodeTally, t: float) -> None:
-        self.rec, self.action, self.obs, self.tick, self.joints, self.tally, self.t = (rec, action, obs, tick,
-                                                                                        joints, tally, t)
-
-    def messages(self) -> List[Tuple[str, Any]]:
-        from ..channel.schema import Observation
-
-        self.rec._tally(self.tally, self.action, self.t)
-        obs = None
-        if self.obs is not None:
-            arms, bp, bv, torso, head = self.obs
-            obs = Observation(stamp=0.0, arms=arms, base_pose=bp, base_velocity=bv, torso=torso, head=head)
-            for side, st in arms.items():
-                self.rec._frames[side] = st.frame
-        return [(topics.ACTION, convert.action_msg(self.action, self.tick, self.t, self.rec._frames)),
-                (topics.OBSERVATION, convert.observation_msg(obs, self.tick, self.t, _joints(self.joints)))]
+    buf = io.BytesIO()
+    msg.serialize(buf)
+    return (msg._type, buf.getvalue(), msg._md5sum, msg._full_text)
 
 
 class RecordingSession:
@@ -115,16 +102,14 @@ class RecordingSession:
         self.session = session  # teleop.TeleopSession
         self.profile = profile
         self.directory = check_directory(settings.directory)
-        self.writer = BagWriter(maxsize=settings.queue_size)
+        self.writer = ProcLink(maxsize=settings.queue_size)
         self._lock = threading.Lock()
         self.recording = False  # read by the taps without the lock (a bool is atomic)
         self.index = 0
-        self.tally = EpisodeTally()
+        self._overruns_at_start = 0
+        self._dropped_at_start: Dict[str, int] = {}
         self._start_wall = 0.0
         self._tick = 0
-        self._frames: Dict[str, str] = {}
-        self._joints: Any = None  # newest sensor_msgs/JointState
-        self._subs: List[Any] = []
         self.episodes: List[Dict[str, Any]] = []  # metadata of the finished episodes
         self.finished = threading.Condition()
         self._switch = sys.getswitchinterval()
@@ -169,16 +154,17 @@ class RecordingSession:
             raise RecordError(f"cannot record: {exc}") from exc
         for path, outcome in repair_dir(self.directory):
             log.warning("repaired an unfinished recording: %s (%s)", path, outcome)
-        # The writer and ROS receive threads share the GIL with the control loop: a short switch
-        # interval (default 5 ms) bounds how long the loop can wait for it behind them.
+        try:
+            self.writer.start(self._subscriptions() if ros else [], ros)
+        except RecorderStartError as exc:
+            raise RecordError(f"cannot record: {exc}") from exc
+        # The sender and reader threads share the GIL with the control loop: a short switch interval
+        # (default 5 ms) bounds how long the loop can wait for it behind them.
         self._switch = sys.getswitchinterval()
         sys.setswitchinterval(min(self._switch, GIL_SWITCH_S))
-        self.writer.start()
         for name, dev in self.session.devices.items():
             self._tap_device(name, dev)
         self.session.loop.add_tick_listener(self.on_tick)
-        if ros:
-            self._subscribe()
         if self.settings.start_now:
             ok, msg = self.request("start", "session")
             if not ok:
@@ -203,7 +189,8 @@ class RecordingSession:
             if self.recording and topic in types:
                 m = raw_message(types[topic], msg)
                 if m is not None:
-                    self.writer.submit(Item(f"{prefix}/{topic}", m, stamp + offset))
+                    self.writer.submit(f"{prefix}/{topic}", ("raw", f"{prefix}/{topic}", _raw(m), stamp + offset,
+                                                             None))
             if buttons:
                 self._buttons(name, topic, msg, buttons, held)
             orig(topic, msg, stamp)
@@ -224,48 +211,26 @@ class RecordingSession:
                 (log.info if ok else log.warning)("%s", text)
             held[(t, i)] = down
 
-    def _subscribe(self) -> None:
-        from .taps import RawSubscriber
-
+    def _subscriptions(self) -> List[Tuple[str, str, str]]:
+        """(topic, type, md5) the recorder process subscribes to: cameras, tf, the joint states."""
         md5 = topics.standard_md5s()
         robot = self.session.robot  # its joint-state topic (HSR: /hsrb/joint_states), known before start()
         js = (getattr(robot, "opt", None) or {}).get("joint_states") or "/joint_states"
         wanted = [(t, topics.COMPRESSED_IMAGE) for c in self.profile.cameras for t in c.topics()]
         wanted += [(topics.TF, topics.TF_MESSAGE), (topics.TF_STATIC, topics.TF_MESSAGE), (js, topics.JOINT_STATE)]
-        for topic, typ in wanted:
-            keep = self._keep_joints if typ == topics.JOINT_STATE else None
-            self._subs.append(RawSubscriber(topic, typ, md5[typ], self, on_msg=keep))
-
-    def _keep_joints(self, msg: Any) -> None:
-        self._joints = msg
+        return [(t, typ, md5[typ]) for t, typ in wanted]
 
     # ------------------------------------------------------------------ control thread
     def on_tick(self, action: Action) -> None:
         """Called by the control loop after each apply(): one non-blocking enqueue, nothing else
-        (conversion, tallies and serialisation happen on the writer thread)."""
+        (pickling happens on the sender thread; conversion, tallies and serialisation in the recorder
+        process)."""
         if not self.recording:
             return
         obs = self.session.channel.observation
         snap = None if obs is None else (obs.arms, obs.base_pose, obs.base_velocity, obs.torso, obs.head)
         self._tick += 1
-        now = time.time()
-        self.writer.submit(Item(topics.ACTION, TickRecord(self, action, snap, self._tick, self._joints, self.tally,
-                                                          now), now))
-
-    def _tally(self, t: EpisodeTally, action: Action, now: float) -> None:
-        """Per-episode counts (writer thread, in tick order)."""
-        if t.ticks == 0:
-            t.first_tick = now
-            t.prev_engaged = {}
-        t.ticks += 1
-        t.last_tick = now
-        for part in action.stale:
-            t.stale_parts[part] = t.stale_parts.get(part, 0) + 1
-            if t.prev_engaged.get(part):
-                t.stale_while_engaged += 1
-        for side, a in action.arms.items():
-            t.prev_engaged[f"{side}_arm"] = a.engaged
-        t.prev_engaged["base"] = bool(action.base.any())
+        self.writer.submit(topics.ACTION, ("tick", self._tick, time.time(), action, snap))
 
     # ------------------------------------------------------------------ episodes (any thread)
     def request(self, event: str, source: str) -> Tuple[bool, str]:
@@ -287,17 +252,17 @@ class RecordingSession:
         self.index = next_index(self.directory)
         name = topics.episode_name(self.index)
         path = os.path.join(self.directory, name + topics.ACTIVE_SUFFIX)
-        if not self.writer.control(Open(path)):
-            return False, "recorder busy: try again"
-        self.tally = EpisodeTally(overruns_at_start=self.session.loop.stats.overruns,
-                                  dropped_at_start=dict(self.writer.stats.dropped))
+        if not self.writer.control(("open", path)):
+            return False, f"recording stopped: {self.writer.error}"
+        self._overruns_at_start = self.session.loop.stats.overruns
+        self._dropped_at_start = dict(self.writer.local_dropped)
         self._start_wall = time.time()
         meta = json.dumps(dict(self.base_meta, index=self.index, start_wall=self._start_wall))
         first = convert.episode_msg(self.index, "recording", self.profile.name, self.settings.task,
                                     self.settings.operator, meta, self._start_wall)
         latched = {"topic": topics.EPISODE, "type": first._type, "md5sum": first._md5sum,
                    "message_definition": first._full_text, "latching": "1"}  # `rosbag play` latches it
-        self.writer.submit(Item(topics.EPISODE, first, self._start_wall, header=latched))
+        self.writer.control(("raw", topics.EPISODE, _raw(first), self._start_wall, latched))
         self.recording = True
         msg = f"episode {self.index} recording -> {path} (started by {source})"
         log.info("%s", msg)
@@ -305,39 +270,37 @@ class RecordingSession:
 
     def _end_episode(self, event: str, source: str) -> Tuple[bool, str]:
         self.recording = False
-        index, start, tally = self.index, self._start_wall, self.tally
+        index, start = self.index, self._start_wall
         end = time.time()
-        overruns = self.session.loop.stats.overruns - tally.overruns_at_start
-        final = None if event == "discard" else os.path.join(self.directory, topics.episode_name(index) + ".bag")
+        dropped = {k: v - self._dropped_at_start.get(k, 0) for k, v in self.writer.local_dropped.items()}
+        info = {"index": index, "event": event, "start": start, "end": end, "base_meta": self.base_meta,
+                "final": None if event == "discard" else os.path.join(self.directory,
+                                                                      topics.episode_name(index) + ".bag"),
+                "overruns": self.session.loop.stats.overruns - self._overruns_at_start,
+                "dropped": {k: v for k, v in dropped.items() if v}, "quality": self.quality,
+                "robot": self.profile.name, "task": self.settings.task, "operator": self.settings.operator}
 
-        def last(counts: Dict[str, Any]) -> Any:
-            dropped = {k: v - tally.dropped_at_start.get(k, 0) for k, v in self.writer.stats.dropped.items()}
-            dropped = {k: v for k, v in dropped.items() if v}
-            meta = episode_metadata(self.base_meta, index, event, start, end, tally, counts, dropped, overruns,
-                                    self.quality)
-            self.episodes.append(meta)
-            return topics.EPISODE, convert.episode_msg(index, event, self.profile.name, self.settings.task,
-                                                       self.settings.operator, json.dumps(meta), end), end
-
-        def done(path: Optional[str]) -> None:
-            meta = self.episodes[-1] if self.episodes and self.episodes[-1]["index"] == index else {}
-            flags = meta.get("flags") or []
+        def done(path: Optional[str], meta: Optional[Dict[str, Any]], ticks: int) -> None:
+            """On the link's reader thread, once the recorder process has closed the bag."""
+            if meta is not None:
+                self.episodes.append(meta)
+            flags = (meta or {}).get("flags") or []
+            if path is None and info["final"] is not None:
+                log.error("episode %d could not be saved (see the recorder's messages above)", index)
             log.info("episode %d %s (%s; %d ticks, %.1f s)%s", index, "discarded" if path is None else
-                     f"saved as {event}: {path}", source, tally.ticks, end - start,
+                     f"saved as {event}: {path}", source, ticks, end - start,
                      f" FLAGGED: {', '.join(flags)}" if flags else "")
             with self.finished:
                 self.finished.notify_all()
 
-        if not self.writer.control(Close(final, last, done)):
-            return False, "recorder busy: the episode could not be closed"
+        if not self.writer.control(("close", info), done):
+            return False, f"recording stopped: {self.writer.error}; the episode could not be closed"
         return True, f"episode {index} ends as {event}"
 
     def stop(self) -> None:
         if self.recording:
             ok, msg = self.request(self.settings.end_as, "session end")
             log.info("%s", msg)
-        for s in self._subs:
-            s.unregister()
         self.writer.stop()
         sys.setswitchinterval(self._switch)
 

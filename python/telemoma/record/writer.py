@@ -59,7 +59,9 @@ class WriterStats:
 
 
 class BagWriter:
-    def __init__(self, maxsize: int = 4000, flush_s: float = 0.5) -> None:
+    def __init__(self, maxsize: int = 4000, flush_s: float = 0.5,
+                 on_error: Optional[Callable[[str], None]] = None) -> None:
+        self.on_error = on_error  # told the error once (the recorder process reports it to the loop's)
         self._q: queue.Queue[Any] = queue.Queue(maxsize=maxsize)
         self.flush_s = flush_s
         self.error: Optional[str] = None
@@ -111,6 +113,8 @@ class BagWriter:
             self.error = f"{what}: {exc}"
             log.error("RECORDING STOPPED: %s. The session goes on without recording; free space or fix the "
                       "directory, then `telemoma record repair` the unfinished bag.", self.error)
+            if self.on_error is not None:
+                self.on_error(self.error)
         bag, self._bag = self._bag, None
         if bag is not None:
             try:

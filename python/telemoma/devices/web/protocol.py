@@ -28,6 +28,8 @@ TRACKING = ("6dof", "orientation", "lost")
 # the episode buttons (telemoma.record): clicks that start / end episodes while recording
 PHONE_EPISODE_BUTTONS = ("episode_start", "episode_success", "episode_failure", "episode_discard")
 PHONE_BUTTONS = ("engage", "gripper", "align") + PHONE_EPISODE_BUTTONS
+# the Quest page's episode buttons send one `episode` message per click (the VR view hides the page)
+EPISODE_EVENTS = ("start", "success", "failure", "discard")
 HAND_POINTS = ("thumb", "index", "middle")
 
 
@@ -81,7 +83,14 @@ class XRFrame:
     inputs: Dict[str, XRInput]  # "left" / "right"
 
 
-Message = Union[Hello, PhonePose, XRFrame]
+@dataclass(frozen=True)
+class EpisodeButton:
+    seq: int
+    t: float
+    event: str  # one of EPISODE_EVENTS: the page's Rec / Success / Failure / Discard button was clicked
+
+
+Message = Union[Hello, PhonePose, XRFrame, EpisodeButton]
 
 
 def _reject_constant(name: str) -> Any:
@@ -196,7 +205,15 @@ def _xr_frame(d: Dict[str, Any]) -> XRFrame:
     return XRFrame(_int(d["seq"], "seq"), _num(d["t"], "t", 0.0), head, inputs)
 
 
-_PARSERS = {"hello": _hello, "pose": _phone_pose, "xr": _xr_frame}
+def _episode(d: Dict[str, Any]) -> EpisodeButton:
+    _obj(d, "episode message", ("v", "type", "seq", "t", "event"))
+    event = d["event"]
+    if not isinstance(event, str) or event not in EPISODE_EVENTS:
+        raise ProtocolError(f"episode.event: expected one of {', '.join(EPISODE_EVENTS)}, got {_short(event)}")
+    return EpisodeButton(_int(d["seq"], "seq"), _num(d["t"], "t", 0.0), event)
+
+
+_PARSERS = {"hello": _hello, "pose": _phone_pose, "xr": _xr_frame, "episode": _episode}
 
 
 def parse_message(data: Union[str, bytes]) -> Message:

@@ -34,7 +34,8 @@ from .certs import default_cert_dir, ensure_certificate, fingerprint, local_addr
 from .clock import SenderClock
 from .endpoint import Endpoint, ServerSettings
 from .pages import http_response
-from .protocol import MAX_MESSAGE_BYTES, Hello, PhonePose, ProtocolError, XRFrame, parse_message, reply
+from .protocol import (MAX_MESSAGE_BYTES, EpisodeButton, Hello, PhonePose, ProtocolError, XRFrame, parse_message,
+                       reply)
 from .ratelimit import TokenBucket
 
 log = logging.getLogger("telemoma.web")
@@ -298,7 +299,7 @@ class WebServer:
         last_seq = -1
         silent = late = False
         errors = consecutive = 0
-        want = PhonePose if endpoint.role == "phone" else XRFrame
+        want: Tuple[type, ...] = (PhonePose,) if endpoint.role == "phone" else (XRFrame, EpisodeButton)
         name = endpoint.describe()
         while True:
             try:
@@ -321,8 +322,8 @@ class WebServer:
             try:
                 msg = parse_message(raw)
                 if not isinstance(msg, want):
-                    raise ProtocolError(f"a {endpoint.role} connection sends {want.__name__} messages, "
-                                        f"not {type(msg).__name__}")
+                    raise ProtocolError(f"a {endpoint.role} connection sends {' or '.join(w.__name__ for w in want)} "
+                                        f"messages, not {type(msg).__name__}")
                 if msg.seq <= last_seq:
                     raise ProtocolError(f"seq {msg.seq} after {last_seq}: replayed or reordered message")
             except ProtocolError as exc:

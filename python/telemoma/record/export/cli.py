@@ -2,8 +2,9 @@
 
 Reads episode bags (files, or every episode_*.bag in a directory), keeps the successful ones (add
 outcomes with --include), aligns actions, observations and camera frames per control tick and writes
-the dataset atomically (temporary file/directory renamed at the end). Prints a progress line per
-episode and a summary table.
+the dataset atomically (temporary file/directory renamed at the end), streaming each episode's
+images chunk by chunk. Shows a progress bar per episode on a terminal (plain lines otherwise) and a
+summary table.
 """
 
 import argparse
@@ -64,6 +65,7 @@ def run(args: argparse.Namespace) -> int:
     from ...config import ConfigError
     from ...robots.profile import load_profile
     from ..bagread import BagReadError, read_episode
+    from .progress import Progress
     from .rows import Options, build_rows
 
     try:
@@ -96,13 +98,14 @@ def run(args: argparse.Namespace) -> int:
         topics = [t for c in specs for t in c.topics()]
         episodes, rows = [], []
         for i, path in enumerate(chosen):
-            print(f"[{i + 1}/{len(chosen)}] {path}", file=sys.stderr, flush=True)
+            print(f"reading [{i + 1}/{len(chosen)}] {path}", file=sys.stderr, flush=True)
             ep = read_episode(path, topics)
             arms = list(ep.meta.get("arms") or profile.arms)
             if tuple(arms) != tuple(profile.arms):
                 raise BagReadError(f"{path}: arm slots {arms} do not match the {robot} profile {list(profile.arms)}")
             episodes.append(ep)
             rows.append(build_rows(ep, arms, specs, opts))
+        progress = Progress(len(rows))
         layout = rows[0].layout
         env_kwargs = {"robot": robot, "config": episodes[0].meta.get("config"),
                       "config_text": episodes[0].meta.get("config_text"), "action_layout": layout,
@@ -111,12 +114,12 @@ def run(args: argparse.Namespace) -> int:
         if args.format == "robomimic":
             from .robomimic import write_robomimic
 
-            res = write_robomimic(args.out, episodes, rows, env_kwargs, args.valid_fraction)
+            res = write_robomimic(args.out, episodes, rows, env_kwargs, args.valid_fraction, progress)
         else:
             from .lerobot import write_lerobot
 
             fps = int(round(args.hz or float(episodes[0].meta.get("rate_hz") or 100)))
-            res = write_lerobot(args.out, episodes, rows, fps, str(robot), env_kwargs)
+            res = write_lerobot(args.out, episodes, rows, fps, str(robot), env_kwargs, progress)
     except (ValueError, OSError, ConfigError) as exc:  # BagReadError is a ValueError
         log.error("%s", exc)
         return 1

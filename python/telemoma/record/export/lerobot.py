@@ -12,6 +12,7 @@ pyarrow and PyAV:
 
 Depth goes into a video too (LeRobot has no 16-bit video): grey levels = depth clipped to
 DEPTH_MAX_MM, 255 = DEPTH_MAX_MM (feature info `video.is_depth_map`, `depth_max_mm`).
+Camera columns are decoded and encoded chunk by chunk (an episode's images are never all in memory).
 Written into a temporary directory next to DIR and renamed at the end.
 """
 
@@ -20,10 +21,12 @@ import os
 import shutil
 import tempfile
 from fractions import Fraction
-from typing import Any, Dict, List, Sequence
+from typing import Any, Dict, List, Optional, Sequence
 
 import numpy as np
 
+from .images import sample_rows
+from .progress import Progress
 from .rows import Rows
 
 CODEBASE_VERSION = "v3.0"
@@ -98,6 +101,21 @@ class _Video:
         self.container.close()
 
 
+def _encode_column(video: "_Video", key: str, col: Any, progress: Optional[Progress]) -> np.ndarray:
+    """Encode an episode's image column chunk by chunk (never all its frames in memory); returns the
+    sampled frames (about 100) its statistics are computed from."""
+    keep = set(sample_rows(len(col)))
+    samples = []
+    for a, arr in col.chunks():
+        frames = _video_frames(key, arr)
+        video.add(frames)
+        samples.extend(frames[i - a] for i in range(a, a + len(arr)) if i in keep)
+        if progress is not None:
+            progress.advance(len(arr))
+    col.close()
+    return np.stack(samples)
+
+
 def _tasks_table(tasks: List[str]) -> Any:
     import pyarrow as pa
 
@@ -112,7 +130,7 @@ def _tasks_table(tasks: List[str]) -> Any:
 
 
 def write_lerobot(out_dir: str, episodes: Sequence[Any], rows: Sequence[Rows], fps: int, robot: str,
-                  extra_info: Dict[str, Any]) -> Dict[str, Any]:
+                  extra_info: Dict[str, Any], progress: Optional[Progress] = None) -> Dict[str, Any]:
     import pyarrow as pa
     import pyarrow.parquet as pq
 
@@ -172,16 +190,18 @@ def write_lerobot(out_dir: str, episodes: Sequence[Any], rows: Sequence[Rows], f
                   "timestamp": _stats(ts[:, None]), "frame_index": _stats(np.arange(n)[:, None]),
                   "episode_index": _stats(np.full((n, 1), e)), "index": _stats(np.arange(start, start + n)[:, None]),
                   "task_index": _stats(np.full((n, 1), tasks.index(task)))}
+            if progress is not None:
+                progress.start(e + 1, os.path.basename(ep.path), n, n * len(cams))
             for k in cams:
                 v = videos[k]
                 vkey = f"observation.images.{k}"
                 row[f"videos/{vkey}/chunk_index"] = 0
                 row[f"videos/{vkey}/file_index"] = 0
                 row[f"videos/{vkey}/from_timestamp"] = v.n / fps
-                frames = _video_frames(k, r.obs[k])
-                v.add(frames)
+                st[vkey] = _stats(_encode_column(v, k, r.obs[k], progress), image=True)
                 row[f"videos/{vkey}/to_timestamp"] = v.n / fps
-                st[vkey] = _stats(frames[:: max(1, n // 100)], image=True)
+            if progress is not None:
+                progress.finish()
             row["meta/episodes/chunk_index"] = 0
             row["meta/episodes/file_index"] = 0
             for fk, s in st.items():

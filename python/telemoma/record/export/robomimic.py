@@ -6,16 +6,19 @@
                     rewards (N,), dones (N,), states (N, 0: no simulator state), obs/<key>, next_obs/<key>
     mask/train, mask/valid   demo names (bytes)
 
+Images are written chunk by chunk as they are decoded (an episode's images are never all in memory).
 Written to a temporary file next to FILE and renamed at the end: a failed export leaves nothing.
 """
 
 import json
 import os
 import tempfile
-from typing import Any, Dict, List, Sequence
+from typing import Any, Dict, List, Optional, Sequence
 
 import numpy as np
 
+from .images import ImageColumn
+from .progress import Progress
 from .rows import Rows
 
 GYM_TYPE = 2  # robomimic EnvType: an environment robomimic does not build itself
@@ -31,8 +34,30 @@ def split_valid(names: Sequence[str], fraction: float, seed: int = 0) -> List[st
     return sorted(rng.choice(list(names), size=k, replace=False).tolist()) if k else []
 
 
+def _write_images(og: Any, ng: Any, key: str, col: ImageColumn, progress: Optional[Progress]) -> None:
+    """obs/<key> and next_obs/<key> (the next row's image; the last row repeats), written chunk by
+    chunk as the column decodes them: HDF5 chunks of one image, gzip."""
+    n = len(col)
+    kw: Dict[str, Any] = {"shape": col.shape, "dtype": col.dtype, "chunks": (1,) + col.shape[1:],
+                          "compression": "gzip", "compression_opts": 4}
+    obs, nxt = og.create_dataset(key, **kw), ng.create_dataset(key, **kw)
+    for a, arr in col.chunks():
+        b = a + len(arr)
+        obs[a:b] = arr
+        if a == 0:
+            if b > 1:
+                nxt[0:b - 1] = arr[1:]
+        else:
+            nxt[a - 1:b - 1] = arr
+        if b == n:
+            nxt[n - 1] = arr[-1]
+        if progress is not None:
+            progress.advance(len(arr))
+    col.close()
+
+
 def write_robomimic(out: str, episodes: Sequence[Any], rows: Sequence[Rows], env_kwargs: Dict[str, Any],
-                    valid_fraction: float = 0.1) -> Dict[str, Any]:
+                    valid_fraction: float = 0.1, progress: Optional[Progress] = None) -> Dict[str, Any]:
     import h5py
 
     out = os.path.abspath(out)
@@ -66,15 +91,19 @@ def write_robomimic(out: str, episodes: Sequence[Any], rows: Sequence[Rows], env
                 g.create_dataset("dones", data=dones)
                 g.create_dataset("states", data=np.zeros((n, 0)))
                 g.create_dataset("timestamps", data=r.stamps)
-                for grp, shift in (("obs", 0), ("next_obs", 1)):
-                    og = g.create_group(grp)
-                    for key, v in r.obs.items():
-                        arr = v if shift == 0 else np.concatenate([v[1:], v[-1:]], axis=0)
-                        kw: Dict[str, Any] = {}
-                        if arr.ndim == 4:
-                            kw = {"chunks": (1,) + arr.shape[1:], "compression": "gzip", "compression_opts": 4}
-                        og.create_dataset(key, data=arr, **kw)
+                og, ng = g.create_group("obs"), g.create_group("next_obs")
+                images = [k for k, v in r.obs.items() if isinstance(v, ImageColumn)]
+                if progress is not None:
+                    progress.start(i + 1, os.path.basename(ep.path), n, n * len(images))
+                for key, v in r.obs.items():
+                    if key in images:
+                        _write_images(og, ng, key, v, progress)
+                    else:
+                        og.create_dataset(key, data=v)
+                        ng.create_dataset(key, data=np.concatenate([v[1:], v[-1:]], axis=0))
                 total += n
+                if progress is not None:
+                    progress.finish()
             data.attrs["total"] = total
             env_args = {"env_name": f"TeleMoMa-{env_kwargs.get('robot', '')}", "type": GYM_TYPE,
                         "env_kwargs": env_kwargs}

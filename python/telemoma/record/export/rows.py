@@ -3,17 +3,19 @@
 Row k is control tick k (or, with `hz`, the first tick at or after t0 + k/hz, the actions of the
 ticks in between accumulated). Each camera frame is matched to a row by its capture stamp: the
 newest frame taken at or before the row's tick, never a later one; leading rows before every
-camera has a frame are dropped (counted in `trimmed`).
+camera has a frame are dropped (counted in `trimmed`). Image observations are ImageColumns:
+decoded chunk by chunk when written (images.py), never a whole episode at once.
 """
 
 import math
 from dataclasses import dataclass, field
-from typing import Dict, List, Optional, Sequence, Tuple
+from typing import Any, Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 
 from ...frames import quat_from_rotvec, quat_multiply, rotvec_from_quat
-from ..bagread import BagReadError, Episode, decode_color, decode_depth
+from ..bagread import BagReadError, Episode
+from .images import ImageColumn
 
 PARTS = ("arms", "grippers", "base", "torso", "head")
 DEFAULT_PARTS = ("arms", "grippers", "base")
@@ -32,7 +34,7 @@ class Options:
 class Rows:
     actions: np.ndarray  # (N, D) float64
     layout: List[Dict[str, object]]  # one entry per action block: name, dims, units, frame
-    obs: Dict[str, np.ndarray]
+    obs: Dict[str, Any]  # low-dimensional: (N, d) arrays; images: ImageColumn (N, H, W, C), lazy
     stamps: np.ndarray  # (N,) wall time of each row's tick
     ticks: np.ndarray  # (N,) tick ids
     trimmed: int = 0
@@ -168,12 +170,13 @@ def build_rows(ep: Episode, arms: Sequence[str], camera_specs: Sequence[object],
     if not keep.any():
         raise BagReadError(f"{ep.path}: no tick has a camera frame taken at or before it")
     sl = slice(trimmed, None)
-    out_obs: Dict[str, np.ndarray] = {}
+    out_obs: Dict[str, Any] = {}
     for key, v in obs.items():
         if key.endswith("#frames"):
             continue
         if key in info and ("depth" in info[key] or "RGB" in info[key]):
-            out_obs[key] = _images(obs[key + "#frames"], v[sl], key.endswith("_depth"), opts.image_size)  # type: ignore[arg-type]
+            out_obs[key] = ImageColumn(ep.path, obs[key + "#frames"], v[sl], key.endswith("_depth"),  # type: ignore
+                                       opts.image_size)
         else:
             out_obs[key] = v[sl]
     return Rows(actions[sl], layout, out_obs, stamps[sl], idx[sl], trimmed, info)
@@ -209,23 +212,3 @@ def _low_dim(ep: Episode, arms: Sequence[str], idx: np.ndarray) -> Tuple[Dict[st
     if all(o.has_torso for o in sel):
         obs["torso"], info["torso"] = np.array([[o.torso] for o in sel]), "m"
     return obs, info
-
-
-def _images(frames: object, pick: np.ndarray, depth: bool, size: Optional[Tuple[int, int]]) -> np.ndarray:
-    import cv2
-
-    cache: Dict[int, np.ndarray] = {}
-    out = []
-    for i in pick.tolist():
-        img = cache.get(i)
-        if img is None:
-            data = frames.data[i]  # type: ignore[attr-defined]
-            img = decode_depth(data) if depth else decode_color(data)
-            if size is not None and (img.shape[1], img.shape[0]) != size:
-                img = cv2.resize(img, size, interpolation=cv2.INTER_NEAREST if depth else cv2.INTER_AREA)
-            if depth:
-                img = img[..., None]
-            cache.clear()
-            cache[i] = img
-        out.append(img)
-    return np.stack(out)

@@ -97,8 +97,27 @@
     $("enter").disabled = !ok;
   }
 
+  // Episode buttons (outside the VR view, which hides the page): one click = one `episode` message.
+  // A click before the link is up waits for it (up to 10 s), so the first click after opening counts.
+  function episode(event) {
+    connect();
+    const until = performance.now() + 10000;
+    const trySend = () => {
+      if (state.link.send({ type: "episode", event: event })) {
+        $("episode_status").textContent = "sent: " + event;
+      } else if (performance.now() < until) {
+        setTimeout(trySend, 100);
+      } else {
+        $("episode_status").textContent = "not connected: " + event + " was not sent";
+      }
+    };
+    trySend();
+  }
+  for (const event of ["start", "success", "failure", "discard"]) {
+    $("episode_" + event).addEventListener("click", () => episode(event));
+  }
   $("enter").addEventListener("click", () => { enter().catch((e) => { $("mode").textContent = "WebXR: " + e; }); });
   init();
   // Tests and other front ends can feed WebXR-shaped frames through the same path.
-  window.telemomaQuest = { state, connect, snapshot, processFrame };
+  window.telemomaQuest = { state, connect, snapshot, processFrame, episode };
 })();
