@@ -36,6 +36,11 @@ def test_sigkill_loses_at_most_a_second_and_the_next_start_repairs(sim, procs, t
     cfg = _config(tmp_path)
     tele = procs.telemoma("teleop", "--robot", "tiago", "--config", cfg, "--record", d)
     active = os.path.join(d, "episode_0001" + topics.ACTIVE_SUFFIX)
+    # the episode opens (and the recorder process writes camera frames) before the robot is connected:
+    # wait for the control loop's devices, which start right before it runs
+    for line in tele.stdout:
+        if re.search(r"device \S+ \(scripted\) drives", line):
+            break
     wait_for(lambda: os.path.exists(active) and os.path.getsize(active) > 200_000, timeout=60, interval=0.05,
              what="the episode to be written")
     time.sleep(1.5)

@@ -6,6 +6,8 @@ close. This process subscribes to the cameras, /tf, /tf_static and the joint sta
 bytes through rospy.AnyMsg: nothing is deserialised but the joint states), converts ticks into
 telemoma_msgs, serialises, and writes the bag with the same `BagWriter` (bounded queue, 0.5 s
 flush). It answers with its log lines, its drops, write errors and each closed episode's metadata.
+It runs at a lower CPU priority than the control loop (nice, SCHED_BATCH): on a busy machine the
+loop gets the CPU first, and a recorder that cannot keep up drops (counted) rather than slowing it.
 A control process killed with its process group kills this one too; one killed alone leaves an EOF
 here: the open bag is closed as it stands (still *.active.bag) and the next start repairs it.
 """
@@ -25,6 +27,7 @@ from .metadata import EpisodeTally, episode_metadata
 from .writer import BagWriter, Close, Item, Open
 
 log = logging.getLogger("telemoma.record")
+NICE = 10  # the recorder process's niceness above the control process's
 
 
 class _Forward(logging.Handler):
@@ -223,6 +226,21 @@ class Child:
         self.report_drops()
 
 
+def yield_cpu(nice: int) -> None:
+    """Let the control loop have the CPU first: a lower priority (nice) and SCHED_BATCH, so the
+    scheduler never preempts a running control thread to wake this process (Linux; else nice only)."""
+    try:
+        os.nice(nice)
+    except OSError:
+        pass
+    batch = getattr(os, "SCHED_BATCH", None)
+    if batch is not None:
+        try:
+            os.sched_setscheduler(0, batch, os.sched_param(0))
+        except OSError:
+            pass
+
+
 def main(fd: int) -> int:
     """`python -m telemoma.record.child FD`: FD is this end of the control process's socket pair."""
     from multiprocessing.connection import Connection
@@ -230,6 +248,7 @@ def main(fd: int) -> int:
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C reaches the group: the control process ends us
     conn = Connection(fd)
     cfg = pickle.loads(conn.recv_bytes())
+    yield_cpu(int(cfg.get("nice", NICE)))
     try:
         child = Child(conn, cfg)
         root = logging.getLogger("telemoma")

@@ -22,7 +22,7 @@ from typing import Any, Callable, Deque, Dict, List, Optional, Tuple
 from .writer import WriterStats
 
 log = logging.getLogger("telemoma.record")
-SEND_POLL_S = 0.004  # the sender's idle wait: a record waits at most this long before it is sent
+SEND_POLL_S = 0.02  # the sender's idle wait (few wake-ups: 50 a second; a record waits at most this long)
 MAX_BATCH = 256
 
 Closed = Callable[[Optional[str], Optional[Dict[str, Any]], int], None]  # (final path, metadata, ticks)
@@ -56,6 +56,8 @@ class ProcLink:
         from multiprocessing.connection import Connection
 
         ours, theirs = socket.socketpair()
+        for s in (ours, theirs):  # (a socket.setdefaulttimeout() elsewhere would make them non-blocking)
+            s.setblocking(True)
         env = dict(os.environ, PYTHONPATH=os.pathsep.join(p for p in sys.path if p))
         cmd = [sys.executable, "-m", "telemoma.record.child", str(theirs.fileno())]
         self._proc = subprocess.Popen(cmd, pass_fds=(theirs.fileno(),), env=env, stdin=subprocess.DEVNULL)
@@ -177,7 +179,8 @@ class ProcLink:
         while True:
             try:
                 msg = pickle.loads(self._conn.recv_bytes())
-            except (EOFError, OSError):
+            except (EOFError, OSError) as exc:
+                log.debug("recorder link closed: %r", exc)
                 break
             kind = msg[0]
             if kind == "log":

@@ -34,8 +34,7 @@ from .certs import default_cert_dir, ensure_certificate, fingerprint, local_addr
 from .clock import SenderClock
 from .endpoint import Endpoint, ServerSettings
 from .pages import http_response
-from .protocol import (MAX_MESSAGE_BYTES, EpisodeButton, Hello, PhonePose, ProtocolError, XRFrame, parse_message,
-                       reply)
+from .protocol import MAX_MESSAGE_BYTES, EpisodeButton, Hello, PhonePose, ProtocolError, XRFrame, parse_message, reply
 from .ratelimit import TokenBucket
 
 log = logging.getLogger("telemoma.web")
