@@ -156,10 +156,14 @@ class Child:
             _, tick, t, action, obs = op
             if self.recording:
                 w.submit(Item(topics.ACTION, Tick(self, tick, t, action, obs, self.tally), t))
-        elif kind == "raw":
+        elif kind in ("raw", "must"):  # must: the episode's own messages, never dropped (waits for room)
             _, topic, (typ, data, md5, text), t, header = op
-            if self.recording:
-                w.submit(Item(topic, (typ, data, md5, self._pytype(md5, text)), t, raw=True, header=header))
+            item = Item(topic, (typ, data, md5, self._pytype(md5, text)), t, raw=True, header=header)
+            if kind == "must":
+                if not w.control(item, timeout=30.0):
+                    log.error("recorder: cannot queue %s (queue full for 30 s)", topic)
+            elif self.recording:
+                w.submit(item)
         elif kind == "open":
             self.tally = EpisodeTally()
             self.frames = {}

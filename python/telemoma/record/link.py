@@ -86,6 +86,9 @@ class ProcLink:
         if self._proc is None:
             return
         self._stopping = True
+        if not self._threads:  # start() failed: the process is already gone or killed
+            self._proc.wait(10)
+            return
         self._q.append(("stop",))
         self._threads[0].join(timeout)
         try:

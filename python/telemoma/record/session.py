@@ -262,7 +262,7 @@ class RecordingSession:
                                     self.settings.operator, meta, self._start_wall)
         latched = {"topic": topics.EPISODE, "type": first._type, "md5sum": first._md5sum,
                    "message_definition": first._full_text, "latching": "1"}  # `rosbag play` latches it
-        self.writer.control(("raw", topics.EPISODE, _raw(first), self._start_wall, latched))
+        self.writer.control(("must", topics.EPISODE, _raw(first), self._start_wall, latched))
         self.recording = True
         msg = f"episode {self.index} recording -> {path} (started by {source})"
         log.info("%s", msg)

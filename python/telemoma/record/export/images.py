@@ -12,7 +12,7 @@ import numpy as np
 
 from ..bagread import BagReadError, decode_color, decode_depth
 
-CHUNK_BYTES = 16 * 1024 * 1024  # decoded bytes per chunk (the export's image memory bound)
+CHUNK_BYTES = 16 * 1024 * 1024  # decoded bytes per chunk (at most two in memory: the one written, the next)
 
 
 class ImageColumn:
@@ -34,8 +34,8 @@ class ImageColumn:
     def frame_bytes(self) -> int:
         return int(np.prod(self.shape[1:])) * self.dtype.itemsize
 
-    def rows_per_chunk(self, budget: int = CHUNK_BYTES) -> int:
-        return max(1, budget // max(1, self.frame_bytes))
+    def rows_per_chunk(self, budget: Optional[int] = None) -> int:
+        return max(1, (budget or CHUNK_BYTES) // max(1, self.frame_bytes))
 
     def _frame(self, i: int) -> np.ndarray:
         if self._last[0] == i:
@@ -61,7 +61,15 @@ class ImageColumn:
         """(first row, decoded rows) for consecutive chunks of at most `rows` rows."""
         n = rows or self.rows_per_chunk()
         for a in range(0, len(self.pick), n):
-            yield a, np.stack([self._frame(int(i)) for i in self.pick[a:a + n]])
+            picks = self.pick[a:a + n]
+            out = np.empty((len(picks),) + self.shape[1:], self.dtype)  # filled in place: one chunk in memory
+            for j, i in enumerate(picks.tolist()):
+                img = self._frame(int(i))
+                if img.shape != out.shape[1:]:
+                    raise BagReadError(f"{self.path}: {self.frames.topic} frame {i} is {img.shape[1]}x{img.shape[0]}, "
+                                       f"the episode's first {self.shape[2]}x{self.shape[1]} (use --image-size)")
+                out[j] = img
+            yield a, out
 
     def close(self) -> None:
         self.frames.close()
