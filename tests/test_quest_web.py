@@ -268,4 +268,9 @@ devices:
         dev.stop()
         rec.stop()
     assert [m["outcome"] for m in rec.episodes] == ["success"] and rec.episodes[0]["index"] == 1
-    assert os.path.exists(tmp_path / "eps" / "episode_0001.bag")
+    from telemoma.record.bagread import read_topics
+
+    bag = str(tmp_path / "eps" / "episode_0001.bag")
+    pressed = [list(m.buttons) for _, m, _ in read_topics(bag, {"/telemoma/raw/quest_web/episode": "sensor_msgs/Joy"})]
+    # Rec's release, the refused second Rec (press, release), then Success: recorded, so a replay repeats them
+    assert pressed == [[0, 0, 0, 0], [1, 0, 0, 0], [0, 0, 0, 0], [0, 1, 0, 0]]

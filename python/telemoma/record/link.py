@@ -19,6 +19,7 @@ import threading
 import time
 from typing import Any, Callable, Deque, Dict, List, Optional, Tuple
 
+from ..errors import TelemomaError
 from .writer import WriterStats
 
 log = logging.getLogger("telemoma.record")
@@ -28,8 +29,8 @@ MAX_BATCH = 256
 Closed = Callable[[Optional[str], Optional[Dict[str, Any]], int], None]  # (final path, metadata, ticks)
 
 
-class RecorderStartError(RuntimeError):
-    pass
+class RecorderStartError(TelemomaError, RuntimeError):
+    """The recorder process did not start; the message says why."""
 
 
 class ProcLink:
