@@ -202,3 +202,26 @@ def _drain(fd, out):
         if not data:
             return
         out.append(data)
+
+
+def test_a_terminated_export_leaves_no_temporary_file(camera_episode, tmp_path):
+    import time
+
+    from conftest import wait_for
+
+    d, _ = camera_episode
+    out = tmp_path / "out"
+    out.mkdir()
+    p = subprocess.Popen([TELEMOMA, "export", str(d), "--format", "robomimic", "--out", str(out / "x.hdf5"),
+                          "--image-size", "native"], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    try:
+        wait_for(lambda: any(f.startswith(".export-") for f in os.listdir(out)) or p.poll() is not None, 120,
+                 interval=0.02, what="the export to start writing")
+        assert p.poll() is None, "the export finished before it could be terminated"
+        time.sleep(0.2)  # mid-write
+        p.terminate()
+        p.wait(60)
+    finally:
+        if p.poll() is None:
+            p.kill()
+    assert p.returncode != 0 and os.listdir(out) == []

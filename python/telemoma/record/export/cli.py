@@ -61,7 +61,21 @@ def _size(text: str) -> Optional[Tuple[int, int]]:
     return w, h
 
 
+def _terminate_cleanly() -> None:
+    """SIGTERM -> SystemExit, so the writers' cleanup removes their temporary file (a killed export of a
+    long episode would otherwise leave gigabytes behind)."""
+    import signal
+    import threading
+
+    if threading.current_thread() is threading.main_thread():
+        def on_term(signum: int, frame: Any) -> None:
+            raise SystemExit(128 + signum)
+
+        signal.signal(signal.SIGTERM, on_term)
+
+
 def run(args: argparse.Namespace) -> int:
+    _terminate_cleanly()
     from ...config import ConfigError
     from ...robots.profile import load_profile
     from ..bagread import BagReadError, read_episode
