@@ -135,15 +135,34 @@ class RemoteConsoleSource(ConsoleSource):
                         "loop_hz": self.loop_rate(), "recording": self.recording(),
                         "base_velocity": None if obs is None else [float(x) for x in obs.base_velocity],
                         "cameras": {c: {"age_ms": f.age_s * 1e3, "w": f.header.get("w"), "h": f.header.get("h"),
-                                        "q": f.header.get("q"), "dropped": f.header.get("dropped")}
+                                        "q": f.header.get("q"), "dropped": f.header.get("dropped"),
+                                        "enc": f.header.get("enc", "jpeg")}
                                     for c, f in ln.frames.items()}})
 
     def frames(self) -> Dict[str, FrameItem]:
         out = self.overlay_frames()
         for cam, f in list(self.link.frames.items()):
             h = dict(f.header, age_ms=f.age_s * 1e3)
-            out[cam] = (f.header.get("seq"), f.jpeg, h)
+            data = self._depth_view(cam, f) if f.header.get("enc") == "png16" else f.jpeg
+            if data:
+                out[cam] = (f.header.get("seq"), data, h)
         return out
+
+    def _depth_view(self, cam: str, f: Any) -> bytes:
+        """A depth frame false-coloured as JPEG for the page (once per frame)."""
+        from .depth import colorize, decode_png16
+        from .video import encode_jpeg
+
+        cache = self.__dict__.setdefault("_depth_jpeg", {})
+        seq = f.header.get("seq")
+        if cam not in cache or cache[cam][0] != seq:
+            mm = decode_png16(f.jpeg)
+            if mm is None:
+                log.warning("depth camera %s: a frame is not a 16-bit PNG; not shown", cam)
+                cache[cam] = (seq, b"")
+            else:
+                cache[cam] = (seq, encode_jpeg(colorize(mm), mm.shape[1], mm.shape[0], 80))
+        return bytes(cache[cam][1])
 
     def scene(self) -> Tuple[Dict[str, float], Sequence[float], Targets]:
         obs = self.link.observation

@@ -48,6 +48,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--camera", action="append", default=[], metavar="NAME=TOPIC",
                    help="camera to stream (repeatable; default: the robot profile's head camera)")
     p.add_argument("--no-cameras", action="store_true", help="stream no camera")
+    p.add_argument("--depth", action="store_true",
+                   help="also offer the profile's depth cameras (NAME_depth, 16-bit PNG in mm; or with "
+                        "--synthetic-camera a synthetic head_depth)")
     p.add_argument("--synthetic-camera", default="", metavar="WxH@FPS",
                    help="stream a synthetic pattern camera 'head' instead of ROS topics (tests, benchmarks)")
     p.add_argument("--dry-run", action="store_true", help="log commands instead of talking to ROS")
@@ -94,9 +97,10 @@ def run(args: argparse.Namespace) -> int:
         from ..devices.web.access import resolve_host
 
         host = resolve_host(args.host)  # an address, or a network interface such as wlan0
-        from .sources import parse_camera_args, profile_cameras
+        from .sources import parse_camera_args, profile_cameras, profile_depth_cameras
 
         topics = {} if (args.no_cameras or synthetic) else (parse_camera_args(args.camera) or profile_cameras(profile))
+        depth_topics = profile_depth_cameras(profile) if args.depth and not (args.no_cameras or synthetic) else {}
     except (ConfigError, auth.AuthError, ValueError, OSError) as exc:
         log.error("%s", exc)
         return 1
@@ -127,15 +131,15 @@ def run(args: argparse.Namespace) -> int:
     if synthetic is not None:
         from .sources import SyntheticCamera
 
-        closers.append(SyntheticCamera(hub, "head", synthetic[0], synthetic[1]).start())
+        closers.append(SyntheticCamera(hub, "head", synthetic[0], synthetic[1], depth=args.depth).start())
     if not args.dry_run:
         from .sources import JointStates, RosCameras
 
         joints = JointStates(str(profile.interface.get("joint_states", "/joint_states")))
         closers.append(joints)
-        if topics:
-            closers.append(RosCameras(hub, topics))
-    for name in topics:  # the welcome lists the cameras the operator may ask for, frames or not yet
+        if topics or depth_topics:
+            closers.append(RosCameras(hub, topics, depth_topics))
+    for name in list(topics) + list(depth_topics):  # the welcome lists the cameras the operator may ask for, frames or not yet
         hub.declare(name)
 
     def observe() -> Tuple[Optional[Any], Optional[Action]]:

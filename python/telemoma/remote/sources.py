@@ -39,6 +39,17 @@ def profile_cameras(profile: object) -> Dict[str, str]:
     return out or dict(DEFAULT_CAMERAS.get(getattr(profile, "name", ""), {}))
 
 
+def profile_depth_cameras(profile: object) -> Dict[str, str]:
+    """NAME_depth -> depth topic for the profile's cameras that have one (config/cameras.py)."""
+    cams = getattr(profile, "cameras", None)
+    out: Dict[str, str] = {}
+    for i, c in enumerate(cams if isinstance(cams, (tuple, list)) else ()):
+        topic = getattr(c, "depth", None)
+        if topic:
+            out[f"{getattr(c, 'name', f'cam{i}')}_depth"] = str(topic)
+    return out
+
+
 def parse_camera_args(values: List[str]) -> Dict[str, str]:
     """--camera NAME=TOPIC (or just TOPIC, named after its position)."""
     out: Dict[str, str] = {}
@@ -53,13 +64,17 @@ def parse_camera_args(values: List[str]) -> Dict[str, str]:
 class RosCameras:
     """Subscribes to image topics and keeps each one's newest frame in the hub."""
 
-    def __init__(self, hub: CameraHub, topics: Dict[str, str]) -> None:
+    def __init__(self, hub: CameraHub, topics: Dict[str, str], depth: Optional[Dict[str, str]] = None) -> None:
         import rospy
         from sensor_msgs.msg import CompressedImage, Image
 
         self.hub = hub
         self.subs = []
         self.bad: Dict[str, int] = {}
+        for name, topic in (depth or {}).items():
+            kind = CompressedImage if topic.endswith("/compressedDepth") else Image
+            self.subs.append(rospy.Subscriber(topic, kind, self._depth, name, queue_size=1, buff_size=2 ** 24))
+            log.info("depth camera %s: %s", name, topic)
         for name, topic in topics.items():
             if topic.endswith("/compressed"):
                 self.subs.append(rospy.Subscriber(topic, CompressedImage, self._compressed, name, queue_size=1,
@@ -102,6 +117,16 @@ class RosCameras:
             return
         self.hub.put(name, img, self._stamp(msg.header))
 
+    def _depth(self, msg: object, name: str) -> None:
+        from . import depth
+
+        try:
+            mm = depth.from_image_msg(msg) if hasattr(msg, "encoding") else depth.from_compressed_msg(msg)
+        except ValueError as exc:
+            self._warn(name, str(exc))
+            return
+        self.hub.put_depth(name, mm, self._stamp(msg.header))
+
     def _warn(self, name: str, why: str) -> None:
         n = self.bad[name] = self.bad.get(name, 0) + 1
         if n == 1 or n % 100 == 0:
@@ -139,11 +164,13 @@ class JointStates:
 
 
 class SyntheticCamera:
-    """A moving pattern at WxH and a rate, in a thread (no ROS)."""
+    """A moving pattern at WxH and a rate, in a thread (no ROS); with `depth`, also NAME_depth:
+    a plane whose distance (mm) grows with the row, with the same moving bar 500 mm nearer, and a
+    corner without readings (0)."""
 
     def __init__(self, hub: CameraHub, name: str = "head", size: Tuple[int, int] = (640, 480),
-                 fps: float = 15.0) -> None:
-        self.hub, self.name, self.size, self.fps = hub, name, size, fps
+                 fps: float = 15.0, depth: bool = False) -> None:
+        self.hub, self.name, self.size, self.fps, self.depth = hub, name, size, fps, depth
         self._stop = threading.Event()
         w, h = size
         base = np.empty((h, w, 3), np.uint8)
@@ -160,6 +187,14 @@ class SyntheticCamera:
         img[:, max(0, x - 6):x + 6] = 255
         return img
 
+    def depth_frame(self, t: float) -> np.ndarray:
+        w, h = self.size
+        d = np.repeat((1000 + 4 * np.arange(h, dtype=np.uint16))[:, None], w, axis=1)
+        x = int((t % 2.0) / 2.0 * w)
+        d[:, max(0, x - 6):x + 6] -= 500
+        d[: h // 8, : w // 8] = 0
+        return d
+
     def start(self) -> "SyntheticCamera":
         self._thread = threading.Thread(target=self._run, name="synthetic-camera", daemon=True)
         self._thread.start()
@@ -171,6 +206,8 @@ class SyntheticCamera:
         while not self._stop.is_set():
             t = now()
             self.hub.put(self.name, self.frame(t), t)
+            if self.depth:
+                self.hub.put_depth(f"{self.name}_depth", self.depth_frame(t), t)
             nxt += period
             self._stop.wait(max(0.0, nxt - time.monotonic()))
 

@@ -6,6 +6,7 @@ from concurrent.futures import ThreadPoolExecutor
 from typing import Any, Dict, List, Optional, Tuple
 
 from ..channel.schema import now
+from .depth import ENC, encode_png16
 from .protocol import encode_frame
 from .video import Adapter, CameraHub, VideoRequest, encode_jpeg
 
@@ -69,14 +70,20 @@ class LinkStreams:
                 last_seq = f.seq  # this frame is dropped (once), the next one may fit
                 a.on_drop()
                 continue
+            a.lossless = f.depth
             w, h = a.size()
             try:
-                jpeg = await loop.run_in_executor(self._pool, encode_jpeg, f.rgb, w, h, a.quality)
+                if f.depth:
+                    jpeg = await loop.run_in_executor(self._pool, encode_png16, f.rgb, w, h)
+                else:
+                    jpeg = await loop.run_in_executor(self._pool, encode_jpeg, f.rgb, w, h, a.quality)
             except Exception as exc:  # a bad frame from the camera must not end the stream
                 log.warning("camera %s: cannot encode a frame: %s", a.req.camera, exc)
                 continue
             header = {"camera": a.req.camera, "seq": f.seq, "t": f.stamp, "w": w, "h": h, "q": a.quality,
-                      "sent": now(), "dropped": a.dropped}
+                      "sent": now(), "dropped": a.dropped, "enc": ENC if f.depth else "jpeg"}
+            if f.depth:
+                header.update(unit="mm", q=None)
             try:
                 await ws.send(encode_frame(header, jpeg))
             except Exception:

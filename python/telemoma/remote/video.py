@@ -18,9 +18,10 @@ from .protocol import ProtocolError, number, text
 
 @dataclass
 class RawFrame:
-    rgb: np.ndarray  # (h, w, 3) uint8
+    rgb: np.ndarray  # (h, w, 3) uint8; for a depth camera (h, w) uint16 mm (depth.py)
     stamp: float  # capture time, the robot side's monotonic clock
     seq: int
+    depth: bool = False
 
 
 class CameraHub:
@@ -41,6 +42,13 @@ class CameraHub:
         with self._lock:
             self._seq += 1
             self._frames[name] = RawFrame(rgb, stamp, self._seq)
+
+    def put_depth(self, name: str, depth_mm: np.ndarray, stamp: float) -> None:
+        if depth_mm.ndim != 2 or depth_mm.dtype != np.uint16:
+            raise ValueError("a depth frame is a 2-D uint16 array (mm)")
+        with self._lock:
+            self._seq += 1
+            self._frames[name] = RawFrame(depth_mm, stamp, self._seq, depth=True)
 
     def latest(self, name: str) -> Optional[RawFrame]:
         with self._lock:
@@ -85,6 +93,7 @@ class Adapter:
 
     def __init__(self, req: VideoRequest) -> None:
         self.req = req
+        self.lossless = False  # a depth stream: only the resolution can go down
         self.quality = req.quality
         self.scale = 1.0
         self.clean = 0
@@ -96,7 +105,7 @@ class Adapter:
         self.clean = 0
         if not self.req.adaptive:
             return
-        if self.quality > self.MIN_QUALITY:
+        if self.quality > self.MIN_QUALITY and not self.lossless:
             self.quality = max(self.MIN_QUALITY, self.quality - 10)
         else:
             self.scale = max(self.MIN_SCALE, self.scale * 0.75)

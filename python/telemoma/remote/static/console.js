@@ -37,7 +37,9 @@ function onFrame(buf) {
   el.img.onload = () => { if (el.url) URL.revokeObjectURL(el.url); el.url = url; el.frames += 1;
                           el.img.dataset.frames = String(el.frames); };
   el.img.src = url;
-  el.cap.textContent = `${cam} ${header.w}x${header.h} q${header.q} age ${fmt(header.age_ms, " ms", 0)}`;
+  const enc = header.enc === "png16" ? "depth 16-bit mm" : `q${header.q}`;
+  el.img.dataset.enc = header.enc || "jpeg";
+  el.cap.textContent = `${cam} ${header.w}x${header.h} ${enc} age ${fmt(header.age_ms, " ms", 0)}`;
 }
 
 function cell(tr, text, cls) { const td = document.createElement("td"); td.textContent = text; if (cls) td.className = cls; tr.appendChild(td); }
