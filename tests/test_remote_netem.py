@@ -72,7 +72,8 @@ def test_delay_and_loss(veth):
         rtt, fl = m["action_rtt_ms"], m["frame_latency_ms"]
         print(f"delay {delay} ms each way, loss {loss} %: action RTT p50 {rtt['p50']} p99 {rtt['p99']} ms, "
               f"{m['actions_acked_per_s']} actions/s acked, {m['frames_per_s']} frames/s, frame latency p50 "
-              f"{fl['p50']} p99 {fl['p99']} ms; link: {seen} packets, {lost} lost ({100.0 * lost / max(seen, 1):.2f} %)")
+              f"{fl['p50']} p99 {fl['p99']} ms; link: {seen} packets, "
+              f"{lost} lost ({100.0 * lost / max(seen, 1):.2f} %)")
         assert m["actions_acked_per_s"] > 20  # of 100/s sent
         assert m["frames_per_s"] >= 5  # of 15/s asked for: frames are dropped when the link is behind, not queued
         assert rtt["p50"] >= 2 * delay - 1.0  # a round trip crosses the delay twice (1 ms: clock granularity)

@@ -139,7 +139,7 @@ def run(args: argparse.Namespace) -> int:
         closers.append(joints)
         if topics or depth_topics:
             closers.append(RosCameras(hub, topics, depth_topics))
-    for name in list(topics) + list(depth_topics):  # the welcome lists the cameras the operator may ask for, frames or not yet
+    for name in list(topics) + list(depth_topics):  # the welcome lists the cameras, frames or not yet
         hub.declare(name)
 
     def observe() -> Tuple[Optional[Any], Optional[Action]]:
