@@ -2,8 +2,9 @@
 
 The robot side is a real `telemoma remote serve` process (dry-run robot, synthetic 640x480 camera);
 the operator side sends 100 actions/s and asks for the camera stream, in this process on loopback.
-With --netem (root, iproute2 and a kernel with sch_netem), the operator side also runs in a network
-namespace behind a veth pair with 50 ms of netem delay each way.
+With --netem (root and iproute2), the operator side also runs in a network namespace behind a link
+with 0/50/150 ms delay each way and 1 %/5 % loss: the kernel's tc netem where it has sch_netem, else
+the userspace impairment link (remote/netns.py, impair.py); "netem.impairment" says which.
 """
 
 import argparse
@@ -25,7 +26,9 @@ log = logging.getLogger("telemoma.remote.bench")
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--json", action="store_true", help="print JSON only")
     p.add_argument("--seconds", type=float, default=10.0, help="measurement time per setting (default 10)")
-    p.add_argument("--netem", action="store_true", help="also measure through a veth pair with 50 ms netem delay")
+    p.add_argument("--netem", action="store_true",
+                   help="also measure through a namespace link with delay 0/50/150 ms and loss 1/5 %% "
+                        "(tc netem, or the userspace impairment link without sch_netem)")
     p.add_argument("--quality", type=int, default=70, help="JPEG quality (default 70)")
     p.add_argument("--client-only", default="", help=argparse.SUPPRESS)  # URL: the measuring side only
     p.add_argument("--token-file", default="", help=argparse.SUPPRESS)
@@ -130,30 +133,44 @@ def _stop(p: subprocess.Popen) -> None:
             os.killpg(p.pid, signal.SIGKILL)
 
 
+SCENARIOS = ((0.0, 0.0), (50.0, 0.0), (150.0, 0.0), (0.0, 1.0), (0.0, 5.0))  # delay ms each way, loss %
+
+
 def _netem_figures(tmp: str, seconds: float, quality: int) -> Dict[str, Any]:
+    """The issue's delay/loss runs through a namespace link: tc netem where the kernel has it, else the
+    userspace impairment link (remote/netns.py)."""
     from ..remote import netns
 
-    why = netns.netem_available()
+    why = netns.impairment_available()
     if why:
         return {"skipped": why}
+    runs: List[Dict[str, Any]] = []
     with netns.NetnsPair() as n:
-        n.netem(delay_ms=50.0)
         port = _free_port()
         srv = _serve(tmp, netns.SERVER_ADDR, port)
         try:
-            cmd = n.exec_prefix() + [sys.executable, "-m", "telemoma.cli", "bench", "remote", "--json",
-                                     "--seconds", str(seconds), "--quality", str(quality),
-                                     "--client-only", f"wss://{netns.SERVER_ADDR}:{port}",
-                                     "--token-file", os.path.join(tmp, "token"),
-                                     "--known-hosts", os.path.join(tmp, "known_netem")]
-            r = subprocess.run(cmd, capture_output=True, text=True, timeout=seconds + 90)
-            if r.returncode != 0:
-                return {"skipped": f"client in the namespace failed: {r.stdout[-300:]} {r.stderr[-300:]}"}
-            out = json.loads(r.stdout.strip().splitlines()[-1])
-            out["netem_delay_ms_each_way"] = 50.0
-            return out
+            for delay, loss in SCENARIOS:
+                n.impair(delay_ms=delay, loss_pct=loss, seed=14)
+                before = n.stats()
+                cmd = n.exec_prefix() + [sys.executable, "-m", "telemoma.cli", "bench", "remote", "--json",
+                                         "--seconds", str(seconds), "--quality", str(quality),
+                                         "--client-only", f"wss://{netns.SERVER_ADDR}:{port}",
+                                         "--token-file", os.path.join(tmp, "token"),
+                                         "--known-hosts", os.path.join(tmp, "known_netem")]
+                r = subprocess.run(cmd, capture_output=True, text=True, timeout=seconds + 90)
+                after = n.stats()
+                row: Dict[str, Any] = {"delay_ms_each_way": delay, "loss_pct": loss}
+                if r.returncode != 0:
+                    row["failed"] = f"client in the namespace: {r.stdout[-300:]} {r.stderr[-300:]}"
+                else:
+                    row.update(json.loads(r.stdout.strip().splitlines()[-1]))
+                row["link_packets"] = after["received"] - before["received"]
+                row["link_lost"] = after["lost"] - before["lost"]
+                runs.append(row)
+                log.info("delay %.0f ms, loss %.0f %%: %s", delay, loss, row.get("action_rtt_ms", row.get("failed")))
         finally:
             _stop(srv)
+        return {"impairment": n.describe(), "kind": n.kind, "runs": runs}
 
 
 def run(args: argparse.Namespace) -> int:
@@ -171,9 +188,26 @@ def run(args: argparse.Namespace) -> int:
             _stop(srv)
         out["transport"] = "websockets over TLS (loopback)"
         if args.netem:
-            out["netem_50ms"] = _netem_figures(tmp, args.seconds, args.quality)
+            imp = _netem_figures(tmp, args.seconds, args.quality)
+            out["netem"] = imp
+            at50 = [r for r in imp.get("runs", []) if r["delay_ms_each_way"] == 50.0 and not r["loss_pct"]]
+            out["netem_50ms"] = at50[0] if at50 else {"skipped": imp.get("skipped", "no 50 ms run")}
     if args.json:
         print(json.dumps(out))
     else:
         print(json.dumps(out, indent=2))
+        _table(out.get("netem", {}))
     return 0
+
+
+def _table(imp: Dict[str, Any]) -> None:
+    if not imp.get("runs"):
+        return
+    print(f"\nthrough {imp['impairment']}:")
+    print("delay/way  loss  RTT p50  RTT p99  frames/s  frame p50  frame p99  packets lost")
+    for r in imp["runs"]:
+        rtt, fl = r.get("action_rtt_ms", {}), r.get("frame_latency_ms", {})
+        print(f"{r['delay_ms_each_way']:6.0f} ms {r['loss_pct']:4.0f}% {rtt.get('p50') or 0:7.1f}  "
+              f"{rtt.get('p99') or 0:7.1f}  {r.get('frames_per_s', 0):8.1f}  {fl.get('p50') or 0:9.1f}  "
+              f"{fl.get('p99') or 0:9.1f}  {r['link_packets']:7d} {r['link_lost']:4d}"
+              + (" FAILED" if "failed" in r else ""))
