@@ -102,6 +102,35 @@ def test_second_operator_waits_and_gets_control_only_when_released(rig):
         b.stop()
 
 
+def test_the_robot_operator_approves_a_take_over_by_ros_service(rig):
+    import rospy
+    from std_srvs.srv import Trigger
+
+    side, _ = rig
+    rospy.wait_for_service("/telemoma/remote/approve", 20)
+    approve = rospy.ServiceProxy("/telemoma/remote/approve", Trigger)
+    status = rospy.ServiceProxy("/telemoma/remote/status", Trigger)
+    a = side.link("erin")
+    try:
+        wait_for(lambda: a.role == "controller", 10, what="the first operator in control")
+        r = approve()
+        assert not r.success and "no operator is waiting" in r.message  # refused, nothing changes
+        assert a.role == "controller"
+        b = side.link("frank")
+        try:
+            wait_for(lambda: b.role == "waiting", 10, what="the second operator waiting")
+            assert "waiting: frank" in status().message
+            r = approve()
+            assert r.success and "control passed to frank" in r.message, r.message
+            wait_for(lambda: b.role == "controller" and a.role == "waiting", 10, what="the approved take-over")
+            wait_for(lambda: "approve from ROS service caller" in side.text(), 5, what="the call logged")
+            assert "take-over (approved): control passes from erin" in side.text()
+        finally:
+            b.stop()
+    finally:
+        a.stop()
+
+
 def test_arms_resume_only_after_reengage_when_the_server_comes_back(rig):
     side, odom = rig
     link = side.link("erin")

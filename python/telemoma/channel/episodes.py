@@ -9,11 +9,19 @@ from typing import Callable, Optional, Tuple
 EVENTS = ("start", "success", "failure", "discard")
 Handler = Callable[[str, str], Tuple[bool, str]]
 _handler: Optional[Handler] = None
+_status: Optional[Callable[[], str]] = None
 
 
-def set_handler(handler: Optional[Handler]) -> None:
-    global _handler
-    _handler = handler
+def set_handler(handler: Optional[Handler], status: Optional[Callable[[], str]] = None) -> None:
+    """The recorder's request handler (None: nothing records) and, optionally, its status line."""
+    global _handler, _status
+    _handler, _status = handler, (status if handler is not None else None)
+
+
+def episode_status() -> Optional[str]:
+    """The recorder's status line, or None when nothing records in this process."""
+    s = _status
+    return s() if s is not None and _handler is not None else None
 
 
 def episode_request(event: str, source: str) -> Tuple[bool, str]:

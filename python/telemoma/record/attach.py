@@ -40,7 +40,7 @@ class Recording:
 
         self.rec = rec
         self.services: Any = None
-        control.set_handler(rec.request)
+        control.set_handler(rec.request, rec.status)
         rec.start(ros=ros)
         self._stop = threading.Event()
         if ros:

@@ -10,7 +10,7 @@ import sys
 import threading
 from typing import Any, Callable, List
 
-from ..channel.episodes import EVENTS, Handler, episode_request, set_handler
+from ..channel.episodes import EVENTS, Handler, episode_request, episode_status, set_handler
 
 log = logging.getLogger("telemoma.record")
 
@@ -67,4 +67,4 @@ class TerminalControl:
             print(msg if ok else f"refused: {msg}", flush=True)
 
 
-__all__ = ["EpisodeServices", "TerminalControl", "episode_request", "set_handler"]
+__all__ = ["EpisodeServices", "TerminalControl", "episode_request", "episode_status", "set_handler"]

@@ -28,6 +28,7 @@ def _finite(x: Any) -> Any:
 
 class ConsoleSource:
     robot = ""
+    no_recorder = "not recording (start teleop with --record DIR)"
 
     def __init__(self, session: Any) -> None:
         self.session = session
@@ -88,10 +89,23 @@ class ConsoleSource:
         pass
 
     def record(self, what: str) -> None:
-        log.warning("console: recording controls are not available in this build (%s ignored)", what)
+        """An episode button: start / success / failure / discard, to this process's recorder (the
+        handler the /telemoma/episode/* services and the device keys call too)."""
+        from ..channel.episodes import EVENTS, episode_request
+        from .protocol import ProtocolError
+
+        if what not in EVENTS:
+            raise ProtocolError(f"record: unknown episode event {what!r}; expected one of {', '.join(EVENTS)}")
+        ok, msg = episode_request(what, "console")
+        (log.info if ok else log.warning)("console: episode %s %s: %s", what, "done" if ok else "refused", msg)
+        self.__dict__["_record_reply"] = {"event": what, "ok": ok, "message": msg}
 
     def recording(self) -> Dict[str, Any]:
-        return {"available": False, "note": "no recorder in this build"}
+        from ..channel.episodes import episode_status
+
+        st = episode_status()
+        note = self.no_recorder if st is None else ""
+        return {"available": st is not None, "state": st, "note": note, "last": self.__dict__.get("_record_reply")}
 
     def state(self) -> Dict[str, Any]:
         raise NotImplementedError
@@ -104,6 +118,8 @@ class ConsoleSource:
 
 
 class RemoteConsoleSource(ConsoleSource):
+    no_recorder = "not recording: recording runs in local teleop (--record), not with --remote"
+
     def __init__(self, session: Any, link: Any) -> None:
         super().__init__(session)
         self.link = link

@@ -78,6 +78,10 @@ def run_remote(args: argparse.Namespace) -> int:
     from ..teleop import TeleopSession, resolve_bag_paths
     from .auth import AuthError
 
+    if getattr(args, "record", None):
+        log.error("--record is not available with --remote (the recorder needs the robot's ROS graph): record "
+                  "with a local teleop session")
+        return 1
     try:
         settings = read_settings(args.remote, args.token_file, args.operator, args.fingerprint)
         settings.video = video_requests(args.video)

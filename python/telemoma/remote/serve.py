@@ -5,7 +5,8 @@ staleness timeouts, limits and e-stop latch run here, at the control rate, whate
 The operator connects with `telemoma teleop --remote wss://HOST:PORT --config ...`.
 
 On its standard input (a terminal or a pipe), one command a line: `approve` (hand control to a waiting
-operator), `estop`, `reset` or `status`.
+operator), `estop`, `reset` or `status`; with ROS (not --dry-run), the services
+/telemoma/remote/approve and /telemoma/remote/status (std_srvs/Trigger) do the same (robot_ros.py).
 """
 
 import argparse
@@ -21,6 +22,7 @@ from ..channel.schema import Action, SafetySignal
 from ..config import ConfigError
 from . import DEFAULT_PORT, auth
 from .console_sources import robot_targets
+from .robot_ros import status_line
 from .server import RemoteServer, ServerSettings
 from .streams import LinkStreams
 from .video import CameraHub
@@ -76,10 +78,7 @@ def _stdin_commands(server: RemoteServer, channel: Channel, stop: threading.Even
         elif cmd == "reset":
             channel.submit(SafetySignal(source="robot operator", reset=True))
         elif cmd == "status":
-            ctl = server.arbiter.controller
-            print(f"controller: {ctl.label if ctl else 'none'}; waiting: "
-                  f"{', '.join(o.label for o in server.arbiter.waiting) or 'none'}; e-stop: {channel.estopped}; "
-                  f"stats: {server.stats}", flush=True)
+            print(f"{status_line(server, channel)}; stats: {server.stats}", flush=True)
         elif cmd:
             print("commands: approve, estop, reset, status", flush=True)
         if stop.is_set():
@@ -166,7 +165,10 @@ def run(args: argparse.Namespace) -> int:
     if not args.dry_run:
         import rospy
 
+        from .robot_ros import RobotOperatorServices
+
         rospy.on_shutdown(stop.set)
+        closers.append(RobotOperatorServices(server, channel))
     try:
         loop.run(duration=args.duration, stop=stop)
     finally:

@@ -89,6 +89,8 @@ function onState(s) {
   else { b.className = "hidden"; }
   const r = s.recording || {};
   $("rec").textContent = r.available ? (r.state || "ready") : ("recording: " + (r.note || "not available"));
+  $("recreply").textContent = r.last ? `${r.last.event}: ${r.last.ok ? "" : "refused: "}${r.last.message}` : "";
+  $("recreply").className = r.last && !r.last.ok ? "bad" : "muted";
   document.querySelectorAll("button.rec").forEach((btn) => { btn.disabled = !r.available; });
 }
 
