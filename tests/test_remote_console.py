@@ -147,8 +147,39 @@ def test_console_shows_camera_robot_and_its_estop_stops_the_base(browser, operat
     browser.find_element(By.ID, "robot").click()  # focus on the page, not in the 3-D view
     ActionChains(browser).send_keys(Keys.SPACE).perform()
     wait_for(lambda: console.estops == 2, 10, what="the space bar to press the e-stop")
+    # ... and while the focus went into the 3-D view (another origin) with a click
+    ActionChains(browser).move_to_element(frame).click().perform()
+    wait_for(lambda: browser.execute_script("return document.hasFocus() && document.activeElement.id === 'estop'"),
+             5, what="the page to take the keyboard focus back from the 3-D view")
+    ActionChains(browser).send_keys(Keys.SPACE).perform()
+    wait_for(lambda: console.estops == 3, 10, what="the space bar after a click into the 3-D view")
     time.sleep(0.5)
     assert abs(odom.vx()) < 1e-3
+    # recording: this remote console has no recorder, and says so; its buttons are off
+    rec = browser.find_element(By.ID, "rec").text
+    assert "not recording" in rec and "--remote" in rec, rec
+    assert all(not b.is_enabled() for b in browser.find_elements(By.CSS_SELECTOR, "button.rec"))
+
+
+def test_viser_panel_stays_folded_away_from_the_3d_view(browser, operator):
+    """viser's own panel (scene tree, buttons) is minimised to its title bar: it only is when the view
+    is wider than viser's phone layout (576 px), where it would be a sheet over the view."""
+    from selenium.webdriver.common.by import By
+
+    console = operator["console"]
+    browser.get(console.url)
+    wait_for(lambda: browser.find_element(By.ID, "view3d").get_attribute("src"), 20, what="the 3-D view's address")
+    frame = browser.find_element(By.ID, "view3d")
+    assert frame.rect["width"] > 576
+    browser.switch_to.frame(frame)
+    try:
+        wait_for(lambda: "Connected" in browser.execute_script("return document.body.innerText"), 60,
+                 what="the 3-D view to connect")
+        time.sleep(1.0)  # the panel placement follows the connection
+        text = browser.execute_script("return document.body.innerText")
+        assert "Scene tree" not in text and "Reset View" not in text, text[:500]  # the panel body is hidden
+    finally:
+        browser.switch_to.default_content()
 
 
 def test_console_refuses_a_websocket_without_its_key(operator):
@@ -161,6 +192,57 @@ def test_console_refuses_a_websocket_without_its_key(operator):
     with pytest.raises(InvalidStatus):
         connect(f"ws://127.0.0.1:{console.port}/ws?key={console.key}", open_timeout=5,
                 origin="http://evil.example")
+
+
+def test_local_console_episode_buttons_drive_the_recorder(procs, tmp_path):
+    """`telemoma teleop --console --record DIR --wait-start` (dry run): start and success from the
+    console's WebSocket make a bag; a refused request (success while idle) says why."""
+    import json
+    import re
+
+    from websockets.sync.client import connect
+
+    port = free_port()
+    out_dir = str(tmp_path / "episodes")
+    p = procs.telemoma("teleop", "--robot", "tiago", "--config", "scripted", "--dry-run", "--console",
+                       f"127.0.0.1:{port}", "--duration", "90", "--record", out_dir, "--wait-start")
+
+    def url():
+        m = re.search(r"operator console: (http://\S+)", p.stdout.readline())
+        return m.group(1) if m else None
+
+    key = wait_for(url, 60, interval=0.0, what="the console URL").split("key=")[1]
+
+    def state_until(ws, pred, what):
+        deadline = time.monotonic() + 15
+        while time.monotonic() < deadline:
+            m = ws.recv(10)
+            if isinstance(m, str):
+                st = json.loads(m)
+                if st.get("type") == "state" and pred(st["recording"]):
+                    return st["recording"]
+        raise AssertionError(f"no state with {what}")
+
+    with connect(f"ws://127.0.0.1:{port}/ws?key={key}", open_timeout=10) as ws:
+        r = state_until(ws, lambda r: r["available"], "the recorder available")
+        assert "idle" in r["state"]
+        ws.send(json.dumps({"type": "record", "what": "success"}))
+        r = state_until(ws, lambda r: r["last"], "the refusal")
+        assert r["last"] == {"event": "success", "ok": False, "message": "no episode is recording (start one first)"}
+        ws.send(json.dumps({"type": "record", "what": "start"}))
+        r = state_until(ws, lambda r: "recording episode" in r["state"], "an episode recording")
+        assert r["last"]["ok"] and "started by console" in r["last"]["message"]
+        time.sleep(0.5)
+        ws.send(json.dumps({"type": "record", "what": "success"}))
+        state_until(ws, lambda r: "idle" in r["state"] and "1 episodes finished" in r["state"], "the episode saved")
+        ws.send(json.dumps({"type": "record", "what": "pickle"}))
+        deadline, err = time.monotonic() + 10, {}
+        while err.get("type") != "error" and time.monotonic() < deadline:
+            m = ws.recv(10)
+            err = json.loads(m) if isinstance(m, str) else err
+        assert "unknown episode event 'pickle'" in err.get("message", ""), err
+    bags = wait_for(lambda: [f for f in os.listdir(out_dir) if f.endswith(".bag")], 20, what="the saved bag")
+    assert len(bags) == 1
 
 
 def test_local_teleop_serves_the_console_and_its_estop_latches(procs):

@@ -96,6 +96,12 @@ function onState(s) {
 
 $("estop").addEventListener("click", estop);
 document.addEventListener("keydown", (ev) => { if (ev.code === "Space") { ev.preventDefault(); estop(); } });
+// The 3-D view is another origin (viser's own server): keys typed while it has the focus would never
+// reach this page. Mouse orbiting needs no keyboard focus, so the page takes the focus back at once
+// and the space bar keeps working.
+window.addEventListener("blur", () => setTimeout(() => {
+  if (document.activeElement === $("view3d")) { $("view3d").blur(); $("estop").focus({preventScroll: true}); }
+}, 0));
 $("reset").addEventListener("click", () => { if (confirm("Reset the emergency stop?")) send({type: "reset"}); });
 $("release").addEventListener("click", () => send({type: "release"}));
 $("take").addEventListener("click", () => send({type: "take"}));
