@@ -106,3 +106,30 @@ def test_depth_frames_cross_the_link_exactly(depth_side):
         assert 0.0 <= f.age_s < 2.0
     finally:
         link.stop()
+
+
+def test_the_console_shows_depth_false_coloured(depth_side):
+    from telemoma.channel.assignment import parse_assignment
+    from telemoma.remote.console_sources import RemoteConsoleSource
+    from telemoma.remote.operator_side import RemoteRobot
+    from telemoma.remote.video import decode_jpeg
+    from telemoma.robots import load_profile
+    from telemoma.teleop import TeleopSession
+
+    link = depth_side.link("ivy", video=[{"camera": "*", "width": 160, "height": 120, "fps": 5}])
+    try:
+        profile = load_profile(link.robot)
+        script = "devices:\n  s:\n    type: scripted\n    parts: [base]\n"
+        src = RemoteConsoleSource(TeleopSession(parse_assignment(script), profile, RemoteRobot(profile, link), 50.0),
+                                  link)
+        wait_for(lambda: {"head", "head_depth"} <= set(src.frames()), 20, what="colour and depth frames")
+        _, data, header = src.frames()["head_depth"]
+        assert header["enc"] == "png16" and data[:2] == b"\xff\xd8"  # shown as a JPEG picture
+        rgb = decode_jpeg(data)
+        assert rgb.shape == (120, 160, 3)
+        assert rgb[:8, :8].max() < 40  # the corner without readings is black
+        assert rgb[100:, 150:].max(axis=2).min() > 100  # a reading has a colour (far: blue)
+        st = src.state()
+        assert st["cameras"]["head_depth"]["enc"] == "png16" and st["cameras"]["head"]["enc"] == "jpeg"
+    finally:
+        link.stop()
