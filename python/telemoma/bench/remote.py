@@ -30,6 +30,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="also measure through a namespace link with delay 0/50/150 ms and loss 1/5 %% "
                         "(tc netem, or the userspace impairment link without sch_netem)")
     p.add_argument("--quality", type=int, default=70, help="JPEG quality (default 70)")
+    p.add_argument("--rt-priority", type=int, default=0, metavar="N",
+                   help="SCHED_RR priority for both sides' network and control threads (remote serve "
+                        "--rt-priority; needs root or CAP_SYS_NICE; default 0: normal scheduling)")
     p.add_argument("--client-only", default="", help=argparse.SUPPRESS)  # URL: the measuring side only
     p.add_argument("--token-file", default="", help=argparse.SUPPRESS)
     p.add_argument("--known-hosts", default="", help=argparse.SUPPRESS)
@@ -44,7 +47,7 @@ def _pct(values: List[float]) -> Dict[str, Optional[float]]:
 
 
 def measure(url: str, token_file: str, known_hosts: str, seconds: float, quality: int = 70,
-            base_vx: float = 0.0) -> Dict[str, Any]:
+            base_vx: float = 0.0, rt_priority: int = 0) -> Dict[str, Any]:
     """The operator side of one measurement (this process)."""
     from ..channel.schema import Action, ArmAction
     from ..remote.auth import read_token
@@ -52,7 +55,7 @@ def measure(url: str, token_file: str, known_hosts: str, seconds: float, quality
 
     s = ClientSettings(url=url, token=read_token(token_file), name="bench", known_hosts=known_hosts,
                        video=[{"camera": "*", "width": 640, "height": 480, "fps": 15, "quality": quality,
-                               "adaptive": False}])
+                               "adaptive": False}], rt_priority=rt_priority)
     link = RemoteLink(s)
     link.start()
     if not link.welcomed.wait(20) or link.fatal:
@@ -61,6 +64,9 @@ def measure(url: str, token_file: str, known_hosts: str, seconds: float, quality
     stop = threading.Event()
 
     def send() -> None:
+        from ..remote import realtime
+
+        realtime.apply(rt_priority, "bench sender")
         nxt = time.monotonic()
         while not stop.is_set():
             a = Action(stamp=time.monotonic(), arms={"left": ArmAction(), "right": ArmAction()},
@@ -95,11 +101,11 @@ def measure(url: str, token_file: str, known_hosts: str, seconds: float, quality
             "actions_acked_per_s": round(len(rtts) / elapsed, 1), "quality": quality, "size": [640, 480]}
 
 
-def _serve(tmp: str, host: str, port: int) -> subprocess.Popen:
+def _serve(tmp: str, host: str, port: int, rt_priority: int = 0) -> subprocess.Popen:
     exe = os.path.join(os.path.dirname(sys.executable), "telemoma")
     args = [exe, "-q", "remote", "serve", "--robot", "tiago", "--dry-run", "--synthetic-camera", "640x480@15",
             "--host", host, "--port", str(port), "--token-file", os.path.join(tmp, "token"),
-            "--cert-dir", os.path.join(tmp, "certs")]
+            "--cert-dir", os.path.join(tmp, "certs"), "--rt-priority", str(rt_priority)]
     env = dict(os.environ, XDG_CONFIG_HOME=tmp)
     p = subprocess.Popen(args, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
                          start_new_session=True)
@@ -176,17 +182,27 @@ def _netem_figures(tmp: str, seconds: float, quality: int) -> Dict[str, Any]:
 def run(args: argparse.Namespace) -> int:
     if args.client_only:
         print(json.dumps(measure(args.client_only, args.token_file, args.known_hosts, args.seconds, args.quality,
-                                 args.base)))
+                                 args.base, args.rt_priority)))
         return 0
+    from ..remote import realtime
+
+    try:
+        realtime.check(args.rt_priority)
+    except ValueError as exc:
+        log.error("%s", exc)
+        return 1
     with tempfile.TemporaryDirectory(prefix="telemoma-bench-remote-") as tmp:
         port = _free_port()
-        srv = _serve(tmp, "127.0.0.1", port)
+        srv = _serve(tmp, "127.0.0.1", port, args.rt_priority)
         try:
             out = measure(f"wss://127.0.0.1:{port}", os.path.join(tmp, "token"), os.path.join(tmp, "known"),
-                          args.seconds, args.quality)
+                          args.seconds, args.quality, rt_priority=args.rt_priority)
         finally:
             _stop(srv)
         out["transport"] = "websockets over TLS (loopback)"
+        out["scheduling"] = f"SCHED_RR {args.rt_priority} (--rt-priority)" if args.rt_priority else "normal"
+        out["load_avg_1min"] = round(os.getloadavg()[0], 2)
+        out["cpus"] = os.cpu_count()
         if args.netem:
             imp = _netem_figures(tmp, args.seconds, args.quality)
             out["netem"] = imp

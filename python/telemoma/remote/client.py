@@ -44,6 +44,7 @@ class ClientSettings:
     fingerprint: str = ""  # pin the server certificate (SHA-256 hex); "" = trust on first use
     known_hosts: str = ""  # "" = ~/.config/telemoma/remote/known_robots
     video: List[Dict[str, Any]] = field(default_factory=list)  # video requests sent on every connect
+    rt_priority: int = 0  # SCHED_RR for the link's thread (realtime.py); 0 = normal scheduling
 
 
 @dataclass
@@ -143,6 +144,9 @@ class RemoteLink:
 
     # ------------------------------------------------------------------ loop side
     def _main(self) -> None:
+        from . import realtime
+
+        realtime.apply(self.s.rt_priority, "remote link")
         loop = asyncio.new_event_loop()
         self._loop = loop
         self._wake = asyncio.Event()

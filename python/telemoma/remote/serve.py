@@ -20,7 +20,7 @@ from ..channel.consolidate import Channel
 from ..channel.loop import ControlLoop
 from ..channel.schema import Action, SafetySignal
 from ..config import ConfigError
-from . import DEFAULT_PORT, auth
+from . import DEFAULT_PORT, auth, realtime
 from .console_sources import robot_targets
 from .robot_ros import status_line
 from .server import RemoteServer, ServerSettings
@@ -55,6 +55,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                         "--synthetic-camera a synthetic head_depth)")
     p.add_argument("--synthetic-camera", default="", metavar="WxH@FPS",
                    help="stream a synthetic pattern camera 'head' instead of ROS topics (tests, benchmarks)")
+    p.add_argument("--rt-priority", type=int, default=0, metavar="N",
+                   help="real-time priority (SCHED_RR 1-49) for the network and control threads; needs root, "
+                        "CAP_SYS_NICE or an rtprio limit (default 0: normal scheduling)")
     p.add_argument("--dry-run", action="store_true", help="log commands instead of talking to ROS")
     p.add_argument("--duration", type=float, default=None, help="stop after this many seconds")
 
@@ -93,6 +96,7 @@ def run(args: argparse.Namespace) -> int:
         token_path = args.token_file or auth.default_token_path()
         token, created = auth.ensure_token(token_path)
         synthetic = _synthetic(args.synthetic_camera) if args.synthetic_camera else None
+        realtime.check(args.rt_priority)
         from ..devices.web.access import resolve_host
 
         host = resolve_host(args.host)  # an address, or a network interface such as wlan0
@@ -169,6 +173,8 @@ def run(args: argparse.Namespace) -> int:
 
         rospy.on_shutdown(stop.set)
         closers.append(RobotOperatorServices(server, channel))
+    server.call(lambda: realtime.apply(args.rt_priority, "remote server loop"))
+    realtime.apply(args.rt_priority, "control loop")
     try:
         loop.run(duration=args.duration, stop=stop)
     finally:
