@@ -107,6 +107,12 @@ def test_delay_and_loss_reach_tcp(link):
     st = pair.stats()
     assert st["lost"] == 0 and st["forwarded"] > 0 and st["send_errors"] == 0
 
+    pair.impair(delay_ms=40, jitter_ms=20, seed=5)  # 20-60 ms each way, order kept
+    r = _echo(pair, port)
+    assert r.returncode == 0, r.stderr
+    fastest, _ = map(float, r.stdout.split())
+    assert fastest >= 40.0
+
     pair.impair(loss_pct=10, seed=7)
     before = pair.stats()
     r = _echo(pair, port, n=40, timeout=60)

@@ -88,7 +88,7 @@ function onState(s) {
   else if (l && !l.connected) { b.textContent = "link to the robot lost: the robot has stopped; reconnecting"; b.className = "warn"; }
   else { b.className = "hidden"; }
   const r = s.recording || {};
-  $("rec").textContent = r.available ? (r.state || "ready") : ("recording: " + (r.note || "not available"));
+  $("rec").textContent = r.available ? (r.state || "ready") : (r.note || "recording: not available");
   $("recreply").textContent = r.last ? `${r.last.event}: ${r.last.ok ? "" : "refused: "}${r.last.message}` : "";
   $("recreply").className = r.last && !r.last.ok ? "bad" : "muted";
   document.querySelectorAll("button.rec").forEach((btn) => { btn.disabled = !r.available; });
