@@ -94,10 +94,10 @@ def test_console_shows_camera_robot_and_its_estop_stops_the_base(browser, operat
     browser.get(console.url)
     wait_for(lambda: browser.find_element(By.ID, "robot").text == "tiago", 20, what="the page to load")
     # a camera frame from the simulator's head camera
-    wait_for(lambda: browser.execute_script(
+    width = wait_for(lambda: browser.execute_script(  # (read in the same call: the next frame may be loading)
         "const i = document.getElementById('cam-head'); return i && +(i.dataset.frames || 0) >= 2 && i.naturalWidth;"),
         30, what="a camera frame in the page")
-    assert browser.execute_script("return document.getElementById('cam-head').naturalWidth") == 320
+    assert width == 320
     # the 3-D view draws the robot: the view with the robot differs from the view without it
     frame = browser.find_element(By.ID, "view3d")
     rect = frame.rect
