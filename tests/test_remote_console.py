@@ -132,9 +132,12 @@ def test_console_shows_camera_robot_and_its_estop_stops_the_base(browser, operat
     # the e-stop button stops the simulated base, and the latch holds
     t0 = time.monotonic()
     browser.find_element(By.ID, "estop").click()
-    wait_for(lambda: odom.stopped_since(t0) is not None and time.monotonic() - t0 > 0.8, 5, what="the stop")
-    t_press = console.estop_at  # when the page's press reached the console (the browser's own event latency
-    assert t_press >= t0          # under software WebGL on a busy machine is not the system's)
+    # when the page's press reached the console (the browser's own event latency under software WebGL on a
+    # busy machine is not the system's)
+    t_press = wait_for(lambda: console.estop_at if console.estop_at >= t0 else None, 10,
+                       what="the press to reach the console")
+    wait_for(lambda: odom.stopped_since(t_press) is not None and time.monotonic() - t_press > 0.8, 5,
+             what="the stop")
     stop_s = odom.stopped_since(t_press)
     print(f"console e-stop: click -> console {(t_press - t0) * 1e3:.0f} ms, console -> base at rest at the "
           f"odometry {stop_s * 1e3:.0f} ms")
