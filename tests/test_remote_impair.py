@@ -60,7 +60,7 @@ def link():
     pair = netns.NetnsPair(kind="userspace")
     pair.create()
     try:
-        srv.bind((netns.SERVER_ADDR, 0))
+        srv.bind((pair.server_addr, 0))
         srv.listen()
 
         def echo() -> None:
@@ -85,7 +85,7 @@ def link():
 
 
 def _echo(pair, port, n=20, timeout=10.0):
-    r = subprocess.run(pair.exec_prefix() + [sys.executable, "-c", ECHO_CLIENT, netns.SERVER_ADDR, str(port), str(n),
+    r = subprocess.run(pair.exec_prefix() + [sys.executable, "-c", ECHO_CLIENT, pair.server_addr, str(port), str(n),
                                              str(timeout)], capture_output=True, text=True, timeout=120)
     return r
 

@@ -34,7 +34,7 @@ def veth(ros_node, tmp_path):
     pair.create()
     try:
         start_sim(procs)
-        side = RobotSide(procs, str(tmp_path), host=netns.SERVER_ADDR)
+        side = RobotSide(procs, str(tmp_path), host=pair.server_addr)
         odom = Odometry()
         yield pair, side, odom, procs, str(tmp_path)
         odom.close()

@@ -153,14 +153,14 @@ def _netem_figures(tmp: str, seconds: float, quality: int) -> Dict[str, Any]:
     runs: List[Dict[str, Any]] = []
     with netns.NetnsPair() as n:
         port = _free_port()
-        srv = _serve(tmp, netns.SERVER_ADDR, port)
+        srv = _serve(tmp, n.server_addr, port)
         try:
             for delay, loss in SCENARIOS:
                 n.impair(delay_ms=delay, loss_pct=loss, seed=14)
                 before = n.stats()
                 cmd = n.exec_prefix() + [sys.executable, "-m", "telemoma.cli", "bench", "remote", "--json",
                                          "--seconds", str(seconds), "--quality", str(quality),
-                                         "--client-only", f"wss://{netns.SERVER_ADDR}:{port}",
+                                         "--client-only", f"wss://{n.server_addr}:{port}",
                                          "--token-file", os.path.join(tmp, "token"),
                                          "--known-hosts", os.path.join(tmp, "known_netem")]
                 r = subprocess.run(cmd, capture_output=True, text=True, timeout=seconds + 90)

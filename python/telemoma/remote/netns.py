@@ -1,12 +1,13 @@
 """Network namespaces for real network faults (root only): the operator in its own namespace,
-joined to the robot side (this, the root namespace, 10.77.0.1) by veth pairs, with delay and loss.
+joined to the robot side (this, the root namespace) by veth pairs, with delay and loss.
 
-    with NetnsPair() as n:                 # the operator: n.client_ns, 10.77.0.2
+    with NetnsPair() as n:                 # the operator: n.client_ns at n.client_addr
         n.impair(delay_ms=50, loss_pct=1)  # each way
         n.cut(); n.reconnect()
 
 The robot side stays in the root namespace so that it reaches the ROS master and the simulator on
-loopback as usual; only the operator's traffic crosses the link. The delay and loss come from
+loopback as usual; only the operator's traffic crosses the link. Each pair has its own 10.77.N.0/24
+(n.server_addr, n.client_addr), so that two runs at once do not share a route. The delay and loss come from
   - "netem": the kernel's `tc netem` on both ends of one veth pair, where the kernel has sch_netem;
   - "userspace" otherwise: a third namespace (the router) between two veth pairs, where
     `python -m telemoma.remote.impair` forwards every frame with AF_PACKET sockets after the delay,
@@ -25,7 +26,7 @@ import sys
 import uuid
 from typing import Any, Dict, List, Optional, Sequence
 
-SERVER_ADDR, CLIENT_ADDR = "10.77.0.1", "10.77.0.2"
+SERVER_ADDR, CLIENT_ADDR = "10.77.0.1", "10.77.0.2"  # the first pair's; each pair has its own /24 (see below)
 KINDS = ("netem", "userspace")
 
 
@@ -102,6 +103,9 @@ class NetnsPair:
         self._router: Optional[subprocess.Popen] = None
         self._up = False
         self.settings: Dict[str, float] = {"delay_ms": 0.0, "jitter_ms": 0.0, "loss_pct": 0.0}
+        # a subnet of its own (10.77.N.0/24): two runs at once on one machine must not share a route
+        net = 1 + int(tag, 16) % 250
+        self.server_addr, self.client_addr = f"10.77.{net}.1", f"10.77.{net}.2"
 
     def __enter__(self) -> "NetnsPair":
         self.create()
@@ -142,7 +146,8 @@ class NetnsPair:
                 _run(self._in("router") + ["ip", "link", "set", dev, "promisc", "on", "up"])
             _run(self._in("router") + ["sysctl", "-qw", "net.ipv6.conf.all.disable_ipv6=1"], check=False)
         _run(["ip", "link", "set", self.client_dev, "netns", c])
-        for side, dev, addr in (("server", self.server_dev, SERVER_ADDR), ("client", self.client_dev, CLIENT_ADDR)):
+        for side, dev, addr in (("server", self.server_dev, self.server_addr),
+                                ("client", self.client_dev, self.client_addr)):
             _run(self._in(side) + ["ip", "addr", "add", f"{addr}/24", "dev", dev])
             _run(self._in(side) + ["ip", "link", "set", dev, "up"])
         _run(self._in("client") + ["ip", "link", "set", "lo", "up"])
