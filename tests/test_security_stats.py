@@ -6,6 +6,7 @@ import tracemalloc
 import numpy as np
 import pytest
 
+from telemoma.channel import loop as loop_module
 from telemoma.channel.consolidate import Channel
 from telemoma.channel.loop import ControlLoop, LoopStats, Window
 from telemoma.robots.dry_run import DryRunRobot
@@ -16,12 +17,15 @@ def test_a_long_run_uses_constant_memory_and_keeps_exact_totals():
     st = LoopStats()
     for k in range(20000):  # fill the rings (with distinct float objects, as a real run does)
         st.add(1e-5 + k * 1e-12 - k * 1e-12, 0.001 + k * 1e-15 - k * 1e-15)
+    # only what this test and the stats code allocate: threads left by earlier tests allocate too
+    mine = [tracemalloc.Filter(True, __file__), tracemalloc.Filter(True, loop_module.__file__)]
     tracemalloc.start()
-    before = tracemalloc.get_traced_memory()[0]
+    before = tracemalloc.take_snapshot().filter_traces(mine)
     for k in range(200_000):  # 200 s at 1 kHz (was two floats per tick forever: ~1.8 GB per 8 h)
         st.add(1e-5 + (k % 10) * 1e-6, 0.001 + (0.0005 if k == 150_000 else 0.0))
-    grown = tracemalloc.get_traced_memory()[0] - before
+    after = tracemalloc.take_snapshot().filter_traces(mine)
     tracemalloc.stop()
+    grown = sum(d.size_diff for d in after.compare_to(before, "filename"))
     assert grown < 64 * 1024, grown
     s = st.summary(1000.0)
     assert s["tick_us"]["max"] == pytest.approx(19.0)

@@ -257,8 +257,9 @@ def test_wrong_token_attempts_are_logged_once_per_address_per_minute(default_pho
     port = default_phone["port"]
     with caplog.at_level(logging.WARNING, logger="telemoma.web"):
         for k in range(20):
-            with connect(f"wss://127.0.0.1:{port}/ws", ssl=_ctx(), open_timeout=5) as ws:
+            # generous client timeouts: twenty TLS handshakes in a row on a loaded machine
+            with connect_admitted(f"wss://127.0.0.1:{port}/ws", ssl=_ctx(), open_timeout=30) as ws:
                 ws.send(json.dumps({"v": 1, "type": "hello", "role": "phone", "token": f"guess-{k:04d}-xxxx"}))
-                assert json.loads(ws.recv(timeout=5))["fatal"]
+                assert json.loads(ws.recv(timeout=30))["fatal"]
     lines = [r for r in caplog.records if "refused WebSocket client" in r.getMessage()]
     assert len(lines) == 1 and default_phone["server"].stats["rejected"] == 20
