@@ -249,7 +249,9 @@ class RecordingSession:
             return self._end_episode(event, source)
 
     def _start_episode(self, source: str) -> Tuple[bool, str]:
-        self.index = next_index(self.directory)
+        # the recorder process creates (and a discard deletes) files after this returns: the
+        # directory alone could hand out an index again, so indices also count up in the session
+        self.index = max(next_index(self.directory), self.index + 1)
         name = topics.episode_name(self.index)
         path = os.path.join(self.directory, name + topics.ACTIVE_SUFFIX)
         if not self.writer.control(("open", path)):
