@@ -3,6 +3,7 @@ simulator (the shared per-robot rig of test_robot_ros.py is torn down before the
 
 import logging
 import time
+from contextlib import contextmanager
 
 import numpy as np
 import pytest
@@ -86,7 +87,9 @@ def test_arms_do_not_move_on_a_state_the_robot_stopped_reporting(ros_node, caplo
         sim.stop()
 
 
-def test_fetch_cartesian_twist_path_moves_the_gripper_and_stops(ros_node):
+@contextmanager
+def fetch_cartesian_twist():
+    """The simulator, its state topics and a started Fetch interface on the cartesian_twist path."""
     import rospy
 
     if rospy.has_param("/robot_description"):
@@ -97,6 +100,28 @@ def test_fetch_cartesian_twist_path_moves_the_gripper_and_stops(ros_node):
     robot = create_robot(profile, connect_timeout_s=20.0, arm_controller="cartesian_twist")
     try:
         robot.start()
+        yield robot, profile, state
+    finally:
+        robot.stop()
+        state.close()
+        sim.stop()
+
+
+def at_rest(state, names, timeout: float = 10.0) -> np.ndarray:
+    """Wait until two joint readings a joint-state period or more apart agree; the joints then."""
+    seen = [state.q(names)]
+
+    def settled() -> bool:
+        time.sleep(0.05)
+        seen.append(state.q(names))
+        return np.abs(seen[-1] - seen[-2]).max() < 1e-5
+
+    wait_for(settled, timeout, what="the arm at rest")
+    return seen[-1]
+
+
+def test_fetch_cartesian_twist_path_moves_the_gripper_and_stops(ros_node):
+    with fetch_cartesian_twist() as (robot, profile, state):
         loop = Loop(robot, profile)
         try:
             wait_for(lambda: state.joints, 5, what="joint states")
@@ -106,34 +131,20 @@ def test_fetch_cartesian_twist_path_moves_the_gripper_and_stops(ros_node):
             # exactly 50 steps after the anchor, then 0.5 s of zeros, however slow the machine
             submit_n(loop, 76, lambda k: [ArmCommand(side=side, source="t", delta=step if 0 < k <= 50 else
                                                      np.zeros(6))])
-            time.sleep(0.5)
+            q_after = at_rest(state, robot.arms[side].state_names)  # released: the controller was stopped
             _, p1, _ = chain_state(robot, state)
-            q_after = state.q(robot.arms[side].state_names)
-            time.sleep(0.5)  # released (stream stopped): the controller was told to stop
+            time.sleep(0.5)  # and it stays stopped
             assert np.abs(state.q(robot.arms[side].state_names) - q_after).max() < 1e-3
             assert np.linalg.norm((p1 - p0) - np.array([0.03, 0.0, 0.04])) < 0.01, p1 - p0
         finally:
             loop.stop()
-    finally:
-        robot.stop()
-        state.close()
-        sim.stop()
 
 
 def test_fetch_cartesian_twist_reaches_the_target_when_ticks_jitter(ros_node):
     """A velocity interface integrates each twist over the *next* interval: with ticks alternating
     5 ms / 35 ms, an open-loop delta/dt (the measured past interval) sent about 3.6x the path. The part
     closes the loop on the target pose, so the path comes out as commanded however the ticks fall."""
-    import rospy
-
-    if rospy.has_param("/robot_description"):
-        rospy.delete_param("/robot_description")
-    sim = Sim("fetch")
-    state = State("fetch")
-    profile = load_profile("fetch")
-    robot = create_robot(profile, connect_timeout_s=20.0, arm_controller="cartesian_twist")
-    try:
-        robot.start()
+    with fetch_cartesian_twist() as (robot, profile, state):
         wait_for(lambda: state.joints, 5, what="joint states")
         side, p0, _ = chain_state(robot, state)
         step = np.array([0.0004, 0.0, -0.0004, 0, 0, 0])
@@ -144,18 +155,6 @@ def test_fetch_cartesian_twist_reaches_the_target_when_ticks_jitter(ros_node):
             time.sleep(0.005 if k % 2 else 0.035)
         # the holding ticks ended with the target reached: the remaining error decays within them
         robot.apply(Action(stamp=now(), arms={}, grippers={side: None}, base=np.zeros(3)))  # released
-        names = robot.arms[side].state_names
-        seen = [state.q(names)]
-
-        def settled() -> bool:  # two readings a joint-state period or more apart agree: the arm stopped
-            time.sleep(0.05)
-            seen.append(state.q(names))
-            return np.abs(seen[-1] - seen[-2]).max() < 1e-5
-
-        wait_for(settled, 10, what="the arm at rest after the release")
+        at_rest(state, robot.arms[side].state_names)
         _, p1, _ = chain_state(robot, state)
         assert np.linalg.norm((p1 - p0) - np.array([0.02, 0.0, -0.02])) < 0.004, p1 - p0
-    finally:
-        robot.stop()
-        state.close()
-        sim.stop()
