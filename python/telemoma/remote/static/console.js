@@ -37,7 +37,9 @@ function onFrame(buf) {
   el.img.onload = () => { if (el.url) URL.revokeObjectURL(el.url); el.url = url; el.frames += 1;
                           el.img.dataset.frames = String(el.frames); };
   el.img.src = url;
-  el.cap.textContent = `${cam} ${header.w}x${header.h} q${header.q} age ${fmt(header.age_ms, " ms", 0)}`;
+  const enc = header.enc === "png16" ? "depth 16-bit mm" : `q${header.q}`;
+  el.img.dataset.enc = header.enc || "jpeg";
+  el.cap.textContent = `${cam} ${header.w}x${header.h} ${enc} age ${fmt(header.age_ms, " ms", 0)}`;
 }
 
 function cell(tr, text, cls) { const td = document.createElement("td"); td.textContent = text; if (cls) td.className = cls; tr.appendChild(td); }
@@ -86,12 +88,20 @@ function onState(s) {
   else if (l && !l.connected) { b.textContent = "link to the robot lost: the robot has stopped; reconnecting"; b.className = "warn"; }
   else { b.className = "hidden"; }
   const r = s.recording || {};
-  $("rec").textContent = r.available ? (r.state || "ready") : ("recording: " + (r.note || "not available"));
+  $("rec").textContent = r.available ? (r.state || "ready") : (r.note || "recording: not available");
+  $("recreply").textContent = r.last ? `${r.last.event}: ${r.last.ok ? "" : "refused: "}${r.last.message}` : "";
+  $("recreply").className = r.last && !r.last.ok ? "bad" : "muted";
   document.querySelectorAll("button.rec").forEach((btn) => { btn.disabled = !r.available; });
 }
 
 $("estop").addEventListener("click", estop);
 document.addEventListener("keydown", (ev) => { if (ev.code === "Space") { ev.preventDefault(); estop(); } });
+// The 3-D view is another origin (viser's own server): keys typed while it has the focus would never
+// reach this page. Mouse orbiting needs no keyboard focus, so the page takes the focus back at once
+// and the space bar keeps working.
+window.addEventListener("blur", () => setTimeout(() => {
+  if (document.activeElement === $("view3d")) { $("view3d").blur(); $("estop").focus({preventScroll: true}); }
+}, 0));
 $("reset").addEventListener("click", () => { if (confirm("Reset the emergency stop?")) send({type: "reset"}); });
 $("release").addEventListener("click", () => send({type: "release"}));
 $("take").addEventListener("click", () => send({type: "take"}));
