@@ -257,7 +257,7 @@ def test_wrong_token_attempts_are_logged_once_per_address_per_minute(default_pho
     with caplog.at_level(logging.WARNING, logger="telemoma.web"):
         for k in range(20):
             # generous client timeouts: twenty TLS handshakes in a row on a loaded machine
-            with connect_admitted(f"wss://127.0.0.1:{port}/ws", ssl=_ctx(), open_timeout=30) as ws:
+            with connect(f"wss://127.0.0.1:{port}/ws", ssl=_ctx(), open_timeout=30) as ws:
                 ws.send(json.dumps({"v": 1, "type": "hello", "role": "phone", "token": f"guess-{k:04d}-xxxx"}))
                 assert json.loads(ws.recv(timeout=30))["fatal"]
     lines = [r for r in caplog.records if "refused WebSocket client" in r.getMessage()]
