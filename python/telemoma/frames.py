@@ -26,25 +26,64 @@ def _floats(v: Sequence[float]) -> list:
     return v.tolist() if isinstance(v, np.ndarray) else [float(x) for x in v]
 
 
-def quat_normalize(q: Sequence[float]) -> np.ndarray:
-    x, y, z, w = _floats(q)
+# Float-tuple cores: each public helper below is one of these plus the array conversion, so callers
+# that chain several (the channel's delta accumulation, the arm target) skip the arrays in between
+# and get the very same floats.
+Quat = Tuple[float, float, float, float]
+
+
+def _qnorm(x: float, y: float, z: float, w: float) -> Quat:
     n = math.sqrt(x * x + y * y + z * z + w * w)
     if not math.isfinite(n) or n < 1e-9:
         raise ValueError(f"quaternion {[x, y, z, w]} has no direction (norm {n})")
-    return np.array([x / n, y / n, z / n, w / n])
+    return x / n, y / n, z / n, w / n
+
+
+def _qmul(a: Sequence[float], b: Sequence[float]) -> Quat:
+    ax, ay, az, aw = a
+    bx, by, bz, bw = b
+    return (aw * bx + ax * bw + ay * bz - az * by,
+            aw * by - ax * bz + ay * bw + az * bx,
+            aw * bz + ax * by - ay * bx + az * bw,
+            aw * bw - ax * bx - ay * by - az * bz)
+
+
+def _q_from_rv(x: float, y: float, z: float) -> Quat:
+    angle = math.sqrt(x * x + y * y + z * z)
+    if not math.isfinite(angle):
+        return math.nan, math.nan, math.nan, math.nan  # as numpy's sin/cos give it; callers reject them
+    if angle < _EPS:
+        # second-order accurate for tiny rotations
+        return _qnorm(x / 2, y / 2, z / 2, 1.0)
+    s = math.sin(angle / 2)
+    return x / angle * s, y / angle * s, z / angle * s, math.cos(angle / 2)
+
+
+def _rv_from_q(q: Sequence[float]) -> Tuple[float, float, float]:
+    x, y, z, w = _qnorm(*q)
+    if w < 0:  # shortest rotation
+        x, y, z, w = -x, -y, -z, -w
+    s = math.sqrt(x * x + y * y + z * z)
+    if s < _EPS:
+        return 2.0 * x, 2.0 * y, 2.0 * z
+    k = 2.0 * math.atan2(s, w) / s
+    return x * k, y * k, z * k
+
+
+def compose_rotvecs(first: Sequence[float], then: Sequence[float]) -> Tuple[float, float, float]:
+    """The rotation vector of `then` applied after `first` (floats in, floats out)."""
+    return _rv_from_q(_qmul(_q_from_rv(*then), _q_from_rv(*first)))
+
+
+def quat_normalize(q: Sequence[float]) -> np.ndarray:
+    x, y, z, w = _floats(q)
+    return np.array(_qnorm(x, y, z, w))
 
 
 def quat_multiply(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     ax, ay, az, aw = _floats(a)
     bx, by, bz, bw = _floats(b)
-    return np.array(
-        [
-            aw * bx + ax * bw + ay * bz - az * by,
-            aw * by - ax * bz + ay * bw + az * bx,
-            aw * bz + ax * by - ay * bx + az * bw,
-            aw * bw - ax * bx - ay * by - az * bz,
-        ]
-    )
+    return np.array(_qmul((ax, ay, az, aw), (bx, by, bz, bw)))
 
 
 def quat_conjugate(q: np.ndarray) -> np.ndarray:
@@ -53,25 +92,12 @@ def quat_conjugate(q: np.ndarray) -> np.ndarray:
 
 def quat_from_rotvec(rv: Sequence[float]) -> np.ndarray:
     x, y, z = _floats(rv)
-    angle = math.sqrt(x * x + y * y + z * z)
-    if not math.isfinite(angle):
-        return np.full(4, math.nan)  # as numpy's sin/cos give it; callers reject non-finite values
-    if angle < _EPS:
-        # second-order accurate for tiny rotations
-        return quat_normalize([x / 2, y / 2, z / 2, 1.0])
-    s = math.sin(angle / 2)
-    return np.array([x / angle * s, y / angle * s, z / angle * s, math.cos(angle / 2)])
+    return np.array(_q_from_rv(x, y, z))
 
 
 def rotvec_from_quat(q: Sequence[float]) -> np.ndarray:
-    x, y, z, w = quat_normalize(q).tolist()
-    if w < 0:  # shortest rotation
-        x, y, z, w = -x, -y, -z, -w
-    s = math.sqrt(x * x + y * y + z * z)
-    if s < _EPS:
-        return np.array([2.0 * x, 2.0 * y, 2.0 * z])
-    k = 2.0 * math.atan2(s, w) / s
-    return np.array([x * k, y * k, z * k])
+    x, y, z, w = _floats(q)
+    return np.array(_rv_from_q((x, y, z, w)))
 
 
 def matrix_from_quat(q: Sequence[float]) -> np.ndarray:
@@ -126,7 +152,7 @@ def apply_delta(
     pos: np.ndarray, quat: np.ndarray, dpos: np.ndarray, drot: np.ndarray
 ) -> Tuple[np.ndarray, np.ndarray]:
     """Pose moved by a delta expressed in the same (arm base) frame: p + dp, R(drot) * q."""
-    return pos + dpos, quat_normalize(quat_multiply(quat_from_rotvec(drot), quat))
+    return pos + dpos, np.array(_qnorm(*_qmul(_q_from_rv(*_floats(drot)), _floats(quat))))
 
 
 def relative_delta(

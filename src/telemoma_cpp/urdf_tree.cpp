@@ -44,7 +44,7 @@ void TreeModel::complete(std::vector<double>& q) const {
   for (size_t i = 0; i < joints.size(); ++i) {
     const TreeJoint& j = joints[i];
     if (!j.movable()) {
-      q[i] = j.urdf_type == "revolute" ? j.hard_lower : 0.0;  // zero-range revolute: its fixed angle
+      q[i] = j.fixed_revolute ? j.hard_lower : 0.0;  // zero-range revolute: its fixed angle
       continue;
     }
     if (!j.mimic.empty() || std::isfinite(q[i])) continue;
@@ -55,7 +55,7 @@ void TreeModel::complete(std::vector<double>& q) const {
     for (size_t i = 0; i < joints.size(); ++i) {
       const TreeJoint& j = joints[i];
       if (j.mimic.empty() || !j.movable()) continue;
-      const double v = j.multiplier * q[joint_index.at(j.mimic)] + j.offset;
+      const double v = j.multiplier * q[j.mimic_joint] + j.offset;
       if (!(q[i] == v)) {
         q[i] = v;
         changed = true;
@@ -68,12 +68,11 @@ void TreeModel::complete(std::vector<double>& q) const {
 void TreeModel::link_poses(const std::vector<double>& q, std::vector<Mat3>& R, std::vector<Vec3>& p) const {
   R.resize(links.size());
   p.resize(links.size());
-  const int root_i = link_index.at(root);
-  R[root_i].setIdentity();
-  p[root_i].setZero();
+  R[root_link].setIdentity();
+  p[root_link].setZero();
   for (int ji : order) {
     const TreeJoint& j = joints[ji];
-    const int pi = link_index.at(j.parent), ci = link_index.at(j.child);
+    const int pi = j.parent_link, ci = j.child_link;
     Mat3 Rj = R[pi] * j.R;
     Vec3 pj = p[pi] + R[pi] * j.t;
     const double v = q[ji];
@@ -81,7 +80,7 @@ void TreeModel::link_poses(const std::vector<double>& q, std::vector<Mat3>& R, s
       Rj = Rj * Eigen::AngleAxisd(v, j.axis).toRotationMatrix();
     } else if (j.type == TreeJointType::Prismatic) {
       pj += Rj * (j.axis * v);
-    } else if (j.urdf_type == "revolute" && v != 0.0) {
+    } else if (j.fixed_revolute && v != 0.0) {
       Rj = Rj * Eigen::AngleAxisd(v, j.axis).toRotationMatrix();
     }
     R[ci] = Rj;
@@ -188,9 +187,14 @@ TreePtr build_tree(const std::string& urdf_xml, bool soft_limits) {
     t.joint_index[n] = static_cast<int>(t.joints.size());
     t.joints.push_back(j);
   }
+  t.root_link = t.link_index.at(t.root);
   for (size_t i = 0; i < t.joints.size(); ++i) {
-    t.links[t.link_index.at(t.joints[i].child)].parent_joint = static_cast<int>(i);
-    t.links[t.link_index.at(t.joints[i].parent)].child_joints.push_back(static_cast<int>(i));
+    TreeJoint& j = t.joints[i];
+    j.parent_link = t.link_index.at(j.parent);
+    j.child_link = t.link_index.at(j.child);
+    j.fixed_revolute = !j.movable() && j.urdf_type == "revolute";
+    t.links[j.child_link].parent_joint = static_cast<int>(i);
+    t.links[j.parent_link].child_joints.push_back(static_cast<int>(i));
   }
   // Breadth-first order from the root.
   std::vector<int> frontier{t.link_index.at(t.root)};
@@ -203,9 +207,13 @@ TreePtr build_tree(const std::string& urdf_xml, bool soft_limits) {
       }
     frontier.swap(next);
   }
-  for (size_t i = 0; i < t.joints.size(); ++i)
-    if (!t.joints[i].mimic.empty() && !t.joints[t.joint_index.at(t.joints[i].mimic)].movable())
-      throw std::invalid_argument("joint '" + t.joints[i].name + "' mimics the fixed joint '" + t.joints[i].mimic + "'");
+  for (size_t i = 0; i < t.joints.size(); ++i) {
+    TreeJoint& j = t.joints[i];
+    if (j.mimic.empty()) continue;
+    j.mimic_joint = t.joint_index.at(j.mimic);
+    if (!t.joints[j.mimic_joint].movable())
+      throw std::invalid_argument("joint '" + t.joints[i].name + "' mimics the fixed joint '" + j.mimic + "'");
+  }
   return tree;
 }
 

@@ -28,6 +28,9 @@ struct TreeJoint {
   double velocity = 0, effort = 0;  // inf when not given
   std::string mimic;                // master joint ("" = none)
   double multiplier = 1.0, offset = 0.0;
+  // Indices resolved once by build_tree (the per-tick FK looks nothing up by name)
+  int parent_link = -1, child_link = -1, mimic_joint = -1;
+  bool fixed_revolute = false;  // a zero-range revolute joint: a fixed rotation by its position
   bool movable() const { return type != TreeJointType::Fixed; }
 };
 
@@ -53,6 +56,7 @@ struct TreeModel {
   std::vector<TreeJoint> joints;  // in document order
   std::map<std::string, int> link_index, joint_index;
   std::vector<int> order;  // joints in parent-before-child order
+  int root_link = -1;
 
   int link(const std::string& name) const;   // throws invalid_argument naming the link
   int joint(const std::string& name) const;  // throws invalid_argument naming the joint

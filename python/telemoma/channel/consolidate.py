@@ -25,7 +25,7 @@ from typing import Callable, Dict, Optional, Set, Tuple
 
 import numpy as np
 
-from ..frames import quat_from_rotvec, quat_multiply, rotvec_from_quat
+from ..frames import compose_rotvecs
 from .assignment import Assignment
 from .neutral import GATED_PARTS, FreshStart
 from .profile import RobotProfile
@@ -53,6 +53,10 @@ MAX_FUTURE_S = 0.05
 MAX_BACKLOG_TICKS = 5.0
 
 
+_ZERO3 = np.zeros(3)
+_ZERO3.setflags(write=False)  # the base twist of a tick without one (read-only: shared by every Action)
+
+
 def _take_scalar_step(acc: float, step: float) -> float:
     return min(step, max(-step, acc))
 
@@ -63,8 +67,6 @@ def _backlog(rest: float, step: float) -> float:
     return min(cap, max(-cap, float(rest)))
 
 
-def _compose_rot(acc: np.ndarray, new: np.ndarray) -> np.ndarray:
-    return rotvec_from_quat(quat_multiply(quat_from_rotvec(new), quat_from_rotvec(acc)))
 
 
 class _ArmSlot:
@@ -155,9 +157,9 @@ class Channel:
             if isinstance(sample, ArmCommand):
                 slot = self._arms[sample.side]
                 if sample.delta is not None and slot.last is not None and slot.last.engaged and sample.engaged:
-                    d = sample.delta
-                    slot.acc[:3] += d[:3]
-                    slot.acc[3:] = _compose_rot(slot.acc[3:], d[3:])
+                    d, acc = sample.delta, slot.acc
+                    acc[:3] += d[:3]
+                    acc[3:] = compose_rotvecs(acc[3:].tolist(), d[3:].tolist())
                 elif not sample.engaged:
                     slot.acc[:] = 0.0
                 slot.last = sample
@@ -240,6 +242,8 @@ class Channel:
 
     def _arm_enabled(self, side: str) -> bool:
         """Per-arm engage buttons of safety hardware, where one is wired for this arm."""
+        if not self._arm_gate:
+            return True
         return all(g.get(side, True) for g in self._arm_gate.values())
 
     def consolidate(self, t: Optional[float] = None) -> Action:
@@ -294,16 +298,16 @@ class Channel:
                 if g is not None and not estop:
                     sources[f"{side}_gripper"] = g.source
                     self._gripper_applied[side] = g.opening
-            base = np.zeros(3)
+            base = _ZERO3
             b = self._base
             if b is not None and t - b.stamp > to.base:
                 stale.append("base")
                 self._base, b = None, None
             if b is not None and motion_ok:
-                vmax = np.asarray(lim.base_max_vel)
-                base = np.clip(b.twist, -vmax, vmax)
-                if self.profile.base == "diff":
-                    base[1] = 0.0
+                # clipped to the velocity limits on Python floats (what np.clip gives, without its overhead)
+                (vx, vy, wz), (mx, my, mw) = b.twist.tolist(), lim.base_max_vel
+                base = np.array([min(mx, max(-mx, vx)), 0.0 if self.profile.base == "diff" else min(my, max(-my, vy)),
+                                 min(mw, max(-mw, wz))])
                 sources["base"] = b.source
             torso_delta, torso_height = 0.0, None
             tl = self._torso_last

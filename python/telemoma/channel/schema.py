@@ -31,19 +31,27 @@ def now() -> float:
     return _clock.now()
 
 
-def _vector(name: str, value: Sequence[float], n: int, limit: Optional[float] = None) -> np.ndarray:
+def _checked(name: str, value: Sequence[float], n: int, limit: Optional[float] = None) -> Tuple[np.ndarray, list]:
+    """`value` as a new read-only float64 vector of length n, and its values as Python floats; raises
+    InvalidCommand for a wrong shape, a non-finite value or one beyond `limit`. The checks run on the
+    floats: for the 3-7 values of a command that is several times faster than numpy's reductions."""
     try:
-        arr = np.array(value, dtype=np.float64)
+        arr = np.array(value, dtype=np.float64)  # a copy: the caller may change its array afterwards
     except (TypeError, ValueError) as exc:
         raise InvalidCommand(f"{name}: not a numeric vector ({value!r})") from exc
     if arr.shape != (n,):
         raise InvalidCommand(f"{name}: expected {n} values, got shape {arr.shape} ({value!r})")
-    if not np.all(np.isfinite(arr)):
-        raise InvalidCommand(f"{name}: non-finite value in {arr.tolist()}")
-    if limit is not None and np.any(np.abs(arr) > limit):
-        raise InvalidCommand(f"{name}: {arr.tolist()} exceeds the sanity bound |x| <= {limit}")
+    vals = arr.tolist()
+    if not all(map(math.isfinite, vals)):
+        raise InvalidCommand(f"{name}: non-finite value in {vals}")
+    if limit is not None and vals and max(map(abs, vals)) > limit:
+        raise InvalidCommand(f"{name}: {vals} exceeds the sanity bound |x| <= {limit}")
     arr.setflags(write=False)
-    return arr
+    return arr, vals
+
+
+def _vector(name: str, value: Sequence[float], n: int, limit: Optional[float] = None) -> np.ndarray:
+    return _checked(name, value, n, limit)[0]
 
 
 def _scalar(name: str, value: float, lo: float = -math.inf, hi: float = math.inf) -> float:
@@ -59,12 +67,16 @@ def _scalar(name: str, value: float, lo: float = -math.inf, hi: float = math.inf
 
 def _quat(name: str, value: Sequence[float]) -> np.ndarray:
     q = _vector(name, value, 4)
-    n = float(np.linalg.norm(q))
+    n = math.sqrt(float(q.dot(q)))  # what np.linalg.norm computes, without its per-call overhead
     if abs(n - 1.0) > 1e-3:
         raise InvalidCommand(f"{name}: quaternion {q.tolist()} is not unit length (norm {n:.6f})")
     out = q / n
     out.setflags(write=False)
     return out
+
+
+def _norm3(x: float, y: float, z: float) -> float:
+    return math.sqrt(x * x + y * y + z * z)
 
 
 def _meta(part: str, stamp: Optional[float], source: str) -> Tuple[float, str]:
@@ -106,15 +118,15 @@ class ArmCommand:
         part = f"{self.side}_arm"
         t, _ = _meta(part, self.stamp, self.source)
         object.__setattr__(self, "stamp", t)
-        given = [n for n in ("delta", "pose", "joints") if getattr(self, n) is not None]
-        if len(given) != 1:
+        if (self.delta is not None) + (self.pose is not None) + (self.joints is not None) != 1:
+            given = [n for n in ("delta", "pose", "joints") if getattr(self, n) is not None]
             raise InvalidCommand(f"{part}: exactly one of delta, pose, joints must be set (got {given})")
         if self.delta is not None:
-            d = _vector(f"{part}.delta", self.delta, 6)
-            if np.linalg.norm(d[:3]) > MAX_DELTA_M:
-                raise InvalidCommand(f"{part}.delta: translation {d[:3].tolist()} m exceeds {MAX_DELTA_M} m")
-            if np.linalg.norm(d[3:]) > MAX_DELTA_RAD:
-                raise InvalidCommand(f"{part}.delta: rotation {d[3:].tolist()} rad exceeds pi")
+            d, v = _checked(f"{part}.delta", self.delta, 6)
+            if _norm3(*v[:3]) > MAX_DELTA_M:
+                raise InvalidCommand(f"{part}.delta: translation {v[:3]} m exceeds {MAX_DELTA_M} m")
+            if _norm3(*v[3:]) > MAX_DELTA_RAD:
+                raise InvalidCommand(f"{part}.delta: rotation {v[3:]} rad exceeds pi")
             object.__setattr__(self, "delta", d)
         if self.pose is not None:
             p = _vector(f"{part}.pose", self.pose, 7, limit=10.0)
@@ -252,12 +264,16 @@ Sample = Union[ArmCommand, GripperCommand, BaseCommand, TorsoCommand, HeadComman
 # Consolidated per-tick action (what the robot interface receives)
 
 
+_ZERO6 = np.zeros(6)
+_ZERO6.setflags(write=False)
+
+
 @dataclass
 class ArmAction:
     """What one arm does this tick. mode: 'hold' | 'delta' | 'pose' | 'joints'."""
 
     mode: str = "hold"
-    delta: np.ndarray = field(default_factory=lambda: np.zeros(6))
+    delta: np.ndarray = field(default_factory=lambda: _ZERO6)  # shared and read-only: replaced, never written
     pose: Optional[np.ndarray] = None
     joints: Optional[np.ndarray] = None
     engaged: bool = False

@@ -31,6 +31,9 @@ from ..frames import apply_delta, quat_conjugate, quat_from_rotvec, quat_from_ya
 
 log = logging.getLogger("telemoma.robot.arm")
 
+_ZERO3 = np.zeros(3)
+_ZERO3.setflags(write=False)  # the base twist of a chain without a virtual base (shared, never written)
+
 
 @dataclass(frozen=True)
 class ArmSettings:
@@ -60,7 +63,7 @@ class ArmTracker:
         self.q_ref: Optional[np.ndarray] = None  # last commanded chain configuration
         self.target_pos: Optional[np.ndarray] = None
         self.target_quat: Optional[np.ndarray] = None
-        self.base_twist = np.zeros(3)
+        self.base_twist = _ZERO3
         self.active = False  # commanding (engaged, or settling after a hold)
         self._hold_time = 0.0
         self._warned = set()
@@ -91,7 +94,7 @@ class ArmTracker:
 
     def step(self, action: ArmAction, q_meas: Optional[np.ndarray], dt: float) -> Optional[np.ndarray]:
         """Joint targets (the whole chain vector) to send this tick, or None to send nothing."""
-        self.base_twist = np.zeros(3)
+        self.base_twist = _ZERO3
         if q_meas is None:
             if action.mode != "hold":
                 self._warn_once("nostate", "%s arm: no current joint state (none yet, or stale); not moving", self.side)
@@ -110,18 +113,18 @@ class ArmTracker:
                 self.anchor(q_meas)
             self.active = True
         assert self.q_ref is not None and self.target_pos is not None and self.target_quat is not None
-        if mode == "delta" and not np.isfinite(action.delta).all():
-            # The channel validates samples; this guards the robot against any other caller.
-            self._warn_once("nan", "%s arm: non-finite delta %s ignored", self.side, action.delta)
-            return None
         if mode == "delta":
-            self.target_pos, self.target_quat = apply_delta(self.target_pos, self.target_quat, action.delta[:3],
-                                                            action.delta[3:])
+            d = np.asarray(action.delta, dtype=float)
+            if not all(map(math.isfinite, d.tolist())):
+                # The channel validates samples; this guards the robot against any other caller.
+                self._warn_once("nan", "%s arm: non-finite delta %s ignored", self.side, d)
+                return None
+            self.target_pos, self.target_quat = apply_delta(self.target_pos, self.target_quat, d[:3], d[3:])
         elif mode == "pose" and action.pose is not None:
             self.target_pos, self.target_quat = action.pose[:3].copy(), action.pose[3:].copy()
         elif mode == "joints" and action.joints is not None:
             return self._joints(action.joints)
-        if float(np.abs(self.q_ref - q_meas).max()) > self.s.resync_rad:
+        if max(map(abs, (self.q_ref - q_meas).tolist())) > self.s.resync_rad:
             # The controller is not following (blocked, stopped, preempted): do not run away from it.
             self.resyncs += 1
             self._warn_once("resync", "%s arm: the controller is not following the commands; restarting "
@@ -145,9 +148,13 @@ class ArmTracker:
 
     def _ik_step(self, q_in: np.ndarray, dt: float) -> Any:
         if self.collision is not None and self.environment is not None:
-            env = self.environment()
-            if env:
-                self.collision.set_positions(env)
+            apply_to = getattr(self.environment, "apply_to", None)  # ArmEnvironment: by index, no dict
+            if apply_to is not None:
+                apply_to(self.collision)
+            else:
+                env = self.environment()
+                if env:
+                    self.collision.set_positions(env)
         if self._res is None:
             from ..kinematics import TrackingResult
 

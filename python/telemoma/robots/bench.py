@@ -20,6 +20,8 @@ from typing import Any, Dict
 
 import numpy as np
 
+from ..channel.schema import ArmCommand, BaseCommand, TorsoCommand, now
+
 log = logging.getLogger("telemoma.bench.loop")
 
 
@@ -43,18 +45,15 @@ class Driver:
         self.k = 0
 
     def submit(self) -> None:
-        from ..channel.schema import ArmCommand, BaseCommand, TorsoCommand, now
-
         stamp = now()
         t = self.k * self.dt
         w = 2 * math.pi * 0.25
         # Velocity of a 3 cm circle at 0.25 Hz: about 5 mm/s... 47 mm/s, well inside the step limit.
-        v = 0.03 * w * np.array([-math.sin(w * t), 0.0, math.cos(w * t)])
-        delta = np.concatenate([v * self.dt if self.k else np.zeros(3), np.zeros(3)])
+        s = 0.03 * w * self.dt if self.k else 0.0
+        delta = [-math.sin(w * t) * s, 0.0, math.cos(w * t) * s, 0.0, 0.0, 0.0]
         for side in self.sides:
             self.channel.submit(ArmCommand(side=side, source="bench", delta=delta, engaged=True, stamp=stamp))
-        self.channel.submit(BaseCommand(twist=np.array([0.1 * math.cos(w * t), 0.0, 0.1]), source="bench",
-                                        stamp=stamp))
+        self.channel.submit(BaseCommand(twist=[0.1 * math.cos(w * t), 0.0, 0.1], source="bench", stamp=stamp))
         if self.torso:
             self.channel.submit(TorsoCommand(source="bench", delta=0.02 * math.cos(w * t) * self.dt, stamp=stamp))
         self.k += 1

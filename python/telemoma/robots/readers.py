@@ -4,7 +4,7 @@ stamp arrival with the transport's clock."""
 
 import logging
 import threading
-from typing import Any, Dict, List, Optional, Set, Tuple
+from typing import Any, Dict, List, Optional, Sequence, Set, Tuple
 
 import numpy as np
 
@@ -34,11 +34,14 @@ class JointStateReader:
         self._msg = None
         self._arr: Optional[np.ndarray] = None
         self._received = 0.0
-        self._maps: Dict[Tuple[str, ...], Tuple[object, Optional[np.ndarray]]] = {}
+        self._maps: Dict[Tuple[str, ...], Optional[np.ndarray]] = {}  # names -> indices in _layout (None: absent)
+        self._layout: Sequence[str] = []  # the name order the maps were made for (a received name list)
+        self._layout_of: Any = None  # the message whose names were last compared with it
         self._lock = threading.Lock()
         self._rejected = 0
         self._arr_of: Any = None
         self._last: Dict[Tuple[str, ...], Tuple[Any, Optional[np.ndarray]]] = {}  # names -> (message, result)
+        self._present: Dict[Tuple[str, ...], Tuple[str, ...]] = {}  # names -> those in _layout
         self._sub = self.transport.subscriber(topic, JointState, self._on_msg)
 
     def requirement(self) -> Requirement:
@@ -68,14 +71,12 @@ class JointStateReader:
         hit = self._last.get(names)
         if hit is not None and hit[0] is msg:
             return hit[1]  # the same message asked again this tick: the same (read-only) array
-        cached = self._maps.get(names)
-        if cached is None or cached[0] is not msg.name:
-            # Publishers normally reuse the same name order; rebuild the index map only when not.
-            index = {n: i for i, n in enumerate(msg.name)}
-            idx = np.array([index.get(n, -1) for n in names], dtype=int)
-            cached = (msg.name, None if (idx < 0).any() else idx)
-            self._maps[names] = cached
-        idx = cached[1]
+        self._sync_layout(msg)
+        idx = self._maps.get(names, False)
+        if idx is False:
+            index = {n: i for i, n in enumerate(self._layout)}
+            found = np.array([index.get(n, -1) for n in names], dtype=int)
+            idx = self._maps[names] = None if (found < 0).any() else found
         if idx is None:
             return None
         arr = self._arr
@@ -93,6 +94,28 @@ class JointStateReader:
     def names(self) -> List[str]:
         msg = self._msg
         return [] if msg is None else list(msg.name)
+
+    def present(self, names: Tuple[str, ...]) -> Tuple[str, ...]:
+        """Those of `names` the newest message has, in their order."""
+        msg = self._msg
+        if msg is None:
+            return ()
+        self._sync_layout(msg)
+        hit = self._present.get(names)
+        if hit is None:
+            have = set(self._layout)
+            hit = self._present[names] = tuple(n for n in names if n in have)
+        return hit
+
+    def _sync_layout(self, msg: Any) -> None:
+        """Publishers keep one name order, but every received message has its own name list: compare
+        once per message, and drop the index maps only when the order really changed."""
+        if self._layout_of is not msg:
+            if msg.name != self._layout:
+                self._layout = msg.name
+                self._maps.clear()
+                self._present.clear()
+            self._layout_of = msg
 
     def close(self) -> None:
         self._sub.unregister()

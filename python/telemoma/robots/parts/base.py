@@ -10,6 +10,9 @@ import numpy as np
 from ..conversion import relative_pose
 from . import PartController, Tick
 
+_ZERO3 = np.zeros(3)
+_ZERO3.setflags(write=False)
+
 
 class BaseController(PartController):
     name = "base"
@@ -36,8 +39,8 @@ class BaseController(PartController):
     def apply(self, tick: Tick) -> None:
         action, extra = tick.action, tick.base_extra
         live = "base" in action.sources and not action.estopped
-        if action.estopped or float(np.abs(extra).max()) < 1e-4:
-            extra = np.zeros(3)  # IK rounding noise must not keep the base "moving"
+        if action.estopped or max(map(abs, extra.tolist())) < 1e-4:
+            extra = _ZERO3  # IK rounding noise must not keep the base "moving"
         if live:
             cmd = np.asarray(self.mapper.step(action.base + extra, tick.dt))
             if self.mapper.lateral_refused:
