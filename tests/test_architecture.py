@@ -70,7 +70,7 @@ def test_every_project_error_is_a_telemoma_error() -> None:
 
 
 def test_worker_runs_steps_survives_a_failing_one_and_stops(caplog) -> None:
-    from telemoma.devices.worker import Worker
+    from telemoma.devices.worker import Worker  # devices import it from their package: telemoma.lifecycle's
 
     w = Worker("test-worker", logging.getLogger("t"))
     calls = []
@@ -93,7 +93,7 @@ def test_worker_runs_steps_survives_a_failing_one_and_stops(caplog) -> None:
 
 
 def test_worker_stop_from_its_own_thread_and_the_join_policy(caplog) -> None:
-    from telemoma.devices import worker as wk
+    from telemoma import lifecycle as wk
 
     w = wk.Worker("self-stop", logging.getLogger("t"))
     done = threading.Event()

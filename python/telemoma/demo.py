@@ -12,9 +12,10 @@ import json
 import logging
 import signal
 import sys
-import threading
 import time
 from typing import Any, Dict
+
+from .lifecycle import Worker
 
 log = logging.getLogger("telemoma.demo")
 
@@ -44,20 +45,18 @@ class Progress:
 
     def __init__(self, session: Any, metrics: Any, out: Any) -> None:
         self.session, self.metrics, self.out = session, metrics, out
-        self._stop = threading.Event()
-        self._thread = threading.Thread(target=self._run, name="demo-progress", daemon=True)
+        self._worker = Worker("demo-progress", log)
 
     def start(self) -> None:
-        self._thread.start()
+        self._worker.start(self._run)
 
     def stop(self) -> None:
-        self._stop.set()
-        self._thread.join(2.0)
+        self._worker.stop()
 
     def _run(self) -> None:
         t0 = time.monotonic()
         last_ticks, last_t = 0, t0
-        while not self._stop.wait(1.0):
+        while not self._worker.wait(1.0):
             now = time.monotonic()
             ticks = self.session.loop.stats.ticks
             rate = (ticks - last_ticks) / (now - last_t)

@@ -135,8 +135,9 @@ class LoopThread:
     `ready(error)` (it could not start, and returns); `stop()` sets the stop event from any thread
     and joins. The coroutine awaits `stopped()` and then closes what it opened."""
 
-    def __init__(self, name: str, log: logging.Logger) -> None:
-        self.name = name
+    def __init__(self, name: str, log: logging.Logger, what: str = "") -> None:
+        self.name = name  # the thread's name
+        self.what = what or name  # what the messages call it ("the remote server")
         self.log = log
         self.loop: Optional[asyncio.AbstractEventLoop] = None
         self.error = ""
@@ -167,17 +168,17 @@ class LoopThread:
             try:
                 loop.run_until_complete(main())
             except Exception as exc:  # the server failed: say so to start() and in the log
-                self.log.exception("%s: event loop failed", self.name)
-                self.ready(self.error or f"{self.name} failed: {exc}")
+                self.log.exception("%s: event loop failed", self.what)
+                self.ready(self.error or f"{self.what} failed: {exc}")
             finally:
                 if not self._ready.is_set():  # returned without ready(): start() must not wait on
-                    self.ready(f"{self.name} ended before it was serving")
+                    self.ready(f"{self.what} ended before it was serving")
                 loop.close()
 
         self._thread = threading.Thread(target=run, name=self.name, daemon=True)
         self._thread.start()
         if not self._ready.wait(timeout_s):
-            return f"{self.name} did not start within {timeout_s:.0f} s"
+            return f"{self.what} did not start within {timeout_s:g} s"
         return self.error
 
     def ready(self, error: str = "") -> None:
@@ -219,5 +220,5 @@ class LoopThread:
         if th is not None and th is not threading.current_thread():
             th.join(timeout=LOOP_JOIN_TIMEOUT_S)
             if th.is_alive():
-                self.log.warning("%s: event loop did not stop within %.1f s (left as a daemon)", self.name,
+                self.log.warning("%s: event loop did not stop within %.1f s (left as a daemon)", self.what,
                                  LOOP_JOIN_TIMEOUT_S)

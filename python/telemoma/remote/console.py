@@ -11,9 +11,9 @@ import asyncio
 import logging
 import os
 import secrets
-import threading
 from typing import Any, Dict, Optional, Tuple
 
+from ..lifecycle import LoopThread
 from .console_sources import ConsoleSource, LocalConsoleSource, RemoteConsoleSource
 from .protocol import ProtocolError, dumps, encode_frame, loads
 
@@ -47,11 +47,7 @@ class ConsoleServer:
         self.key = secrets.token_urlsafe(12)
         self.want_scene = scene
         self.scene: Any = None
-        self._loop: Optional[asyncio.AbstractEventLoop] = None
-        self._stop: Optional[asyncio.Event] = None
-        self._thread: Optional[threading.Thread] = None
-        self._ready = threading.Event()
-        self._error = ""
+        self._aio = LoopThread("console", log, "the console")
         self.clients = 0
         self.estops = 0
         self.estop_at = 0.0  # monotonic time the last console e-stop arrived
@@ -70,48 +66,33 @@ class ConsoleServer:
                 log.warning("operator console: no 3-D view (install viser: .venv/bin/pip install viser)")
             except (OSError, ValueError, RuntimeError) as exc:
                 log.warning("operator console: no 3-D view (%s)", exc)
-        self._thread = threading.Thread(target=self._main, name="console", daemon=True)
-        self._thread.start()
-        if not self._ready.wait(10.0) or self._error:
-            raise RuntimeError(self._error or "the console did not start within 10 s")
+        error = self._aio.start(self._serve)
+        if error:
+            raise RuntimeError(error)
         log.info("operator console at %s", self.url)
         print(f"operator console: {self.url}", flush=True)
 
     def stop(self) -> None:
-        if self._loop is not None and self._stop is not None:
-            self._loop.call_soon_threadsafe(self._stop.set)
-        if self._thread is not None:
-            self._thread.join(timeout=5.0)
-            self._thread = None
+        self._aio.stop()
         if self.scene is not None:
             self.scene.stop()
             self.scene = None
 
-    def _main(self) -> None:
-        loop = asyncio.new_event_loop()
-        self._loop = loop
-        try:
-            loop.run_until_complete(self._serve())
-        finally:
-            loop.close()
-
     async def _serve(self) -> None:
         from websockets.asyncio.server import serve
 
-        self._stop = asyncio.Event()
         ws_log = logging.getLogger("telemoma.remote.console.ws")
         ws_log.setLevel(logging.ERROR)
         try:
             server = await serve(self._handle, self.host, self.port, process_request=self._http,
                                  max_size=4096, logger=ws_log, compression=None)
         except OSError as exc:
-            self._error = f"cannot serve the console on {self.host}:{self.port}: {exc.strerror or exc}"
-            self._ready.set()
+            self._aio.ready(f"cannot serve the console on {self.host}:{self.port}: {exc.strerror or exc}")
             return
         self.port = server.sockets[0].getsockname()[1] if server.sockets else self.port
-        self._ready.set()
+        self._aio.ready()
         scene = asyncio.ensure_future(self._scene_loop())
-        await self._stop.wait()
+        await self._aio.stopped()
         scene.cancel()
         server.close()
         await server.wait_closed()

@@ -11,13 +11,13 @@ stops the robot at once, a silent one after the staleness timeout; unanswered pi
 import asyncio
 import logging
 import ssl
-import threading
 from dataclasses import dataclass
 from typing import Any, Callable, Dict, List, Optional, Tuple
 
 from ..channel.consolidate import Channel
 from ..channel.schema import Action, Observation, SafetySignal, now
 from ..devices.web.ratelimit import TokenBucket
+from ..lifecycle import LoopThread
 from . import DEFAULT_PORT, auth
 from .aio import abort, close_code, guard, peer_of, post, send
 from .clock import ClockSync
@@ -79,11 +79,7 @@ class RemoteServer:
         self._syncs: Dict[int, ClockSync] = {}
         self._conn_buckets: Dict[str, TokenBucket] = {}
         self._open = 0
-        self._loop: Optional[asyncio.AbstractEventLoop] = None
-        self._stop: Optional[asyncio.Event] = None
-        self._thread: Optional[threading.Thread] = None
-        self._ready = threading.Event()
-        self._error = ""
+        self._aio = LoopThread("remote-server", log, "the remote server")
         self.stats = {"connections": 0, "refused": 0, "actions": 0, "late": 0, "invalid": 0, "rate_limited": 0}
         self.refusals: List[str] = []  # recent refusal reasons with peers (tests, status)
         self._refusal_kinds: Dict[Tuple[str, str], int] = {}
@@ -99,42 +95,27 @@ class RemoteServer:
             ctx.minimum_version = ssl.TLSVersion.TLSv1_2
             ctx.load_cert_chain(self.cert_path, key)
             self.fingerprint = fingerprint(self.cert_path)
-        self._thread = threading.Thread(target=self._main, args=(ctx,), name="remote-server", daemon=True)
-        self._thread.start()
-        if not self._ready.wait(10.0) or self._error:
-            raise RuntimeError(self._error or "the remote server did not start within 10 s")
+        error = self._aio.start(lambda: self._serve(ctx))
+        if error:
+            raise RuntimeError(error)
         scheme = "wss" if ctx else "ws"
         log.info("remote server for %s at %s://%s:%d%s", self.robot_name, scheme, self.settings.host, self.port,
                  f" (certificate SHA-256 {self.fingerprint})" if ctx else " WITHOUT TLS")
 
     def stop(self) -> None:
-        if self._loop is not None and self._stop is not None:
-            self._loop.call_soon_threadsafe(self._stop.set)
-        if self._thread is not None:
-            self._thread.join(timeout=5.0)
-            self._thread = None
+        self._aio.stop()
 
     def call(self, fn: Callable[[], Any]) -> None:
         """Run fn on the server loop (from any thread)."""
-        if self._loop is not None:
-            self._loop.call_soon_threadsafe(fn)
+        self._aio.call(fn)
 
     def approve(self) -> None:
         """The robot side's operator hands control to the first waiting operator."""
         self.call(lambda: self._after_change(self.arbiter.approve(now())))
 
-    def _main(self, ctx: Optional[ssl.SSLContext]) -> None:
-        loop = asyncio.new_event_loop()
-        self._loop = loop
-        try:
-            loop.run_until_complete(self._serve(ctx))
-        finally:
-            loop.close()
-
     async def _serve(self, ctx: Optional[ssl.SSLContext]) -> None:
         from websockets.asyncio.server import serve
 
-        self._stop = asyncio.Event()
         ws_log = logging.getLogger("telemoma.remote.ws")
         if ws_log.level == logging.NOTSET:
             ws_log.setLevel(logging.ERROR)  # handshake failures of hostile clients are ours to log
@@ -143,13 +124,12 @@ class RemoteServer:
                                  process_request=self._admit, max_size=MAX_MESSAGE_BYTES, max_queue=16,
                                  ping_interval=None, logger=ws_log, compression=None)
         except OSError as exc:
-            self._error = f"cannot listen on {self.settings.host}:{self.settings.port}: {exc.strerror or exc}"
-            self._ready.set()
+            self._aio.ready(f"cannot listen on {self.settings.host}:{self.settings.port}: {exc.strerror or exc}")
             return
         self.port = server.sockets[0].getsockname()[1] if server.sockets else self.port
-        self._ready.set()
+        self._aio.ready()
         ticker = asyncio.ensure_future(guard(self._tick(), "state sender"))
-        await self._stop.wait()
+        await self._aio.stopped()
         ticker.cancel()
         server.close()
         await server.wait_closed()

@@ -11,13 +11,13 @@ does. Encoded frames are cached per view, so a robot standing still costs almost
 import logging
 import math
 import struct
-import threading
 import time
 from typing import Callable, Dict, List, Optional, Tuple
 
 import numpy as np
 
 from ..config.cameras import CameraSpec
+from ..lifecycle import Worker
 
 log = logging.getLogger("telemoma.sim.rgbd")
 
@@ -134,21 +134,19 @@ class RgbdCameras:
     def __init__(self, specs: List[CameraSpec], view: Callable[[], float]) -> None:
         self.cameras = [RgbdCamera(s, view) for s in specs]
         self.exposed = [e for c in self.cameras for e in c.exposed]
-        self._stop = threading.Event()
-        self._thread = threading.Thread(target=self._run, name="sim-rgbd", daemon=True)
+        self._worker = Worker("sim-rgbd", log)
 
     def start(self) -> None:
-        self._thread.start()
+        self._worker.start(self._run)
 
     def stop(self) -> None:
-        self._stop.set()
-        self._thread.join(2.0)
+        self._worker.stop()
 
     def _run(self) -> None:
         import rospy
 
         due = {id(c): time.monotonic() for c in self.cameras}
-        while not self._stop.is_set() and not rospy.is_shutdown():
+        while not self._worker.stopping and not rospy.is_shutdown():
             now = time.monotonic()
             for c in self.cameras:
                 if now >= due[id(c)]:
@@ -159,4 +157,4 @@ class RgbdCameras:
                         c.publish(rospy.get_time())
                     except Exception as exc:  # noqa: BLE001 - a camera must not take the simulator down
                         log.error("sim camera %s: %s", c.spec.name, exc)
-            self._stop.wait(max(0.0, min(due.values()) - time.monotonic()))
+            self._worker.wait(min(due.values()) - time.monotonic())

@@ -27,6 +27,7 @@ import threading
 from typing import Any, ClassVar, Dict, List, Optional, Tuple
 
 from ...channel.schema import now
+from ...lifecycle import LoopThread
 from ..base import DeviceError
 from .access import announce, is_loopback, session_token, token_ok
 from .admission import Admission, listen
@@ -62,11 +63,7 @@ class WebServer:
         self._endpoints: List[Endpoint] = []
         self._claims: Dict[int, _Claim] = {}  # id(endpoint) -> connection holding it
         self._users = 0
-        self._thread: Optional[threading.Thread] = None
-        self._loop: Optional[asyncio.AbstractEventLoop] = None
-        self._stop: Optional[asyncio.Event] = None
-        self._ready = threading.Event()
-        self._error: Optional[str] = None
+        self._aio = LoopThread(f"web-{settings.port}", log, f"the teleop web server on port {settings.port}")
         self.cert_path = ""
         self.token = session_token(settings.token)  # never logged (access.announce shows it once)
         self.admission = Admission(settings.max_per_address, settings.max_connections)
@@ -113,8 +110,8 @@ class WebServer:
             if endpoint in self._endpoints:
                 self._endpoints.remove(endpoint)
             claim = self._claims.pop(id(endpoint), None)
-        if claim is not None and claim.ws is not None and self._loop is not None:
-            asyncio.run_coroutine_threadsafe(claim.ws.close(1001, "device stopped"), self._loop)
+        if claim is not None and claim.ws is not None:
+            self._aio.submit(claim.ws.close(1001, "device stopped"))
 
     def urls(self, path: str = "/", with_token: bool = False) -> List[str]:
         """The page's URLs on this machine (without the token unless asked: these are for logs)."""
@@ -140,12 +137,9 @@ class WebServer:
         ctx = ssl.SSLContext(ssl.PROTOCOL_TLS_SERVER)
         ctx.minimum_version = ssl.TLSVersion.TLSv1_2
         ctx.load_cert_chain(self.cert_path, key_path)
-        self._thread = threading.Thread(target=self._main, args=(ctx,), name=f"web-{self.port}", daemon=True)
-        self._thread.start()
-        if not self._ready.wait(10.0):
-            raise DeviceError(f"the teleop web server on port {self.port} did not start within 10 s")
-        if self._error:
-            raise DeviceError(self._error)
+        error = self._aio.start(lambda: self._serve(ctx))
+        if error:
+            raise DeviceError(error)
         fp = fingerprint(self.cert_path)[:29] + "..."
         log.info("teleop page at %s (self-signed certificate SHA-256 %s: accept it once in the browser)",
                  " or ".join(self.urls()), fp)
@@ -160,47 +154,32 @@ class WebServer:
                                  self.settings.cert_dir or default_cert_dir(), fp)
 
     def _shutdown(self) -> None:
-        if self._loop is not None and self._stop is not None:
-            self._loop.call_soon_threadsafe(self._stop.set)
-        if self._thread is not None:
-            self._thread.join(timeout=5.0)
-            self._thread = None
-
-    def _main(self, ctx: ssl.SSLContext) -> None:
-        loop = asyncio.new_event_loop()
-        self._loop = loop
-        try:
-            loop.run_until_complete(self._serve(ctx))
-        finally:
-            loop.close()
+        self._aio.stop()
 
     async def _serve(self, ctx: ssl.SSLContext) -> None:
         try:
             from websockets.asyncio.server import serve
         except ImportError:
-            self._error = ("the phone/Quest page needs the python package websockets >= 13 "
-                           "(.venv/bin/pip install 'websockets>=13')")
-            self._ready.set()
+            self._aio.ready("the phone/Quest page needs the python package websockets >= 13 "
+                            "(.venv/bin/pip install 'websockets>=13')")
             return
-        self._stop = asyncio.Event()
         ws_log = logging.getLogger("telemoma.web.ws")
         if ws_log.level == logging.NOTSET:  # the library logs every connection at INFO; ours already does
             ws_log.setLevel(logging.WARNING)
         try:
             sock = listen(self.settings.host, self.settings.port, self.admission)
         except OSError as exc:
-            self._error = (f"cannot serve the teleop page on {self.settings.host}:{self.settings.port}: "
-                           f"{exc.strerror or exc} (another teleop running? set params.port, or params.host to "
-                           f"an address of this machine)")
-            self._ready.set()
+            self._aio.ready(f"cannot serve the teleop page on {self.settings.host}:{self.settings.port}: "
+                            f"{exc.strerror or exc} (another teleop running? set params.port, or params.host to "
+                            f"an address of this machine)")
             return
         # bounded memory per connection: 8 KB messages, 4 queued, 16 KB of replies buffered
         server = await serve(self._handle, sock=sock, ssl=ctx, process_request=http_response,
                              max_size=MAX_MESSAGE_BYTES, max_queue=4, write_limit=16384,
                              open_timeout=self.settings.handshake_s, logger=ws_log)
         self.port = server.sockets[0].getsockname()[1] if server.sockets else self.port
-        self._ready.set()
-        await self._stop.wait()
+        self._aio.ready()
+        await self._aio.stopped()
         server.close()
         await server.wait_closed()
 
