@@ -34,20 +34,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def _phase(robot: Any, profile: Any, rate: float, duration: float, record_dir: str = "") -> Dict[str, Any]:
-    from ..channel.consolidate import Channel
-    from ..channel.loop import ControlLoop
     from ..record.session import RecordingSession, RecordSettings
-    from ..robots.bench import Driver
+    from ..robots.bench import driven_loop
 
-    channel = Channel(profile, None, rate)
-    driver = Driver(channel, profile, rate)
-
-    class AlignedLoop(ControlLoop):
-        def tick(self):  # type: ignore[no-untyped-def]
-            driver.submit()
-            return super().tick()
-
-    loop = AlignedLoop(channel, robot, rate)
+    channel, loop, _ = driven_loop(robot, profile, rate)
     rec = None
     if record_dir:
         session = SimpleNamespace(devices={}, rate_hz=rate, loop=loop, channel=channel, robot=robot)
@@ -75,27 +65,17 @@ def _p99(values: List[float]) -> float:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..robots import RobotError, create_robot, load_profile
-    from ..robots.ros_io import ensure_node
-    from ..robots.stack import SimStack
+    from ..robots import RobotError, load_profile
+    from ..robots.bench import sim_robot
 
     profile = load_profile(args.robot)
     tmp = tempfile.mkdtemp(prefix="telemoma-bench-record-")
     phases: Dict[str, List[Dict[str, Any]]] = {"off": [], "on": []}
     try:
-        with SimStack(args.robot, sim_args=["--camera"]):
-            ensure_node("telemoma_bench_record")
-            robot = create_robot(profile, connect_timeout_s=15.0)
-            robot.start()
-            try:
-                for i, mode in enumerate(("off", "on", "off", "on")):
-                    d = os.path.join(tmp, f"phase{i}") if mode == "on" else ""
-                    phases[mode].append(_phase(robot, profile, args.rate, args.duration, d))
-            finally:
-                robot.stop()
-            import rospy
-
-            rospy.signal_shutdown("bench finished")
+        with sim_robot(args.robot, "telemoma_bench_record", sim_args=["--camera"]) as (robot, profile, _):
+            for i, mode in enumerate(("off", "on", "off", "on")):
+                d = os.path.join(tmp, f"phase{i}") if mode == "on" else ""
+                phases[mode].append(_phase(robot, profile, args.rate, args.duration, d))
     except RobotError as exc:
         log.error("%s", exc)
         return 1

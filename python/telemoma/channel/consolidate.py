@@ -21,7 +21,7 @@ slower than the loop is not applied twice and a faster one loses nothing.
 import logging
 import math
 import threading
-from typing import Callable, Dict, Optional, Set, Tuple
+from typing import Any, Callable, Dict, Optional, Set, Tuple
 
 import numpy as np
 
@@ -121,19 +121,21 @@ class Channel:
     def submit(self, sample: Sample) -> bool:
         """Take one device sample; returns whether it was accepted. Never raises for bad samples."""
         t = self.clock()
-        part = getattr(sample, "part", None)
-        source = getattr(sample, "source", "?")
-        if not isinstance(sample, _SAMPLE_TYPES):
-            self.counts["rejected"] += 1
-            self._warn_once(("type", type(sample).__name__), "rejected a %s: not a channel sample",
-                            type(sample).__name__)
-            return False
+        kind: Any = type(sample)
+        if kind not in _SAMPLE_TYPES:  # a subclass (or not a sample at all)
+            kind = next((k for k in _SAMPLE_TYPES if isinstance(sample, k)), None)
+            if kind is None:
+                self.counts["rejected"] += 1
+                self._warn_once(("type", type(sample).__name__), "rejected a %s: not a channel sample",
+                                type(sample).__name__)
+                return False
+        part, source = sample.part, sample.source
         if sample.stamp > t + MAX_FUTURE_S:
             self.counts["rejected"] += 1
             self._warn_once((source, "future"), "rejected %s sample from %s stamped %.3f s in the future",
                             part, source, sample.stamp - t)
             return False
-        if isinstance(sample, SafetySignal):
+        if kind is SafetySignal:
             return self._safety(sample, t)
         if self.assignment is not None:
             owner = self.assignment.owner.get(part)
@@ -146,32 +148,34 @@ class Channel:
             if sample.stamp < self._reset_at:  # produced before an e-stop reset: never replay
                 self.counts["dropped_stale"] += 1
                 return False
-            if isinstance(sample, BaseCommand) and sample.stop:  # the device lost its operator
+            if kind is ArmCommand:
+                slot = self._arms[sample.side]
+                if sample.delta is not None and slot.last is not None and slot.last.engaged and sample.engaged:
+                    # accumulated on Python floats: the same sums as in numpy, without its per-call cost
+                    a, d = slot.acc.tolist(), sample.delta.tolist()
+                    slot.acc[:] = (a[0] + d[0], a[1] + d[1], a[2] + d[2]) + compose_rotvecs(a[3:], d[3:])
+                elif not sample.engaged:
+                    slot.acc[:] = 0.0
+                slot.last = sample
+                self.counts["accepted"] += 1
+                return True
+            if kind is BaseCommand and sample.stop:  # the device lost its operator
                 self._base = None
                 self._fresh.arm(("base",), t, f"stop from {source}")
                 self.counts["accepted"] += 1
                 return True
-            if not isinstance(sample, ArmCommand) and not self._fresh.admit(sample):
+            if self._fresh.waiting and not self._fresh.admit(sample):
                 self.counts["held_neutral"] += 1
                 return False
-            if isinstance(sample, ArmCommand):
-                slot = self._arms[sample.side]
-                if sample.delta is not None and slot.last is not None and slot.last.engaged and sample.engaged:
-                    d, acc = sample.delta, slot.acc
-                    acc[:3] += d[:3]
-                    acc[3:] = compose_rotvecs(acc[3:].tolist(), d[3:].tolist())
-                elif not sample.engaged:
-                    slot.acc[:] = 0.0
-                slot.last = sample
-            elif isinstance(sample, GripperCommand):
+            if kind is GripperCommand:
                 self._grippers[sample.side] = sample
-            elif isinstance(sample, BaseCommand):
+            elif kind is BaseCommand:
                 self._base = sample
-            elif isinstance(sample, TorsoCommand):
+            elif kind is TorsoCommand:
                 if sample.delta is not None:
                     self._torso_acc += sample.delta
                 self._torso_last = sample
-            elif isinstance(sample, HeadCommand):
+            elif kind is HeadCommand:
                 if sample.relative:
                     self._head_acc += (sample.pan, sample.tilt)
                 self._head_last = sample

@@ -11,12 +11,13 @@ thread's CPU time (the process's, which includes rospy's I/O threads, is reporte
 """
 
 import argparse
+import contextlib
 import json
 import logging
 import math
 import threading
 import time
-from typing import Any, Dict
+from typing import Any, Dict, Iterator, List, Optional, Tuple
 
 import numpy as np
 
@@ -59,7 +60,9 @@ class Driver:
         self.k += 1
 
 
-def _phase(robot: Any, profile: Any, rate: float, duration: float, aligned: bool) -> Dict[str, Any]:
+def driven_loop(robot: Any, profile: Any, rate: float, aligned: bool = True) -> Tuple[Any, Any, Driver]:
+    """(channel, loop, driver) for a benchmark phase; `aligned`: the driver submits right before each
+    tick consolidates (the loop runs it), else the caller feeds it from its own thread."""
     from ..channel.consolidate import Channel
     from ..channel.loop import ControlLoop
 
@@ -71,7 +74,35 @@ def _phase(robot: Any, profile: Any, rate: float, duration: float, aligned: bool
             driver.submit()
             return super().tick()
 
-    loop = (AlignedLoop if aligned else ControlLoop)(channel, robot, rate)
+    return channel, (AlignedLoop if aligned else ControlLoop)(channel, robot, rate), driver
+
+
+@contextlib.contextmanager
+def sim_robot(robot_name: str, node: str, master: Optional[str] = None, start_sim: bool = True,
+              sim_args: Optional[List[str]] = None) -> Iterator[Tuple[Any, Any, str]]:
+    """The benchmarks' rig: a private roscore and `telemoma sim` (SimStack), this process as a ROS node and
+    the started robot interface; yields (robot, profile, master URI); stops the robot and the node after.
+    Raises RobotError (and StackError) with a clear message when the rig cannot come up."""
+    from . import create_robot, load_profile
+    from .graph import ensure_node
+    from .stack import SimStack
+
+    profile = load_profile(robot_name)
+    with SimStack(robot_name, master=master, start_sim=start_sim, sim_args=sim_args) as uri:
+        ensure_node(node)
+        robot = create_robot(profile, connect_timeout_s=15.0)
+        robot.start()
+        try:
+            yield robot, profile, uri
+        finally:
+            robot.stop()
+            import rospy
+
+            rospy.signal_shutdown("bench finished")
+
+
+def _phase(robot: Any, profile: Any, rate: float, duration: float, aligned: bool) -> Dict[str, Any]:
+    _, loop, driver = driven_loop(robot, profile, rate, aligned)
     stop = threading.Event()
     feeder = None
     if not aligned:
@@ -109,27 +140,15 @@ def _phase(robot: Any, profile: Any, rate: float, duration: float, aligned: bool
 
 
 def run(args: argparse.Namespace) -> int:
-    from . import RobotError, create_robot, load_profile
-    from .graph import ensure_node
-    from .stack import SimStack
+    from . import RobotError
 
     if not 1.0 <= args.rate <= 1000.0 or not args.duration > 0:
         log.error("--rate must be in [1, 1000] and --duration > 0")
         return 2
-    profile = load_profile(args.robot)
     try:
-        with SimStack(args.robot, master=args.master, start_sim=not args.no_sim) as uri:
-            ensure_node("telemoma_bench")
-            robot = create_robot(profile, connect_timeout_s=15.0)
-            robot.start()
-            try:
-                aligned = _phase(robot, profile, args.rate, args.duration, aligned=True)
-                free = _phase(robot, profile, args.rate, min(args.duration, 4.0), aligned=False)
-            finally:
-                robot.stop()
-            import rospy
-
-            rospy.signal_shutdown("bench finished")
+        with sim_robot(args.robot, "telemoma_bench", args.master, not args.no_sim) as (robot, profile, uri):
+            aligned = _phase(robot, profile, args.rate, args.duration, aligned=True)
+            free = _phase(robot, profile, args.rate, min(args.duration, 4.0), aligned=False)
     except RobotError as exc:
         log.error("%s", exc)
         return 1

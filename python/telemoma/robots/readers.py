@@ -3,6 +3,7 @@ reports failed action results. They read through a transport (live rospy or the 
 stamp arrival with the transport's clock."""
 
 import logging
+import math
 import threading
 from typing import Any, Dict, List, Optional, Sequence, Set, Tuple
 
@@ -40,6 +41,7 @@ class JointStateReader:
         self._lock = threading.Lock()
         self._rejected = 0
         self._arr_of: Any = None
+        self._all_finite = True  # every position of the message _arr was made from is finite
         self._last: Dict[Tuple[str, ...], Tuple[Any, Optional[np.ndarray]]] = {}  # names -> (message, result)
         self._present: Dict[Tuple[str, ...], Tuple[str, ...]] = {}  # names -> those in _layout
         self._sub = self.transport.subscriber(topic, JointState, self._on_msg)
@@ -82,9 +84,10 @@ class JointStateReader:
         arr = self._arr
         if arr is None or self._arr_of is not msg:
             arr = np.asarray(msg.position, dtype=float)
-            self._arr, self._arr_of = arr, msg
+            # finiteness once per message (Python floats: cheaper than a numpy reduction per lookup)
+            self._arr, self._arr_of, self._all_finite = arr, msg, all(map(math.isfinite, msg.position))
         q = arr[idx]
-        if not np.isfinite(q).all():
+        if not self._all_finite and not all(map(math.isfinite, q.tolist())):
             q = None
         else:
             q.setflags(write=False)

@@ -69,6 +69,8 @@ class RosRobot(RobotInterface):
         self.opt = resolve(dict(COMMON, **self.SPEC), profile.interface, options, profile.path or profile.name)
         self.transport = transport if transport is not None else RosTransport(self.opt["publish"])
         self.clock: _clock.Clock = self.transport.clock
+        self._now = self.clock.now
+        self._state_timeout = float(self.opt["state_timeout_s"])
         self.arms: Dict[str, ArmController] = {}
         self.grippers: Dict[str, GripperController] = {}
         self.torso: Optional[TorsoController] = None
@@ -262,15 +264,16 @@ class RosRobot(RobotInterface):
     # --------------------------------------------------------------------------------- observe
     def arm_q(self, a: ArmController) -> Optional[np.ndarray]:
         """The arm's measured chain configuration; None when absent or older than state_timeout_s."""
-        assert self.joints is not None
+        joints = self.joints
+        assert joints is not None
         if self._started:
-            stale = self.clock.now() - self.joints.received > self.opt["state_timeout_s"]
+            stale = self._now() - joints.received > self._state_timeout
             if stale != self._state_stale.active:  # said when it starts and when it ends, every time
-                self._state_stale.update(stale, f"{self.profile.name}: no joint state on {self.joints.topic}")
+                self._state_stale.update(stale, f"{self.profile.name}: no joint state on {joints.topic}")
             if stale:
                 # Never integrate commands against a state the robot stopped reporting.
                 return None
-        q = self.joints.positions(a.state_names)
+        q = joints.positions(a.state_names)
         if q is None or not a.virtual:
             return q
         return np.concatenate([np.zeros(3), q])
@@ -304,7 +307,8 @@ class RosRobot(RobotInterface):
 
     def count(self, part: str, stamp: float = 0.0) -> None:
         """One command sent for `part`; `stamp`: the oldest device sample it carries (0: none)."""
-        self.sent[part] = self.sent.get(part, 0) + 1
+        sent = self.sent
+        sent[part] = sent.get(part, 0) + 1
         if stamp > 0.0:
             for m in self.observers:
                 m.on_command(part, stamp)
