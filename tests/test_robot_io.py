@@ -155,3 +155,71 @@ def test_trajectory_codec_bytes_equal_genpy_serialisation():
         assert bytes(raw) == buf.getvalue()
     with pytest.raises(ValueError, match="expected 3 positions"):
         codec.encode(np.zeros(2))
+
+
+def test_joint_state_reader_index_maps_follow_a_changed_name_order(ros_node):
+    """Index maps are reused while each new message has the same name order (a new list object every
+    message, as rospy delivers them) and rebuilt when the order changes; `present` follows it too."""
+    from sensor_msgs.msg import JointState
+
+    from telemoma.robots.ros_io import JointStateReader
+
+    r = JointStateReader("/telemoma_test/joint_states_order")
+    try:
+        r._on_msg(JointState(name=["a", "b", "c"], position=[1.0, 2.0, 3.0]))
+        assert r.positions(("c", "a")).tolist() == [3.0, 1.0] and r.present(("a", "x", "c")) == ("a", "c")
+        r._on_msg(JointState(name=["a", "b", "c"], position=[1.5, 2.5, 3.5]))  # same order, new list
+        assert r.positions(("c", "a")).tolist() == [3.5, 1.5]
+        r._on_msg(JointState(name=["c", "x", "a"], position=[9.0, 8.0, 7.0]))  # reordered, b gone, x new
+        assert r.positions(("c", "a")).tolist() == [9.0, 7.0]
+        assert r.positions(("a", "b")) is None and r.present(("a", "x", "b")) == ("a", "x")
+        # a NaN on a joint not asked for does not hide the others; one that is asked for does
+        r._on_msg(JointState(name=["c", "x", "a"], position=[9.0, float("nan"), 7.0]))
+        assert r.positions(("c", "a")).tolist() == [9.0, 7.0] and r.positions(("x",)) is None
+        q = r.positions(("c", "a"))
+        with pytest.raises(ValueError):
+            q[0] = 0.0  # read-only: shared by every caller this tick
+    finally:
+        r.close()
+
+
+def test_arm_environment_by_index_sets_what_the_dict_says(tmp_path):
+    """ArmEnvironment.apply_to (indices, skips unchanged positions) gives the model the same positions
+    as set_positions(environment()), so the IK sees the same obstacles."""
+    from telemoma import clock as _clock
+    from telemoma.robots import create_robot, load_profile
+    from telemoma.robots.offline import OfflineTransport
+    from telemoma.sim.config import load as load_sim
+    from telemoma.sim.node import urdf_path
+    from telemoma.sim.offline_plant import KinematicPlant
+
+    vclock = _clock.VirtualClock(100.0)
+    with _clock.use(vclock):
+        bus = OfflineTransport(vclock)
+        cfg = load_sim("tiago")
+        with open(urdf_path(cfg), encoding="utf-8") as f:
+            KinematicPlant(cfg, f.read(), bus, vclock).start()
+        robot = create_robot(load_profile("tiago"), transport=bus)
+        robot.start()
+        try:
+            sc, env = robot.collisions["left"]
+            left, right = robot.arms["left"], robot.arms["right"].tracker
+            right.anchor(robot.arm_q(robot.arms["right"]))
+            rng = np.random.default_rng(3)
+            seen = set()
+            for _ in range(300):
+                # the other arm commanded somewhere else than it is measured, the left arm anywhere
+                right.q_ref = rng.uniform(right.lower, right.upper)
+                q = rng.uniform(left.tracker.lower, left.tracker.upper)
+                env.apply_to(sc)
+                by_index = sc.distance(q)
+                env.apply_to(sc)  # unchanged: skipped, same model
+                assert sc.distance(q) == by_index
+                d = env()
+                assert d["arm_right_1_joint"] == float(right.q_ref[0])  # the command, not the state
+                sc.set_positions(d)
+                assert sc.distance(q) == by_index
+                seen.add(by_index[1])
+            assert any("right" in a or "right" in b for a, b in filter(None, seen)), seen  # the other arm mattered
+        finally:
+            robot.stop()

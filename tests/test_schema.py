@@ -87,3 +87,44 @@ def test_observation_state_validation():
         ArmState([0.1, math.nan, 0.2], [0, 0, 0, 1], 0.5)
     with pytest.raises(InvalidCommand, match="arm_state.orientation"):
         ArmState([0.1, 0.0, 0.2], [0, 0, 0, 0], 0.5)
+
+
+_BAD3 = [np.array([0.0, np.nan, 0.0]), np.array([0.0, 0.0, -np.inf]), np.zeros(2), np.zeros((3, 1)),
+         np.array(["0", "0", "x"], dtype=object), [0.0, math.nan, 0.0]]
+
+
+@pytest.mark.parametrize("bad", _BAD3, ids=["nan", "inf", "short", "2-d", "text", "list-nan"])
+def test_the_per_tick_checks_still_refuse_bad_arrays(bad):
+    """The checks run on Python floats now (cheaper per tick): NaN, inf, wrong shapes, huge values and
+    non-numbers, as numpy arrays or lists, are still refused for arms, the base and observations."""
+    delta = np.concatenate([np.asarray(bad, dtype=object).ravel(), [0.0, 0.0, 0.0]]) if np.ndim(bad) == 1 else bad
+    with pytest.raises(InvalidCommand):
+        ArmCommand(side="left", source="vr", delta=delta)
+    with pytest.raises(InvalidCommand):
+        BaseCommand(twist=bad, source="cam")
+    with pytest.raises(InvalidCommand):
+        ArmState(bad, [0, 0, 0, 1], 0.5)
+
+
+def test_huge_values_overflowing_the_norm_are_refused():
+    with pytest.raises(InvalidCommand, match="translation"):
+        ArmCommand(side="left", source="vr", delta=np.array([1e308, 1e308, 0, 0, 0, 0]))
+    with pytest.raises(InvalidCommand, match="rotation"):
+        ArmCommand(side="left", source="vr", delta=[0, 0, 0, 1e200, 1e200, 0])
+    with pytest.raises(InvalidCommand, match="exceeds the sanity bound"):
+        BaseCommand(twist=np.array([1e308, 0, 0]), source="cam")
+
+
+def test_a_command_keeps_its_own_copy_of_the_callers_array():
+    d = np.array([0.001, 0.0, 0.0, 0.0, 0.0, 0.01])
+    c = ArmCommand(side="left", source="vr", delta=d)
+    d[0] = 0.4  # the device reuses its buffer
+    assert c.delta[0] == 0.001 and not c.delta.flags.writeable
+    t = np.array([0.1, 0.0, 0.2])
+    b = BaseCommand(twist=t, source="keys")
+    t[0] = 9.0
+    assert b.twist[0] == 0.1
+    s = ArmState([1, 2, 3], np.array([0, 0, 0, 2.0]) / 2.0005, 0.5)
+    assert s.position.dtype == np.float64 and np.isclose(np.linalg.norm(s.orientation), 1.0)
+    with pytest.raises(InvalidCommand, match="not unit length"):
+        ArmState([1, 2, 3], [0, 0, 0, 2.0], 0.5)
