@@ -121,3 +121,17 @@ def test_hsr_whole_body_moves_the_base_for_a_target_beyond_the_arm():
     p = np.asarray(chain.fk(q)[0])
     assert base_x > 0.05
     assert p[0] - p0[0] + base_x > 0.3
+
+
+@pytest.mark.parametrize("bad", [[np.nan, 0, 0, 0, 0, 0], [0, 0, 0, 0, np.inf, 0], [0, 0, 0, -np.inf, np.nan, 0]])
+def test_a_non_finite_delta_from_any_caller_moves_nothing(bad, caplog):
+    """The channel validates samples; the tracker still refuses a non-finite delta handed to it directly
+    (ArmAction is not validated): nothing is sent and the target does not move."""
+    _, tr = tiago_tracker()
+    q = TIAGO_RIGHT_READY.copy()
+    q, _ = run_ticks(tr, q, [delta(0.001, reanchor=True)])
+    target = tr.target_pos.copy()
+    a = ArmAction(mode="delta", delta=np.array(bad, dtype=float), engaged=True, stamp=1.0, source="test")
+    assert tr.step(a, q, DT) is None
+    assert np.array_equal(tr.target_pos, target) and np.isfinite(tr.q_ref).all()
+    assert "non-finite delta" in caplog.text
