@@ -79,6 +79,12 @@ SelfCollision::SelfCollision(TreePtr tree, ModelPtr chain, const CollisionSpec& 
     b.b = sh.b;
     bodies_.push_back(b);
   }
+  std::vector<int> placed{root_link_};  // what update() reads: the root, each body's link and anchor link
+  for (const Body& b : bodies_) {
+    placed.push_back(b.link);
+    if (b.anchor >= 0 && anchor_link_[b.anchor] >= 0) placed.push_back(anchor_link_[b.anchor]);
+  }
+  fk_joints_ = t.joints_to(placed);
   for (const auto& pr : spec_.pairs) {
     const int l1 = t.link(pr.first), l2 = t.link(pr.second);
     for (size_t i = 0; i < bodies_.size(); ++i) {
@@ -106,7 +112,7 @@ void SelfCollision::update() {
   const TreeModel& t = *tree_;
   q_full_ = q_tree_;  // same size: no allocation after the first call
   t.complete(q_full_);
-  t.link_poses(q_full_, link_R_, link_p_);
+  t.link_poses_along(fk_joints_, q_full_, link_R_, link_p_);
   const Mat3 Rr = link_R_[root_link_];
   const Vec3 pr = link_p_[root_link_];
   for (Body& b : bodies_) {

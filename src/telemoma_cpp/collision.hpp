@@ -82,6 +82,7 @@ class SelfCollision {
   std::vector<double> q_tree_, q_full_;
   std::vector<Mat3> link_R_;
   std::vector<Vec3> link_p_;
+  std::vector<int> fk_joints_;  // the tree joints that place the bodies' links and anchors (update())
   std::vector<int> anchor_link_;  // tree link of each chain joint's child (-1 for virtual joints)
   int root_link_ = -1;            // tree link of the chain base
 };

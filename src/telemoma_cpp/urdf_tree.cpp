@@ -66,11 +66,27 @@ void TreeModel::complete(std::vector<double>& q) const {
 }
 
 void TreeModel::link_poses(const std::vector<double>& q, std::vector<Mat3>& R, std::vector<Vec3>& p) const {
+  link_poses_along(order, q, R, p);
+}
+
+std::vector<int> TreeModel::joints_to(const std::vector<int>& wanted) const {
+  std::vector<char> need(joints.size(), 0);
+  for (int l : wanted)
+    for (int j = links.at(static_cast<size_t>(l)).parent_joint; j >= 0; j = links[joints[j].parent_link].parent_joint)
+      need[j] = 1;
+  std::vector<int> out;
+  for (int ji : order)
+    if (need[ji]) out.push_back(ji);
+  return out;
+}
+
+void TreeModel::link_poses_along(const std::vector<int>& along, const std::vector<double>& q, std::vector<Mat3>& R,
+                                 std::vector<Vec3>& p) const {
   R.resize(links.size());
   p.resize(links.size());
   R[root_link].setIdentity();
   p[root_link].setZero();
-  for (int ji : order) {
+  for (int ji : along) {
     const TreeJoint& j = joints[ji];
     const int pi = j.parent_link, ci = j.child_link;
     Mat3 Rj = R[pi] * j.R;

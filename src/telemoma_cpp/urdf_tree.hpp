@@ -65,6 +65,11 @@ struct TreeModel {
   void complete(std::vector<double>& q) const;
   // Pose of every link in the root frame for joint positions q (one per joint; mimics already resolved).
   void link_poses(const std::vector<double>& q, std::vector<Mat3>& R, std::vector<Vec3>& p) const;
+  // The joints (in `order`) that place `links` in the root frame: link_poses_along() with them fills the
+  // poses of those links (and their ancestors) only, for per-tick users that need a few links.
+  std::vector<int> joints_to(const std::vector<int>& links) const;
+  void link_poses_along(const std::vector<int>& joints, const std::vector<double>& q, std::vector<Mat3>& R,
+                        std::vector<Vec3>& p) const;
 };
 
 using TreePtr = std::shared_ptr<const TreeModel>;
