@@ -28,6 +28,7 @@ def _finite(x: Any) -> Any:
 
 class ConsoleSource:
     robot = ""
+    no_recorder = "not recording (start teleop with --record DIR)"
 
     def __init__(self, session: Any) -> None:
         self.session = session
@@ -88,10 +89,23 @@ class ConsoleSource:
         pass
 
     def record(self, what: str) -> None:
-        log.warning("console: recording controls are not available in this build (%s ignored)", what)
+        """An episode button: start / success / failure / discard, to this process's recorder (the
+        handler the /telemoma/episode/* services and the device keys call too)."""
+        from ..channel.episodes import EVENTS, episode_request
+        from .protocol import ProtocolError
+
+        if what not in EVENTS:
+            raise ProtocolError(f"record: unknown episode event {what!r}; expected one of {', '.join(EVENTS)}")
+        ok, msg = episode_request(what, "console")
+        (log.info if ok else log.warning)("console: episode %s %s: %s", what, "done" if ok else "refused", msg)
+        self.__dict__["_record_reply"] = {"event": what, "ok": ok, "message": msg}
 
     def recording(self) -> Dict[str, Any]:
-        return {"available": False, "note": "no recorder in this build"}
+        from ..channel.episodes import episode_status
+
+        st = episode_status()
+        note = self.no_recorder if st is None else ""
+        return {"available": st is not None, "state": st, "note": note, "last": self.__dict__.get("_record_reply")}
 
     def state(self) -> Dict[str, Any]:
         raise NotImplementedError
@@ -104,6 +118,8 @@ class ConsoleSource:
 
 
 class RemoteConsoleSource(ConsoleSource):
+    no_recorder = "not recording: recording runs in local teleop (--record), not with --remote"
+
     def __init__(self, session: Any, link: Any) -> None:
         super().__init__(session)
         self.link = link
@@ -135,15 +151,34 @@ class RemoteConsoleSource(ConsoleSource):
                         "loop_hz": self.loop_rate(), "recording": self.recording(),
                         "base_velocity": None if obs is None else [float(x) for x in obs.base_velocity],
                         "cameras": {c: {"age_ms": f.age_s * 1e3, "w": f.header.get("w"), "h": f.header.get("h"),
-                                        "q": f.header.get("q"), "dropped": f.header.get("dropped")}
+                                        "q": f.header.get("q"), "dropped": f.header.get("dropped"),
+                                        "enc": f.header.get("enc", "jpeg")}
                                     for c, f in ln.frames.items()}})
 
     def frames(self) -> Dict[str, FrameItem]:
         out = self.overlay_frames()
         for cam, f in list(self.link.frames.items()):
             h = dict(f.header, age_ms=f.age_s * 1e3)
-            out[cam] = (f.header.get("seq"), f.jpeg, h)
+            data = self._depth_view(cam, f) if f.header.get("enc") == "png16" else f.jpeg
+            if data:
+                out[cam] = (f.header.get("seq"), data, h)
         return out
+
+    def _depth_view(self, cam: str, f: Any) -> bytes:
+        """A depth frame false-coloured as JPEG for the page (once per frame)."""
+        from .depth import colorize, decode_png16
+        from .video import encode_jpeg
+
+        cache = self.__dict__.setdefault("_depth_jpeg", {})
+        seq = f.header.get("seq")
+        if cam not in cache or cache[cam][0] != seq:
+            mm = decode_png16(f.jpeg)
+            if mm is None:
+                log.warning("depth camera %s: a frame is not a 16-bit PNG; not shown", cam)
+                cache[cam] = (seq, b"")
+            else:
+                cache[cam] = (seq, encode_jpeg(colorize(mm), mm.shape[1], mm.shape[0], 80))
+        return bytes(cache[cam][1])
 
     def scene(self) -> Tuple[Dict[str, float], Sequence[float], Targets]:
         obs = self.link.observation

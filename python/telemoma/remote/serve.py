@@ -5,7 +5,8 @@ staleness timeouts, limits and e-stop latch run here, at the control rate, whate
 The operator connects with `telemoma teleop --remote wss://HOST:PORT --config ...`.
 
 On its standard input (a terminal or a pipe), one command a line: `approve` (hand control to a waiting
-operator), `estop`, `reset` or `status`.
+operator), `estop`, `reset` or `status`; with ROS (not --dry-run), the services
+/telemoma/remote/approve and /telemoma/remote/status (std_srvs/Trigger) do the same (robot_ros.py).
 """
 
 import argparse
@@ -19,8 +20,9 @@ from ..channel.consolidate import Channel
 from ..channel.loop import ControlLoop
 from ..channel.schema import Action, SafetySignal
 from ..config import ConfigError
-from . import DEFAULT_PORT, auth
+from . import DEFAULT_PORT, auth, realtime
 from .console_sources import robot_targets
+from .robot_ros import status_line
 from .server import RemoteServer, ServerSettings
 from .streams import LinkStreams
 from .video import CameraHub
@@ -48,8 +50,14 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--camera", action="append", default=[], metavar="NAME=TOPIC",
                    help="camera to stream (repeatable; default: the robot profile's head camera)")
     p.add_argument("--no-cameras", action="store_true", help="stream no camera")
+    p.add_argument("--depth", action="store_true",
+                   help="also offer the profile's depth cameras (NAME_depth, 16-bit PNG in mm; or with "
+                        "--synthetic-camera a synthetic head_depth)")
     p.add_argument("--synthetic-camera", default="", metavar="WxH@FPS",
                    help="stream a synthetic pattern camera 'head' instead of ROS topics (tests, benchmarks)")
+    p.add_argument("--rt-priority", type=int, default=0, metavar="N",
+                   help="real-time priority (SCHED_RR 1-49) for the network and control threads; needs root, "
+                        "CAP_SYS_NICE or an rtprio limit (default 0: normal scheduling)")
     p.add_argument("--dry-run", action="store_true", help="log commands instead of talking to ROS")
     p.add_argument("--duration", type=float, default=None, help="stop after this many seconds")
 
@@ -73,10 +81,7 @@ def _stdin_commands(server: RemoteServer, channel: Channel, stop: threading.Even
         elif cmd == "reset":
             channel.submit(SafetySignal(source="robot operator", reset=True))
         elif cmd == "status":
-            ctl = server.arbiter.controller
-            print(f"controller: {ctl.label if ctl else 'none'}; waiting: "
-                  f"{', '.join(o.label for o in server.arbiter.waiting) or 'none'}; e-stop: {channel.estopped}; "
-                  f"stats: {server.stats}", flush=True)
+            print(f"{status_line(server, channel)}; stats: {server.stats}", flush=True)
         elif cmd:
             print("commands: approve, estop, reset, status", flush=True)
         if stop.is_set():
@@ -91,12 +96,14 @@ def run(args: argparse.Namespace) -> int:
         token_path = args.token_file or auth.default_token_path()
         token, created = auth.ensure_token(token_path)
         synthetic = _synthetic(args.synthetic_camera) if args.synthetic_camera else None
+        realtime.check(args.rt_priority)
         from ..devices.web.access import resolve_host
 
         host = resolve_host(args.host)  # an address, or a network interface such as wlan0
-        from .sources import parse_camera_args, profile_cameras
+        from .sources import parse_camera_args, profile_cameras, profile_depth_cameras
 
         topics = {} if (args.no_cameras or synthetic) else (parse_camera_args(args.camera) or profile_cameras(profile))
+        depth_topics = profile_depth_cameras(profile) if args.depth and not (args.no_cameras or synthetic) else {}
     except (ConfigError, auth.AuthError, ValueError, OSError) as exc:
         log.error("%s", exc)
         return 1
@@ -127,15 +134,15 @@ def run(args: argparse.Namespace) -> int:
     if synthetic is not None:
         from .sources import SyntheticCamera
 
-        closers.append(SyntheticCamera(hub, "head", synthetic[0], synthetic[1]).start())
+        closers.append(SyntheticCamera(hub, "head", synthetic[0], synthetic[1], depth=args.depth).start())
     if not args.dry_run:
         from .sources import JointStates, RosCameras
 
         joints = JointStates(str(profile.interface.get("joint_states", "/joint_states")))
         closers.append(joints)
-        if topics:
-            closers.append(RosCameras(hub, topics))
-    for name in topics:  # the welcome lists the cameras the operator may ask for, frames or not yet
+        if topics or depth_topics:
+            closers.append(RosCameras(hub, topics, depth_topics))
+    for name in list(topics) + list(depth_topics):  # the welcome lists the cameras, frames or not yet
         hub.declare(name)
 
     def observe() -> Tuple[Optional[Any], Optional[Action]]:
@@ -162,7 +169,12 @@ def run(args: argparse.Namespace) -> int:
     if not args.dry_run:
         import rospy
 
+        from .robot_ros import RobotOperatorServices
+
         rospy.on_shutdown(stop.set)
+        closers.append(RobotOperatorServices(server, channel))
+    server.call(lambda: realtime.apply(args.rt_priority, "remote server loop"))
+    realtime.apply(args.rt_priority, "control loop")
     try:
         loop.run(duration=args.duration, stop=stop)
     finally:
