@@ -28,6 +28,9 @@ struct TreeJoint {
   double velocity = 0, effort = 0;  // inf when not given
   std::string mimic;                // master joint ("" = none)
   double multiplier = 1.0, offset = 0.0;
+  // Indices resolved once by build_tree (the per-tick FK looks nothing up by name)
+  int parent_link = -1, child_link = -1, mimic_joint = -1;
+  bool fixed_revolute = false;  // a zero-range revolute joint: a fixed rotation by its position
   bool movable() const { return type != TreeJointType::Fixed; }
 };
 
@@ -53,6 +56,7 @@ struct TreeModel {
   std::vector<TreeJoint> joints;  // in document order
   std::map<std::string, int> link_index, joint_index;
   std::vector<int> order;  // joints in parent-before-child order
+  int root_link = -1;
 
   int link(const std::string& name) const;   // throws invalid_argument naming the link
   int joint(const std::string& name) const;  // throws invalid_argument naming the joint
@@ -61,6 +65,11 @@ struct TreeModel {
   void complete(std::vector<double>& q) const;
   // Pose of every link in the root frame for joint positions q (one per joint; mimics already resolved).
   void link_poses(const std::vector<double>& q, std::vector<Mat3>& R, std::vector<Vec3>& p) const;
+  // The joints (in `order`) that place `links` in the root frame: link_poses_along() with them fills the
+  // poses of those links (and their ancestors) only, for per-tick users that need a few links.
+  std::vector<int> joints_to(const std::vector<int>& links) const;
+  void link_poses_along(const std::vector<int>& joints, const std::vector<double>& q, std::vector<Mat3>& R,
+                        std::vector<Vec3>& p) const;
 };
 
 using TreePtr = std::shared_ptr<const TreeModel>;

@@ -21,11 +21,11 @@ slower than the loop is not applied twice and a faster one loses nothing.
 import logging
 import math
 import threading
-from typing import Callable, Dict, Optional, Set, Tuple
+from typing import Any, Callable, Dict, Optional, Set, Tuple
 
 import numpy as np
 
-from ..frames import quat_from_rotvec, quat_multiply, rotvec_from_quat
+from ..frames import compose_rotvecs
 from .assignment import Assignment
 from .neutral import GATED_PARTS, FreshStart
 from .profile import RobotProfile
@@ -53,6 +53,10 @@ MAX_FUTURE_S = 0.05
 MAX_BACKLOG_TICKS = 5.0
 
 
+_ZERO3 = np.zeros(3)
+_ZERO3.setflags(write=False)  # the base twist of a tick without one (read-only: shared by every Action)
+
+
 def _take_scalar_step(acc: float, step: float) -> float:
     return min(step, max(-step, acc))
 
@@ -63,8 +67,6 @@ def _backlog(rest: float, step: float) -> float:
     return min(cap, max(-cap, float(rest)))
 
 
-def _compose_rot(acc: np.ndarray, new: np.ndarray) -> np.ndarray:
-    return rotvec_from_quat(quat_multiply(quat_from_rotvec(new), quat_from_rotvec(acc)))
 
 
 class _ArmSlot:
@@ -119,19 +121,21 @@ class Channel:
     def submit(self, sample: Sample) -> bool:
         """Take one device sample; returns whether it was accepted. Never raises for bad samples."""
         t = self.clock()
-        part = getattr(sample, "part", None)
-        source = getattr(sample, "source", "?")
-        if not isinstance(sample, _SAMPLE_TYPES):
-            self.counts["rejected"] += 1
-            self._warn_once(("type", type(sample).__name__), "rejected a %s: not a channel sample",
-                            type(sample).__name__)
-            return False
+        kind: Any = type(sample)
+        if kind not in _SAMPLE_TYPES:  # a subclass (or not a sample at all)
+            kind = next((k for k in _SAMPLE_TYPES if isinstance(sample, k)), None)
+            if kind is None:
+                self.counts["rejected"] += 1
+                self._warn_once(("type", type(sample).__name__), "rejected a %s: not a channel sample",
+                                type(sample).__name__)
+                return False
+        part, source = sample.part, sample.source
         if sample.stamp > t + MAX_FUTURE_S:
             self.counts["rejected"] += 1
             self._warn_once((source, "future"), "rejected %s sample from %s stamped %.3f s in the future",
                             part, source, sample.stamp - t)
             return False
-        if isinstance(sample, SafetySignal):
+        if kind is SafetySignal:
             return self._safety(sample, t)
         if self.assignment is not None:
             owner = self.assignment.owner.get(part)
@@ -144,32 +148,34 @@ class Channel:
             if sample.stamp < self._reset_at:  # produced before an e-stop reset: never replay
                 self.counts["dropped_stale"] += 1
                 return False
-            if isinstance(sample, BaseCommand) and sample.stop:  # the device lost its operator
+            if kind is ArmCommand:
+                slot = self._arms[sample.side]
+                if sample.delta is not None and slot.last is not None and slot.last.engaged and sample.engaged:
+                    # accumulated on Python floats: the same sums as in numpy, without its per-call cost
+                    a, d = slot.acc.tolist(), sample.delta.tolist()
+                    slot.acc[:] = (a[0] + d[0], a[1] + d[1], a[2] + d[2]) + compose_rotvecs(a[3:], d[3:])
+                elif not sample.engaged:
+                    slot.acc[:] = 0.0
+                slot.last = sample
+                self.counts["accepted"] += 1
+                return True
+            if kind is BaseCommand and sample.stop:  # the device lost its operator
                 self._base = None
                 self._fresh.arm(("base",), t, f"stop from {source}")
                 self.counts["accepted"] += 1
                 return True
-            if not isinstance(sample, ArmCommand) and not self._fresh.admit(sample):
+            if self._fresh.waiting and not self._fresh.admit(sample):
                 self.counts["held_neutral"] += 1
                 return False
-            if isinstance(sample, ArmCommand):
-                slot = self._arms[sample.side]
-                if sample.delta is not None and slot.last is not None and slot.last.engaged and sample.engaged:
-                    d = sample.delta
-                    slot.acc[:3] += d[:3]
-                    slot.acc[3:] = _compose_rot(slot.acc[3:], d[3:])
-                elif not sample.engaged:
-                    slot.acc[:] = 0.0
-                slot.last = sample
-            elif isinstance(sample, GripperCommand):
+            if kind is GripperCommand:
                 self._grippers[sample.side] = sample
-            elif isinstance(sample, BaseCommand):
+            elif kind is BaseCommand:
                 self._base = sample
-            elif isinstance(sample, TorsoCommand):
+            elif kind is TorsoCommand:
                 if sample.delta is not None:
                     self._torso_acc += sample.delta
                 self._torso_last = sample
-            elif isinstance(sample, HeadCommand):
+            elif kind is HeadCommand:
                 if sample.relative:
                     self._head_acc += (sample.pan, sample.tilt)
                 self._head_last = sample
@@ -240,6 +246,8 @@ class Channel:
 
     def _arm_enabled(self, side: str) -> bool:
         """Per-arm engage buttons of safety hardware, where one is wired for this arm."""
+        if not self._arm_gate:
+            return True
         return all(g.get(side, True) for g in self._arm_gate.values())
 
     def consolidate(self, t: Optional[float] = None) -> Action:
@@ -294,16 +302,16 @@ class Channel:
                 if g is not None and not estop:
                     sources[f"{side}_gripper"] = g.source
                     self._gripper_applied[side] = g.opening
-            base = np.zeros(3)
+            base = _ZERO3
             b = self._base
             if b is not None and t - b.stamp > to.base:
                 stale.append("base")
                 self._base, b = None, None
             if b is not None and motion_ok:
-                vmax = np.asarray(lim.base_max_vel)
-                base = np.clip(b.twist, -vmax, vmax)
-                if self.profile.base == "diff":
-                    base[1] = 0.0
+                # clipped to the velocity limits on Python floats (what np.clip gives, without its overhead)
+                (vx, vy, wz), (mx, my, mw) = b.twist.tolist(), lim.base_max_vel
+                base = np.array([min(mx, max(-mx, vx)), 0.0 if self.profile.base == "diff" else min(my, max(-my, vy)),
+                                 min(mw, max(-mw, wz))])
                 sources["base"] = b.source
             torso_delta, torso_height = 0.0, None
             tl = self._torso_last
