@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 from conftest import free_port, wait_for
+from quest_rig import recording_quest
 from telemoma.channel.assignment import parse_assignment
 from telemoma.channel.consolidate import Channel
 from telemoma.devices.phone import PhoneDevice
@@ -206,25 +207,7 @@ def test_quest_page_episode_buttons_start_and_save_an_episode(browser, tmp_path)
     a recording session over the authenticated socket: one episode recorded and saved as success."""
     from selenium.webdriver.common.by import By
 
-    from telemoma.record.session import RecordingSession, RecordSettings
-    from telemoma.robots import create_robot
-    from telemoma.teleop import TeleopSession
-
-    port = free_port()
-    a = parse_assignment(f"""
-devices:
-  quest:
-    type: quest_web
-    parts: [left_arm, right_arm, left_gripper, right_gripper, base, torso]
-    params: {{port: {port}, cert_dir: {tmp_path}, silence_ms: 300}}
-""")
-    profile = load_profile("tiago")
-    session = TeleopSession(a, profile, create_robot(profile, dry_run=True))
-    rec = RecordingSession(RecordSettings(str(tmp_path / "eps"), start_now=False), session, "", profile)
-    rec.start(ros=False)
-    dev = session.devices["quest"]
-    dev.start()
-    try:
+    with recording_quest(tmp_path, "silence_ms: 300") as (port, dev, rec):
         browser.get(f"https://127.0.0.1:{port}/quest?token={dev.server.token}")
         wait_for(lambda: "WebXR" in browser.find_element(By.ID, "mode").text, 5, what="the Quest page")
         browser.find_element(By.ID, "episode_start").click()  # connects, then sends once the link is up
@@ -234,7 +217,4 @@ devices:
         wait_for(lambda: not rec.recording, 10, what="Success to end it")
         with rec.finished:
             assert rec.finished.wait_for(lambda: len(rec.episodes) == 1, timeout=30)
-    finally:
-        dev.stop()
-        rec.stop()
     assert [m["outcome"] for m in rec.episodes] == ["success"] and dev.episode_presses == 2

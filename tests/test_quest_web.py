@@ -13,6 +13,7 @@ import pytest
 from websockets.sync.client import connect
 
 from conftest import free_port, wait_for
+from quest_rig import recording_quest
 from telemoma.channel.assignment import parse_assignment
 from telemoma.channel.consolidate import Channel
 from telemoma.devices.quest_web import QuestWebDevice
@@ -235,25 +236,7 @@ devices:
 
 def test_quest_episode_buttons_drive_a_recording_session(tmp_path):
     """Through the real server into a RecordingSession: Rec starts an episode, Success saves it."""
-    from telemoma.record.session import RecordingSession, RecordSettings
-    from telemoma.robots import create_robot
-    from telemoma.teleop import TeleopSession
-
-    port = free_port()
-    a = parse_assignment(f"""
-devices:
-  quest:
-    type: quest_web
-    parts: [left_arm, right_arm, left_gripper, right_gripper, base, torso]
-    params: {{port: {port}, cert_dir: {tmp_path}}}
-""")
-    profile = load_profile("tiago")
-    session = TeleopSession(a, profile, create_robot(profile, dry_run=True))
-    rec = RecordingSession(RecordSettings(str(tmp_path / "eps"), start_now=False), session, "", profile)
-    rec.start(ros=False)
-    dev = session.devices["quest"]
-    dev.start()
-    try:
+    with recording_quest(tmp_path) as (port, dev, rec):
         with connect(f"wss://127.0.0.1:{port}/ws", ssl=_ctx(), open_timeout=20) as ws:
             ws.send(json.dumps({"v": 1, "type": "hello", "role": "quest", "token": dev.server.token}))
             welcome(ws)
@@ -264,9 +247,6 @@ devices:
             wait_for(lambda: not rec.recording, 5, what="the Success button to end it")
             with rec.finished:
                 assert rec.finished.wait_for(lambda: len(rec.episodes) == 1, timeout=30)
-    finally:
-        dev.stop()
-        rec.stop()
     assert [m["outcome"] for m in rec.episodes] == ["success"] and rec.episodes[0]["index"] == 1
     from telemoma.record.bagread import read_topics
 
