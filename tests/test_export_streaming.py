@@ -205,7 +205,7 @@ def _drain(fd, out):
 
 
 def test_a_terminated_export_leaves_no_temporary_file(camera_episode, tmp_path):
-    import time
+    import signal
 
     from conftest import wait_for
 
@@ -217,9 +217,12 @@ def test_a_terminated_export_leaves_no_temporary_file(camera_episode, tmp_path):
     try:
         wait_for(lambda: any(f.startswith(".export-") for f in os.listdir(out)) or p.poll() is not None, 120,
                  interval=0.02, what="the export to start writing")
+        # frozen at once, mid-write (a sleep here let a fast machine finish the export first)
+        os.kill(p.pid, signal.SIGSTOP)
         assert p.poll() is None, "the export finished before it could be terminated"
-        time.sleep(0.2)  # mid-write
-        p.terminate()
+        assert any(f.startswith(".export-") for f in os.listdir(out)), "stopped after the temporary file went"
+        p.terminate()  # delivered when it runs again
+        os.kill(p.pid, signal.SIGCONT)
         p.wait(60)
     finally:
         if p.poll() is None:
