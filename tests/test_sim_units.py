@@ -244,7 +244,7 @@ def test_start_up_time_and_clean_sigint(ros_master, tmp_path) -> None:
     try:
         while "ready at" not in open(tmp_path / "sim.log").read():
             # a liveness bound, not a speed test: ~2 s on an idle machine (the figure is printed)
-            assert p.poll() is None and time.monotonic() - t0 < 90
+            assert p.poll() is None and time.monotonic() - t0 < 90, open(tmp_path / "sim.log").read()[-3000:]
             time.sleep(0.05)
         print(f"fetch sim ready after {time.monotonic() - t0:.2f} s")
         os.killpg(p.pid, signal.SIGINT)
