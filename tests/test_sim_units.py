@@ -239,8 +239,11 @@ def test_cli_bad_config_file(tmp_path) -> None:
 def test_start_up_time_and_clean_sigint(ros_master, tmp_path) -> None:
     log = open(tmp_path / "sim.log", "w")
     t0 = time.monotonic()
+    # without PYTHONUNBUFFERED (set on some machines, not on a clean Debian 13): the log to a file is
+    # still written line by line, so "ready" shows while the simulator runs
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONUNBUFFERED"}
     p = subprocess.Popen([TELEMOMA, "sim", "--robot", "fetch", "--name", "sim_sigint"], stdout=log,
-                         stderr=subprocess.STDOUT, start_new_session=True)
+                         stderr=subprocess.STDOUT, start_new_session=True, env=env)
     try:
         while "ready at" not in open(tmp_path / "sim.log").read():
             # a liveness bound, not a speed test: ~2 s on an idle machine (the figure is printed)

@@ -74,7 +74,20 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _line_buffered() -> None:
+    """Logs reach a file or pipe line by line (`telemoma sim > sim.log`, roslaunch, a test waiting for
+    "ready"): Python block-buffers stdout there, and ROS's log handler never flushes it."""
+    for stream in (sys.stdout, sys.stderr):
+        reconfigure = getattr(stream, "reconfigure", None)
+        if reconfigure is not None:
+            try:
+                reconfigure(line_buffering=True)
+            except (ValueError, OSError):  # a closed or unusual stream: keep it as it is
+                pass
+
+
 def main(argv: Optional[Sequence[str]] = None) -> int:
+    _line_buffered()
     parser = build_parser()
     args = parser.parse_args(argv)
     level = logging.DEBUG if args.verbose else logging.WARNING if args.quiet else logging.INFO
