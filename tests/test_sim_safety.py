@@ -52,24 +52,28 @@ def test_goal_beyond_the_soft_limit_is_rejected(js) -> None:
     assert "arm_left_4_joint" in c.get_result().error_string and "2.2862" in c.get_result().error_string
 
 
+def left_arm_towards_the_torso(q, alphas):
+    """Points on the line from the left arm's pose in `q` into the torso, and which of them keep the IK's
+    margin (the same collision model, with the rest of the robot where `q` has it)."""
+    from telemoma import kinematics as kin
+    from telemoma.kinematics.collision import collision_for
+
+    start = np.array([q[j] for j in ARM_L])
+    inside = np.array(INSIDE_TORSO)
+    sc = collision_for("tiago", kin.chain_for("tiago", "left"))
+    tree_joints = {j.name for j in kin.UrdfTree(kin.bundled_urdf("tiago")).joints}
+    sc.set_positions({n: v for n, v in q.items() if n in tree_joints and n not in ARM_L})
+    points = [start + a * (inside - start) for a in alphas]
+    clear = [sc.distance(p)[0] >= sc.margin for p in points]  # the IK's margin, not contact
+    return start, points, clear, sc
+
+
 def test_safe_command_stops_before_a_colliding_point(js, sim) -> None:
     import rospy
     from trajectory_msgs.msg import JointTrajectory
 
-    from telemoma import kinematics as kin
-    from telemoma.kinematics.collision import collision_for
-
-    q = joint_positions(js.fresh())
-    start = np.array([q[j] for j in ARM_L])
-    inside = np.array(INSIDE_TORSO)
-    chain = kin.chain_for("tiago", "left")
-    sc = collision_for("tiago", chain)
-    tree_joints = {j.name for j in kin.UrdfTree(kin.bundled_urdf("tiago")).joints}
-    sc.set_positions({n: v for n, v in q.items() if n in tree_joints and n not in ARM_L})
     # five points on the line start -> inside; the last clear one is where the arm must stop
-    alphas = [0.2, 0.4, 0.6, 0.8, 1.0]
-    points = [start + a * (inside - start) for a in alphas]
-    clear = [sc.distance(p)[0] >= sc.margin for p in points]  # the IK's margin, not contact
+    start, points, clear, sc = left_arm_towards_the_torso(joint_positions(js.fresh()), [0.2, 0.4, 0.6, 0.8, 1.0])
     assert clear[0] and not clear[-1]
     last_clear = points[clear.index(False) - 1]
     pub = rospy.Publisher("/arm_left_controller/safe_command", JointTrajectory, queue_size=1)
@@ -93,20 +97,10 @@ def test_safe_command_stops_before_a_colliding_point(js, sim) -> None:
 def test_safe_action_stops_before_a_colliding_point_and_aborts(js, sim) -> None:
     """The safe FollowJointTrajectory action (/safe_arm_left_controller/...) is guarded like safe_command:
     the arm stops at the last point clear of the margin and the goal ends aborted, naming the pair."""
-    from telemoma import kinematics as kin
-    from telemoma.kinematics.collision import collision_for
     from telemoma.msgs import control_msgs
 
     Result = control_msgs().FollowJointTrajectoryResult
-    q = joint_positions(js.fresh())
-    start = np.array([q[j] for j in ARM_L])
-    inside = np.array(INSIDE_TORSO)
-    chain = kin.chain_for("tiago", "left")
-    sc = collision_for("tiago", chain)
-    tree_joints = {j.name for j in kin.UrdfTree(kin.bundled_urdf("tiago")).joints}
-    sc.set_positions({n: v for n, v in q.items() if n in tree_joints and n not in ARM_L})
-    points = [start + a * (inside - start) for a in (0.25, 0.5, 0.75, 1.0)]
-    clear = [sc.distance(p)[0] >= sc.margin for p in points]
+    start, points, clear, sc = left_arm_towards_the_torso(joint_positions(js.fresh()), (0.25, 0.5, 0.75, 1.0))
     assert clear[0] and not clear[-1]
     last_clear = points[clear.index(False) - 1]
     c = action_client("/safe_arm_left_controller/follow_joint_trajectory")
