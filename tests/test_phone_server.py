@@ -2,6 +2,7 @@
 silence disengage, hostile messages are logged and answered safely while the server keeps running."""
 
 import contextlib
+import dataclasses
 import json
 import logging
 import math
@@ -50,7 +51,11 @@ devices:
     parts: [right_arm, right_gripper]
     params: {{port: {self.port}, cert_dir: {tmp}, silence_ms: 200{extra}}}
 """)
-        self.channel = Channel(load_profile("tiago"), a, rate_hz=100.0)
+        # Staleness is not what these tests check (test_channel does): a loaded machine may not run
+        # this thread for longer than the profile's 0.2 s, which would drop the deltas being counted.
+        profile = load_profile("tiago")
+        profile = dataclasses.replace(profile, timeouts=dataclasses.replace(profile.timeouts, arm=5.0, gripper=5.0))
+        self.channel = Channel(profile, a, rate_hz=100.0)
         self.devices = [PhoneDevice(n, list(s.parts), s.params, self.channel.submit) for n, s in a.devices.items()]
         for d in self.devices:
             d.start()

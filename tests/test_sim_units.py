@@ -188,13 +188,13 @@ def test_config_errors_name_file_and_line(tmp_path) -> None:
     src = open(simconfig.config_path("tiago")).read()
     bad = tmp_path / "bad.yaml"
     bad.write_text(src.replace("timeout: 0.25", "timeout: -1"))
-    with pytest.raises(ConfigError, match=r"bad.yaml:\d+: base.timeout: must be > 0"):
+    with pytest.raises(ConfigError, match=r"bad.yaml:\d+: base.timeout: expected a number > 0"):
         simconfig.load(path=str(bad))
     bad.write_text(src.replace("  model: omni", "  model: hover"))
-    with pytest.raises(ConfigError, match="base.model: expected omni or diff"):
+    with pytest.raises(ConfigError, match="base.model: expected one of omni, diff"):
         simconfig.load(path=str(bad))
     bad.write_text(src + "\nsurprise: 1\n")
-    with pytest.raises(ConfigError, match="unknown keys"):
+    with pytest.raises(ConfigError, match="unknown parameter 'surprise'"):
         simconfig.load(path=str(bad))
     with pytest.raises(ConfigError, match="unknown robot"):
         simconfig.load("pr2")

@@ -5,6 +5,7 @@ built, so they keep heavy imports (rospy, MediaPipe, OpenVR) inside `run`."""
 import argparse
 import importlib
 import logging
+import os
 import sys
 from typing import List, Optional, Sequence, Tuple
 
@@ -100,6 +101,12 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         return int(args._run(args) or 0)
     except KeyboardInterrupt:
         return 130
+    except BrokenPipeError:  # `telemoma ... | head`: the reader left; say nothing more
+        try:
+            sys.stdout = open(os.devnull, "w")  # noqa: SIM115 (the interpreter flushes stdout at exit)
+        except OSError:
+            pass
+        return 141
 
 
 if __name__ == "__main__":

@@ -3,6 +3,7 @@
 `telemoma sim --robot tiago|hsr|fetch` (needs a running ROS master). The robot's interfaces, joints,
 timeouts and initial pose come from telemoma/sim/robots/<robot>.yaml (or --config). Ctrl-C stops it.
 `--list` prints what it would expose and exits: no ROS master needed, a running simulator is untouched.
+`--params` prints every key of a sim config file (declared in sim/schema.py) with its type and meaning.
 The node is /telemoma_sim (`--name`, `__name:=`, or `--anonymous` for a unique one).
 """
 
@@ -28,6 +29,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="never set /robot_description (by default it is set from the bundled URDF if absent)")
     p.add_argument("--list", action="store_true",
                    help="print what the simulator exposes and exit (starts no node, needs no ROS master)")
+    p.add_argument("--params", action="store_true",
+                   help="print every key a sim config file takes (type, range, default, meaning) and exit")
+    p.add_argument("--markdown", action="store_true", help="with --params: a Markdown table")
     # roslaunch appends __name:=... __log:=... remappings: accept them here, rospy reads them from sys.argv
     p.add_argument("ros_args", nargs="*", help=argparse.SUPPRESS)
 
@@ -37,6 +41,13 @@ def run(args: argparse.Namespace) -> int:
     if bad:
         print(f"telemoma sim: unexpected arguments {bad} (see --help)", file=sys.stderr)
         return 2
+    if args.params:
+        from telemoma.config.fields import table
+
+        from .schema import SCHEMA
+
+        print(table(SCHEMA, markdown=args.markdown))
+        return 0
     if args.robot is None and args.config is None:
         print(f"telemoma sim: give --robot {{{','.join(ROBOTS)}}} or --config YAML", file=sys.stderr)
         return 2
