@@ -268,7 +268,6 @@ double SelfCollision::pair_distance(const Pair& pr, const Data& data, Vec3& c1, 
 
 int SelfCollision::rows(const Data& data, double below, CollisionRow* out, int max_rows, double* min_distance,
                         int* min_pair) const {
-  const int n = chain_->dof;
   int k = 0;
   double dmin = std::numeric_limits<double>::infinity();
   int pmin = -1;
@@ -280,30 +279,10 @@ int SelfCollision::rows(const Data& data, double below, CollisionRow* out, int m
       pmin = static_cast<int>(i);
     }
     if (!(d < below) || max_rows <= 0) continue;
-    // insert into the sorted list of the nearest max_rows
-    int pos = k;
-    while (pos > 0 && out[pos - 1].distance > d) --pos;
-    if (pos >= max_rows) continue;
-    const int last = std::min(k, max_rows - 1);
-    for (int s = last; s > pos; --s) out[s] = out[s - 1];
-    if (k < max_rows) ++k;
-    CollisionRow& r = out[pos];
-    r.distance = d;
-    r.pair = static_cast<int>(i);
-    r.grad.head(n).setZero();
-    Vec3 nrm = c1 - c2;
-    const double len = nrm.norm();
-    if (len > 1e-9) {
-      nrm /= len;
-    } else {  // segments intersect: push apart along the line between the two bodies' midpoints
-      Vec3 a1, e1, a2, e2;
-      place(bodies_[pairs_[i].b1], data, a1, e1);
-      place(bodies_[pairs_[i].b2], data, a2, e2);
-      nrm = 0.5 * (a1 + e1 - a2 - e2);
-      nrm = nrm.norm() > 1e-9 ? Vec3(nrm.normalized()) : Vec3::UnitZ();
-    }
-    add_grad(bodies_[pairs_[i].b1], data, c1, nrm, 1.0, r.grad.data());
-    add_grad(bodies_[pairs_[i].b2], data, c2, nrm, -1.0, r.grad.data());
+    Vec3 a1, e1, a2, e2;  // the midpoints give the normal when the segments intersect
+    place(bodies_[pairs_[i].b1], data, a1, e1);
+    place(bodies_[pairs_[i].b2], data, a2, e2);
+    k = insert_row(data, static_cast<int>(i), d, c1, c2, 0.5 * (a1 + e1), 0.5 * (a2 + e2), out, k, max_rows);
   }
   if (min_distance) *min_distance = dmin;
   if (min_pair) *min_pair = pmin;
