@@ -137,7 +137,9 @@ def run(args: argparse.Namespace) -> int:
     if not any(s.params.get("source") == "bag" for s in assignment.devices.values()):
         log.error("%s has no device with `source: bag`: the demo replays a recording", assignment.path)
         return 1
-    # SIGTERM (e.g. from a parent) cleans up like Ctrl-C does.
+    # Ctrl-C and SIGTERM (e.g. from a parent) clean up. SIGINT is set too, not left to Python: a process
+    # started from a background job inherits SIGINT ignored, and the demo must still stop on it (as teleop).
+    signal.signal(signal.SIGINT, _interrupt)
     signal.signal(signal.SIGTERM, _interrupt)
     out = sys.stdout
     stack = SimStack(args.robot, master=args.master, start_sim=not args.no_sim, timeout=args.timeout,
