@@ -2,14 +2,13 @@
 selenium-manager never runs), against the real server and a real Channel."""
 
 import math
-import os
-import shutil
 import time
 from typing import Any, Dict
 
 import numpy as np
 import pytest
 
+from browser_rig import chromium, needs_chromium
 from conftest import free_port, wait_for
 from quest_rig import recording_quest
 from telemoma.channel.assignment import parse_assignment
@@ -18,26 +17,12 @@ from telemoma.devices.phone import PhoneDevice
 from telemoma.devices.quest_web import QuestWebDevice
 from telemoma.robots import load_profile
 
-CHROMIUM, CHROMEDRIVER = shutil.which("chromium"), shutil.which("chromedriver")
-pytestmark = pytest.mark.skipif(not (CHROMIUM and CHROMEDRIVER),
-                                reason="needs Debian's chromium and chromium-driver (apt-get install ...)")
+pytestmark = needs_chromium
 
 
 @pytest.fixture(scope="module")
 def browser():
-    from selenium import webdriver
-    from selenium.webdriver.chrome.service import Service
-
-    os.environ["SE_OFFLINE"] = "true"  # never let selenium-manager fetch anything
-    opts = webdriver.ChromeOptions()
-    opts.binary_location = CHROMIUM
-    for a in ("--headless=new", "--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage",
-              "--ignore-certificate-errors", "--window-size=400,800"):
-        opts.add_argument(a)
-    driver = webdriver.Chrome(service=Service(executable_path=CHROMEDRIVER), options=opts)
-    driver.set_script_timeout(20)
-    yield driver
-    driver.quit()
+    yield from chromium("--disable-gpu", "--ignore-certificate-errors", "--window-size=400,800")
 
 
 def session(tmp: str, kind: str) -> Dict[str, Any]:

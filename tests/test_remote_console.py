@@ -10,12 +10,11 @@ import time
 import numpy as np
 import pytest
 
+from browser_rig import chromium, needs_chromium
 from conftest import ROOT, Processes, free_port, wait_for
 from remote_rig import Odometry, RobotSide, start_sim
 
-CHROMIUM, CHROMEDRIVER = shutil.which("chromium"), shutil.which("chromedriver")
-pytestmark = pytest.mark.skipif(not (CHROMIUM and CHROMEDRIVER),
-                                reason="needs Debian's chromium and chromium-driver (apt-get install ...)")
+pytestmark = needs_chromium
 SCRIPT = """
 devices:
   script:
@@ -27,19 +26,8 @@ devices:
 
 @pytest.fixture(scope="module")
 def browser():
-    from selenium import webdriver
-    from selenium.webdriver.chrome.service import Service
-
-    os.environ["SE_OFFLINE"] = "true"  # never let selenium-manager fetch anything
-    opts = webdriver.ChromeOptions()
-    opts.binary_location = CHROMIUM
-    for a in ("--headless=new", "--no-sandbox", "--disable-dev-shm-usage", "--window-size=1500,1000",
-              "--use-angle=swiftshader", "--enable-unsafe-swiftshader", "--force-device-scale-factor=1"):
-        opts.add_argument(a)
-    driver = webdriver.Chrome(service=Service(executable_path=CHROMEDRIVER), options=opts)
-    driver.set_script_timeout(20)
-    yield driver
-    driver.quit()
+    yield from chromium("--window-size=1500,1000", "--use-angle=swiftshader", "--enable-unsafe-swiftshader",
+                        "--force-device-scale-factor=1")
 
 
 @pytest.fixture(scope="module")

@@ -210,3 +210,20 @@ def test_the_3d_view_reads_the_urdf_visuals_and_places_links_by_the_joints():
     low = link_poses(model, {"torso_lift_joint": 0.0}, base)
     high = link_poses(model, {"torso_lift_joint": 0.3}, base)
     assert high["arm_left_1_link"][0][2] - low["arm_left_1_link"][0][2] == pytest.approx(0.3, abs=1e-6)
+
+
+def test_take_over_requests_are_approved_or_refused_by_the_robot_operator():
+    arb = ControlArbiter(["left"], reserve_s=10.0)
+    a, b, c = (Operator(f"1.2.3.4:{i}", f"id{i}", n, number=i + 1) for i, n in enumerate("abc"))
+    arb.join(a, 0.0)
+    assert arb.join(b, 1.0) == "waiting" and arb.join(c, 2.0) == "waiting"
+    assert arb.requests == [b, c] and b.request == "pending"
+    assert arb.refuse(b) and b.request == "refused" and arb.controller is a and arb.requests == [c]
+    assert not arb.refuse(b) and not arb.refuse(a)  # nothing pending: nothing changes
+    assert not arb.take(b, 3.0) and b.request == "pending"  # control is held: asking again is a request
+    assert arb.requests == [c, b]
+    assert arb.approve(4.0, b) is b and arb.controller is b and c.request == "pending"  # the one named
+    assert a.role == "waiting" and a.request == "" and b.request == ""
+    assert arb.approve(5.0) is c  # none named: the oldest request, not the released operator
+    assert arb.approve(6.0, Operator("9.9.9.9:1", "x", "stranger")) is None and arb.controller is c
+    assert arb.release(c, "released") is a  # no request left: the first waiting operator

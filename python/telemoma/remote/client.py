@@ -65,6 +65,7 @@ class RemoteLink:
         self.arms: List[str] = []
         self.cameras: List[str] = []
         self.role = ""
+        self.request = ""  # "pending": a take-over request waits for the robot operator; "refused"
         self.connected = False
         self.welcomed = threading.Event()
         self.fatal = ""  # a refusal that reconnecting will not fix (wrong token, changed certificate)
@@ -132,7 +133,7 @@ class RemoteLink:
 
         r = np.array(self.rtts) * 1e3 if self.rtts else np.array([float("nan")])
         f = np.array(self.frame_ages) * 1e3 if self.frame_ages else np.array([float("nan")])
-        return {"connected": self.connected, "role": self.role, "robot": self.robot,
+        return {"connected": self.connected, "role": self.role, "request": self.request, "robot": self.robot,
                 "action_rtt_ms": {"p50": float(np.percentile(r, 50)), "p99": float(np.percentile(r, 99)),
                                   "last": float(r[-1])},
                 "frame_age_ms": {"p50": float(np.percentile(f, 50)), "p99": float(np.percentile(f, 99)),
@@ -268,6 +269,7 @@ class RemoteLink:
                                                    "tc": t})))
             self.offset_s = float(msg.get("offset_ms", 0.0)) / 1e3
             self.role = str(msg.get("role", self.role))
+            self.request = str(msg.get("request", ""))
             self.status = msg
         elif kind == "ack":
             sent = self._sent_at.pop(int(msg.get("seq", -1)), None)
@@ -280,9 +282,12 @@ class RemoteLink:
             self.robot_estopped = bool(msg.get("estop", False))
             self.controller = str(msg.get("controller", ""))
         elif kind == "role":
-            self.role = str(msg.get("role", ""))
-            log.warning("you are now %s of %s", "in control" if self.role == "controller" else "waiting",
-                        self.robot)
+            role, request = str(msg.get("role", "")), str(msg.get("request", ""))
+            if role != self.role or request != self.request:
+                log.warning("you are now %s of %s%s", "in control" if role == "controller" else "waiting", self.robot,
+                            {"pending": " (your take-over request waits for the robot operator's approval)",
+                             "refused": " (the robot operator refused your take-over request)"}.get(request, ""))
+            self.role, self.request = role, request
         elif kind == "error":
             log.warning("the robot says: %s", str(msg.get("message", ""))[:300])
 

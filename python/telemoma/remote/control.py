@@ -1,9 +1,12 @@
 """Who controls the robot: one controlling operator, others wait; every change is logged.
 
 Control passes only when the controller releases it, when the robot side's operator approves a
-waiting operator, or when the controller's link is gone and it has not come back within the reserve
-time (the same operator, known by its client id, gets control back on reconnect). A new controller,
-a reconnect and a lost link all require each arm to be released and engaged again before it moves.
+waiting operator (its pending take-over request, or any waiting one), or when the controller's link
+is gone and it has not come back within the reserve time (the same operator, known by its client id,
+gets control back on reconnect). An operator that joins while control is held, or asks for control
+(`take`) then, has a pending take-over request until the robot operator approves or refuses it. A new
+controller, a reconnect and a lost link all require each arm to be released and engaged again before
+it moves.
 """
 
 import logging
@@ -24,6 +27,9 @@ class Operator:
     name: str
     ws: Any = None
     role: str = "waiting"  # controller | waiting
+    number: int = 0  # the connection's serial number on this server (the approval page names it)
+    asked_at: float = 0.0  # when it asked to take over from the controller (0: no pending request)
+    answer: str = ""  # "refused" after the robot operator refused its last request
     last_pong: float = 0.0  # when it last answered a ping (server clock)
     signed_off: bool = False
     counts: Dict[str, int] = field(default_factory=lambda: {"actions": 0, "late": 0, "invalid": 0,
@@ -32,6 +38,11 @@ class Operator:
     @property
     def label(self) -> str:
         return f"{self.name} ({self.peer})"
+
+    @property
+    def request(self) -> str:
+        """What the operator's console shows: "pending" (waiting for approval), "refused" or ""."""
+        return "pending" if self.asked_at else self.answer
 
 
 class ControlArbiter:
@@ -67,16 +78,21 @@ class ControlArbiter:
             return "controller"
         holder = self.controller.label if self.controller else f"the operator whose link dropped ({self.reserved_for})"
         self.waiting.append(op)
-        op.role = "waiting"
+        op.role, op.asked_at = "waiting", t
         self._event("operator %s waits: control is held by %s (it passes when that operator releases it "
                     "or the robot operator approves)", op.label, holder)
         return "waiting"
+
+    @property
+    def requests(self) -> List[Operator]:
+        """Waiting operators with a pending take-over request, oldest first."""
+        return sorted((o for o in self.waiting if o.asked_at), key=lambda o: o.asked_at)
 
     def _make_controller(self, op: Operator) -> None:
         if op in self.waiting:
             self.waiting.remove(op)
         self.controller = op
-        op.role = "controller"
+        op.role, op.asked_at, op.answer = "controller", 0.0, ""
         self.reserved_for = ""
         self.need_release = set(self.arms)
 
@@ -98,14 +114,15 @@ class ControlArbiter:
                     "for %.0f s", op.label, self.reserve_s)
         return True
 
-    def release(self, op: Operator, by: str) -> Optional[Operator]:
-        """The controller gives control up (or the robot operator approves the next one)."""
+    def release(self, op: Operator, by: str, to: Optional[Operator] = None) -> Optional[Operator]:
+        """The controller gives control up to `to` or the first waiting operator (or the robot operator
+        approves one)."""
         if self.controller is not op:
             return None
-        nxt = self.waiting[0] if self.waiting else None
+        nxt = to if to in self.waiting else (self.requests or self.waiting or [None])[0]
         self.controller = None
         self.reserved_for = ""
-        op.role = "waiting"
+        op.role, op.asked_at = "waiting", 0.0
         self.waiting.append(op)  # still connected: it may get control back the same way
         if nxt is not None:
             self._make_controller(nxt)
@@ -115,22 +132,44 @@ class ControlArbiter:
             self._event("operator %s released control (%s); nobody has it now", op.label, by)
         return nxt
 
-    def approve(self, t: float) -> Optional[Operator]:
-        """The robot operator hands control to the first waiting operator."""
+    def approve(self, t: float, op: Optional[Operator] = None) -> Optional[Operator]:
+        """The robot operator hands control to `op`, or else to the oldest pending request, or else
+        to the first waiting operator."""
+        if op is not None and op not in self.waiting:
+            log.warning("approve: %s is not waiting for control", op.label)
+            return None
         if not self.waiting:
             log.warning("approve: no operator is waiting for control")
             return None
+        nxt = op or (self.requests or self.waiting)[0]
         if self.controller is not None:
-            return self.release(self.controller, "approved")
-        nxt = self.waiting[0]
+            return self.release(self.controller, "approved", nxt)
         self._make_controller(nxt)
         self._event("take-over (approved by the robot operator): %s has control", nxt.label)
         return nxt
 
+    def refuse(self, op: Operator) -> bool:
+        """The robot operator refuses `op`'s pending take-over request; the controller keeps control."""
+        if op not in self.waiting or not op.asked_at:
+            return False
+        op.asked_at, op.answer = 0.0, "refused"
+        holder = self.controller.label if self.controller else "nobody"
+        self._event("take-over request of %s refused by the robot operator; control stays with %s", op.label,
+                    holder)
+        return True
+
     def take(self, op: Operator, t: float) -> bool:
-        """A waiting operator asks for control that nobody holds."""
+        """A waiting operator asks for control: it gets control that nobody holds; control that someone
+        holds (or that is reserved) becomes a take-over request for the robot operator (False)."""
         reserved = self.reserved_for and t < self.reserved_until and self.reserved_for != op.client_id
-        if self.controller is not None or reserved or op not in self.waiting:
+        if op not in self.waiting:
+            return False
+        if self.controller is not None or reserved:
+            if not op.asked_at:
+                op.asked_at, op.answer = t, ""
+                holder = self.controller.label if self.controller else "the operator whose link dropped"
+                self._event("operator %s asks to take over from %s: waiting for the robot operator's approval",
+                            op.label, holder)
             return False
         self._make_controller(op)
         self._event("operator %s took control (nobody held it)", op.label)

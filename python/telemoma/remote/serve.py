@@ -4,13 +4,16 @@ Runs next to the robot interface (on the robot PC, or beside `telemoma sim`): th
 staleness timeouts, limits and e-stop latch run here, at the control rate, whatever the network does.
 The operator connects with `telemoma teleop --remote wss://HOST:PORT --config ...`.
 
-On its standard input (a terminal or a pipe), one command a line: `approve` (hand control to a waiting
-operator), `estop`, `reset` or `status`; with ROS (not --dry-run), the services
-/telemoma/remote/approve and /telemoma/remote/status (std_srvs/Trigger) do the same (robot_ros.py).
+The robot operator decides on take-over requests from the approval page (--approval-page, on
+loopback by default: its URL with a fresh token is written next to the token file), from its
+standard input (a terminal or a pipe), one command a line: `approve`, `refuse`, `estop`, `reset` or
+`status`, or with ROS (not --dry-run) from the services /telemoma/remote/approve, .../refuse and
+.../status (std_srvs/Trigger; robot_ros.py). All of them decide through the same code (desk.py).
 """
 
 import argparse
 import logging
+import os
 import signal
 import sys
 import threading
@@ -21,8 +24,9 @@ from ..channel.loop import ControlLoop
 from ..channel.schema import Action, SafetySignal
 from ..config import ConfigError
 from . import DEFAULT_PORT, auth, realtime
+from .approval_page import ApprovalPage, parse_where
 from .console_sources import robot_targets
-from .robot_ros import status_line
+from .desk import decide_and_wait, status_line
 from .server import RemoteServer, ServerSettings
 from .streams import LinkStreams
 from .video import CameraHub
@@ -55,6 +59,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                         "--synthetic-camera a synthetic head_depth)")
     p.add_argument("--synthetic-camera", default="", metavar="WxH@FPS",
                    help="stream a synthetic pattern camera 'head' instead of ROS topics (tests, benchmarks)")
+    p.add_argument("--approval-page", default="127.0.0.1:0", metavar="[HOST:]PORT|off",
+                   help="the robot operator's page to approve or refuse take-over requests (default "
+                        "127.0.0.1:0: loopback, any free port; HOST may be a network interface); its URL, with "
+                        "a token made at every start, goes to approval-url.txt beside the token file")
     p.add_argument("--rt-priority", type=int, default=0, metavar="N",
                    help="real-time priority (SCHED_RR 1-49) for the network and control threads; needs root, "
                         "CAP_SYS_NICE or an rtprio limit (default 0: normal scheduling)")
@@ -74,8 +82,8 @@ def _synthetic(spec: str) -> Tuple[Tuple[int, int], float]:
 def _stdin_commands(server: RemoteServer, channel: Channel, stop: threading.Event) -> None:
     for line in sys.stdin:
         cmd = line.strip().lower()
-        if cmd == "approve":
-            server.approve()
+        if cmd in ("approve", "refuse"):
+            print(decide_and_wait(server, cmd, None, "the robot operator's terminal")[1], flush=True)
         elif cmd == "estop":
             channel.emergency_stop("robot operator")
         elif cmd == "reset":
@@ -83,7 +91,7 @@ def _stdin_commands(server: RemoteServer, channel: Channel, stop: threading.Even
         elif cmd == "status":
             print(f"{status_line(server, channel)}; stats: {server.stats}", flush=True)
         elif cmd:
-            print("commands: approve, estop, reset, status", flush=True)
+            print("commands: approve, refuse, estop, reset, status", flush=True)
         if stop.is_set():
             return
 
@@ -100,6 +108,7 @@ def run(args: argparse.Namespace) -> int:
         from ..devices.web.access import resolve_host
 
         host = resolve_host(args.host)  # an address, or a network interface such as wlan0
+        page_at = parse_where(args.approval_page)
         from .sources import parse_camera_args, profile_cameras, profile_depth_cameras
 
         topics = {} if (args.no_cameras or synthetic) else (parse_camera_args(args.camera) or profile_cameras(profile))
@@ -152,14 +161,19 @@ def run(args: argparse.Namespace) -> int:
                               max_age_s=args.max_age_ms / 1e3, link_timeout_s=args.link_timeout_ms / 1e3)
     server = RemoteServer(settings, token, channel, profile.name, list(profile.arms), observe, joints,
                           streams=LinkStreams(hub), targets=lambda: robot_targets(robot))
+    page = None if page_at is None else ApprovalPage(server, lambda: channel.estopped, page_at[0], page_at[1],
+                                                     not args.no_tls, args.cert_dir, os.path.dirname(token_path))
     stop = threading.Event()
     for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
         signal.signal(sig, lambda *_: stop.set())
     try:
         robot.start()
         server.start()
+        if page is not None:
+            page.start()
     except (RobotError, RuntimeError) as exc:
         log.error("%s", exc)
+        server.stop()
         robot.stop()
         return 1
     print(f"listening on {'ws' if args.no_tls else 'wss'}://{host}:{server.port} for {profile.name}"
@@ -178,6 +192,8 @@ def run(args: argparse.Namespace) -> int:
     try:
         loop.run(duration=args.duration, stop=stop)
     finally:
+        if page is not None:
+            page.stop()
         server.stop()
         robot.stop()
         for c in closers:

@@ -9,6 +9,8 @@ stops the robot at once, a silent one after the staleness timeout; unanswered pi
 """
 
 import asyncio
+import concurrent.futures
+import itertools
 import logging
 import ssl
 from dataclasses import dataclass
@@ -79,6 +81,7 @@ class RemoteServer:
         self._syncs: Dict[int, ClockSync] = {}
         self._conn_buckets: Dict[str, TokenBucket] = {}
         self._open = 0
+        self._numbers = itertools.count(1)  # connection serial numbers (the approval page names operators by them)
         self._aio = LoopThread("remote-server", log, "the remote server")
         self.stats = {"connections": 0, "refused": 0, "actions": 0, "late": 0, "invalid": 0, "rate_limited": 0}
         self.refusals: List[str] = []  # recent refusal reasons with peers (tests, status)
@@ -107,9 +110,12 @@ class RemoteServer:
         """Run fn on the server loop (from any thread)."""
         self._aio.call(fn)
 
-    def approve(self) -> None:
-        """The robot side's operator hands control to the first waiting operator."""
-        self.call(lambda: self._after_change(self.arbiter.approve(now())))
+    def submit(self, fn: Callable[[], Any]) -> "Optional[concurrent.futures.Future[Any]]":
+        """Run fn on the server loop (from any thread); its outcome as a future (None: not running)."""
+        async def run() -> Any:
+            return fn()
+
+        return self._aio.submit(run())
 
     async def _serve(self, ctx: Optional[ssl.SSLContext]) -> None:
         from websockets.asyncio.server import serve
@@ -194,7 +200,8 @@ class RemoteServer:
         if not mac or not auth.verify(self._token, nonce, cid, mac):
             await self._refuse(ws, peer, "missing or wrong token" if mac else "no token given")
             return None
-        return Operator(peer=peer, client_id=cid, name=name or "operator", ws=ws, last_pong=now())
+        return Operator(peer=peer, client_id=cid, name=name or "operator", ws=ws, last_pong=now(),
+                        number=next(self._numbers))
 
     # ------------------------------------------------------------------ connections
     async def _handle(self, ws: Any) -> None:
@@ -244,13 +251,16 @@ class RemoteServer:
         for s in self.arbiter.stop_samples(source, now()):
             self.channel.submit(s)
 
-    def _after_change(self, new: Optional[Operator]) -> None:
+    def control_changed(self, new: Optional[Operator]) -> None:
         """Tell every operator its role after control moved; the robot stops for the hand-over."""
         if new is None:
             return
         self._stop_robot(f"remote:{new.name}")
         for op in self._ops.values():
-            asyncio.ensure_future(send(op.ws, dumps({"type": "role", "role": op.role})))
+            self.tell_role(op)
+
+    def tell_role(self, op: Operator) -> None:
+        post(op.ws, dumps({"type": "role", "role": op.role, "request": op.request}))
 
     async def _receive(self, op: Operator, sync: ClockSync) -> None:
         s = self.settings
@@ -290,10 +300,12 @@ class RemoteServer:
                 elif kind == "reset" and op.role == "controller":
                     self.channel.submit(SafetySignal(source=source, reset=True))
                 elif kind == "release":
-                    self._after_change(self.arbiter.release(op, "released"))
+                    self.control_changed(self.arbiter.release(op, "released"))
                 elif kind == "take":
                     if self.arbiter.take(op, t):
-                        self._after_change(op)
+                        self.control_changed(op)
+                    else:
+                        self.tell_role(op)  # its request waits for the robot operator (or it has control)
                 elif kind == "video":
                     self.streams.request(id(op), op.ws, msg)
                 elif kind == "bye":
@@ -351,7 +363,7 @@ class RemoteServer:
                 return
             k += 1
             status = sync.summary()
-            post(op.ws, dumps({"type": "ping", "id": k, "ts": now(), "role": op.role,
+            post(op.ws, dumps({"type": "ping", "id": k, "ts": now(), "role": op.role, "request": op.request,
                                 "offset_ms": status["offset_ms"], "rtt_ms": status["rtt_p50_ms"],
                                 "counts": op.counts, "events": self.arbiter.events[-3:],
                                 "reengage": sorted(self.arbiter.need_release)}))
@@ -362,7 +374,7 @@ class RemoteServer:
         period = 1.0 / self.settings.obs_hz
         while True:
             await asyncio.sleep(period)
-            self._after_change(self.arbiter.expire(now()))
+            self.control_changed(self.arbiter.expire(now()))
             if not self._ops:
                 continue
             obs, action = self.observe()

@@ -58,8 +58,10 @@ function onState(s) {
     $("link").textContent = `${l.connected ? "connected" : "RECONNECTING"} ${s.url} - ${l.role || "-"} (connects ${l.connects})`;
     $("rtt").textContent = `${fmt(l.action_rtt_ms.last, " ms", 1)} (p50 ${fmt(l.action_rtt_ms.p50, "", 1)}, p99 ${fmt(l.action_rtt_ms.p99, "", 1)})`;
     $("offset").textContent = `${fmt(l.offset_ms, " ms", 2)} (server RTT ${fmt(l.server_rtt_ms, " ms", 1)})`;
-    $("controller").textContent = `control: ${s.controller || "nobody"}; you are ${l.role || "-"}` +
+    const req = {pending: " - waiting for the robot operator's approval", refused: " - the robot operator refused your take-over request"}[l.request] || "";
+    $("controller").textContent = `control: ${s.controller || "nobody"}; you are ${l.role || "-"}${req}` +
       (l.reengage && l.reengage.length ? ` - release and re-engage: ${l.reengage.join(", ")}` : "");
+    $("controller").dataset.request = l.request || "";
     const ev = $("events"); ev.innerHTML = "";
     (l.events || []).forEach((e) => { const li = document.createElement("li"); li.textContent = e; ev.appendChild(li); });
   } else {

@@ -1,0 +1,203 @@
+"""The robot operator's approval page of `telemoma remote serve` (a child process, dry-run robot):
+a second operator's take-over request is listed with its peer address; Approve passes control, Refuse
+keeps the first operator; every decision is logged with the page client's address. Over the page's
+WebSocket directly, and in Debian's headless Chromium; a missing or wrong token is refused."""
+
+import json
+import os
+import re
+import ssl
+import urllib.error
+import urllib.request
+
+import pytest
+
+from browser_rig import chromium, needs_chromium
+from conftest import Processes, wait_for
+from remote_rig import RobotSide
+
+
+@pytest.fixture(scope="module")
+def side(tmp_path_factory):
+    procs = Processes()
+    try:
+        yield RobotSide(procs, str(tmp_path_factory.mktemp("approval")), dry_run=True)
+    finally:
+        procs.stop_all()
+
+
+def page_url(side) -> str:
+    path = os.path.join(side.tmp, "approval-url.txt")
+    wait_for(lambda: os.path.exists(path), 20, what="the approval page URL file")
+    assert os.stat(path).st_mode & 0o077 == 0  # only the user can read the token
+    with open(path) as f:
+        url = f.read().strip()
+    assert url.startswith("https://127.0.0.1:") and "token=" in url, url  # loopback and TLS by default
+    assert url.split("token=")[1] not in side.text()  # the token is never logged
+    return url
+
+
+def no_verify() -> ssl.SSLContext:
+    ctx = ssl.SSLContext(ssl.PROTOCOL_TLS_CLIENT)
+    ctx.check_hostname = False
+    ctx.verify_mode = ssl.CERT_NONE  # the robot's self-signed certificate
+    return ctx
+
+
+def peer(side, name: str) -> str:
+    """The address the robot side logged for operator `name`."""
+    m = wait_for(lambda: re.search(rf"operator {name} connected from (\S+) as", side.text()), 10,
+                 what=f"{name}'s connection logged")
+    return m.group(1)
+
+
+def two_operators(side, first: str, second: str):
+    a = side.link(first)
+    wait_for(lambda: a.role == "controller", 10, what=f"{first} in control")
+    b = side.link(second)
+    wait_for(lambda: b.role == "waiting" and b.request == "pending", 10, what=f"{second}'s request pending")
+    return a, b
+
+
+class PageSocket:
+    """The page's WebSocket, as the page's script uses it."""
+
+    def __init__(self, url: str, **kw) -> None:
+        from websockets.sync.client import connect
+
+        base, token = url.split("/?token=")
+        self.ws = connect(base.replace("https://", "wss://") + f"/ws?token={token}", ssl=no_verify(),
+                          open_timeout=10, **kw)
+
+    def state(self, pred, what: str):
+        def one():
+            m = json.loads(self.ws.recv(5))
+            return m if m["type"] == "state" and pred(m) else None
+
+        return wait_for(one, 15, interval=0.0, what=what)
+
+    def ask(self, msg) -> dict:
+        self.ws.send(json.dumps(msg))
+
+        def one():
+            m = json.loads(self.ws.recv(5))
+            return m if m["type"] == "result" else None
+
+        return wait_for(one, 10, interval=0.0, what=f"the answer to {msg}")
+
+    def close(self) -> None:
+        self.ws.close()
+
+
+def test_the_page_socket_refuses_and_approves_a_take_over(side):
+    url = page_url(side)
+    a, b = two_operators(side, "alice", "bob")
+    page = PageSocket(url)
+    try:
+        st = page.state(lambda s: s["requests"], "bob's request on the page")
+        assert st["controller"]["name"] == "alice" and st["controller"]["peer"] == peer(side, "alice")
+        (req,) = st["requests"]
+        assert req["name"] == "bob" and req["peer"] == peer(side, "bob") and req["request"] == "pending"
+        # nonsense changes nothing
+        for bad in ({"type": "approve", "number": True}, {"type": "delete"}, [1, 2], {"type": "refuse", "number": "1"}):
+            assert not page.ask(bad)["ok"]
+        r = page.ask({"type": "approve", "number": req["number"] + 1000})
+        assert not r["ok"] and "not waiting" in r["message"]
+        assert a.role == "controller" and b.role == "waiting"
+        # refuse: alice keeps control, bob is told
+        r = page.ask({"type": "refuse", "number": req["number"]})
+        assert r["ok"] and "alice" in r["message"] and "keeps control" in r["message"], r
+        wait_for(lambda: b.request == "refused", 5, what="bob told of the refusal")
+        assert a.role == "controller" and b.role == "waiting"
+        st = page.state(lambda s: not s["requests"], "the request gone from the page")
+        assert st["controller"]["name"] == "alice" and st["waiting"][0]["request"] == "refused"
+        assert not page.ask({"type": "refuse", "number": req["number"]})["ok"]  # nothing left to refuse
+        wait_for(lambda: re.search(r"refuse from approval page 127\.0\.0\.1:\d+: take-over request of bob",
+                                   side.text()), 5, what="the refusal logged with the page's address")
+        # bob asks again; approve passes control
+        b.send_control("take")
+        wait_for(lambda: b.request == "pending", 5, what="bob's new request")
+        (req,) = page.state(lambda s: s["requests"], "the new request on the page")["requests"]
+        r = page.ask({"type": "approve", "number": req["number"]})
+        assert r["ok"] and r["message"].startswith("control passed to bob"), r
+        wait_for(lambda: b.role == "controller" and a.role == "waiting", 5, what="the approved take-over")
+        assert b.request == "" and a.request == ""  # alice released into waiting: she has not asked
+        wait_for(lambda: re.search(r"approve from approval page 127\.0\.0\.1:\d+: control passed to bob",
+                                   side.text()), 5, what="the approval logged with the page's address")
+        assert "take-over (approved): control passes from alice" in side.text()
+    finally:
+        page.close()
+        b.stop()
+        a.stop()
+
+
+def test_the_page_needs_its_token_and_its_own_origin(side):
+    from websockets.exceptions import InvalidStatus
+
+    url = page_url(side)
+    base = url.split("/?token=")[0]
+    assert b"Take-over requests" in urllib.request.urlopen(url, context=no_verify(), timeout=10).read()
+    for bad in (base + "/", base + "/?token=wrong", base + "/?token=", base + "/?tok=" + url.split("token=")[1]):
+        with pytest.raises(urllib.error.HTTPError) as e:
+            urllib.request.urlopen(bad, context=no_verify(), timeout=10)
+        assert e.value.code == 403
+    n = side.text().count("approval page: refused")
+    with pytest.raises(InvalidStatus):
+        PageSocket(base + "/?token=wrong")
+    with pytest.raises(InvalidStatus):
+        PageSocket(url, origin="https://evil.example")
+    wait_for(lambda: side.text().count("approval page: refused 127.0.0.1:") >= n + 2, 5,
+             what="the refusals logged with the peer address")
+    with pytest.raises(urllib.error.HTTPError) as e:  # nothing but the page and its two assets
+        urllib.request.urlopen(base + "/../token", context=no_verify(), timeout=10)
+    assert e.value.code in (403, 404)
+
+
+@pytest.fixture(scope="module")
+def browser():
+    yield from chromium("--ignore-certificate-errors", "--window-size=1000,800")
+
+
+@needs_chromium
+def test_approve_and_refuse_by_clicking_in_chromium(side, browser):
+    from selenium.common.exceptions import NoSuchElementException, StaleElementReferenceException
+    from selenium.webdriver.common.by import By
+
+    url = page_url(side)
+    browser.get(url.split("?")[0] + "?token=wrong")
+    assert "forbidden" in browser.find_element(By.TAG_NAME, "body").text
+    a, b = two_operators(side, "carol", "dave")
+    try:
+        browser.get(url)
+
+        def row():
+            try:
+                r = browser.find_element(By.CSS_SELECTOR, "#requests tbody tr")
+                return r if r.get_attribute("data-peer") and "dave" in r.text else None
+            except (NoSuchElementException, StaleElementReferenceException):
+                return None
+
+        r = wait_for(row, 20, what="dave's request listed on the page")
+        assert r.get_attribute("data-peer") == peer(side, "dave") and peer(side, "dave") in r.text
+        assert "carol" in browser.find_element(By.ID, "controller").text
+        art = os.environ.get("TELEMOMA_ARTIFACTS") or side.tmp
+        os.makedirs(art, exist_ok=True)
+        browser.save_screenshot(os.path.join(art, "remote_approval_page.png"))
+        number = r.get_attribute("id").split("-")[1]
+        browser.find_element(By.ID, f"refuse-{number}").click()
+        wait_for(lambda: b.request == "refused", 10, what="dave told of the refusal")
+        assert a.role == "controller" and b.role == "waiting"  # the first operator keeps control
+        wait_for(lambda: not browser.find_elements(By.CSS_SELECTOR, "#requests tbody tr"), 10,
+                 what="the request gone from the page")
+        assert "refused" in browser.find_element(By.ID, "result").text
+        b.send_control("take")
+        r = wait_for(row, 10, what="dave's new request listed")
+        browser.find_element(By.ID, f"approve-{r.get_attribute('id').split('-')[1]}").click()
+        wait_for(lambda: b.role == "controller" and a.role == "waiting", 10, what="control passed to dave")
+        wait_for(lambda: "dave" in browser.find_element(By.ID, "controller").text, 10, what="the page updated")
+        text = side.text()
+        assert re.search(r"refuse from approval page 127\.0\.0\.1:\d+: take-over request of dave", text)
+        assert re.search(r"approve from approval page 127\.0\.0\.1:\d+: control passed to dave", text)
+    finally:
+        b.stop()
+        a.stop()
