@@ -44,7 +44,7 @@ def operator(ros_node, tmp_path_factory):
     stop = threading.Event()
     try:
         start_sim(procs, camera=True)
-        side = RobotSide(procs, tmp)
+        side = RobotSide(procs, tmp, extra=["--depth"])  # the simulator's head depth too
         odom = Odometry()
         link = side.link("console-op", video=[{"camera": "*", "width": 320, "height": 240, "fps": 5}])
         profile = load_profile(link.robot)
@@ -150,6 +150,46 @@ def test_console_shows_camera_robot_and_its_estop_stops_the_base(browser, operat
     rec = browser.find_element(By.ID, "rec").text
     assert "not recording" in rec and "--remote" in rec, rec
     assert all(not b.is_enabled() for b in browser.find_elements(By.CSS_SELECTOR, "button.rec"))
+
+
+DEPTH_PIXELS_JS = """
+const i = document.getElementById('cam-head_depth');
+if (!i || +(i.dataset.frames || 0) < 2 || !i.complete || !i.naturalWidth) return null;
+const c = document.createElement('canvas'); c.width = i.naturalWidth; c.height = i.naturalHeight;
+const g = c.getContext('2d'); g.drawImage(i, 0, 0);
+const d = g.getImageData(0, 0, c.width, c.height).data, out = [];
+for (let y = 0; y < c.height; y += 4) for (let x = 0; x < c.width; x += 4) {
+  const k = 4 * (y * c.width + x); out.push(d[k], d[k + 1], d[k + 2]);
+}
+return {w: c.width, h: c.height, enc: i.dataset.enc, rgb: out};
+"""
+
+
+def test_console_shows_the_depth_stream_decoded_and_false_coloured(browser, operator):
+    """The simulator's head depth (16-bit PNG over the link, false-coloured on the operator side): the
+    page's depth picture, read back from a canvas, is the robot's depth frame in colour, not a blank."""
+    from selenium.webdriver.common.by import By
+
+    from telemoma.remote.depth import colorize, decode_png16
+
+    browser.get(operator["console"].url)
+    wait_for(lambda: browser.find_element(By.ID, "robot").text == "tiago", 20, what="the page to load")
+    shown = wait_for(lambda: browser.execute_script(DEPTH_PIXELS_JS), 30, what="a decoded depth picture")
+    assert shown["enc"] == "png16" and (shown["w"], shown["h"]) == (320, 240)
+    rgb = np.array(shown["rgb"], np.int16).reshape(60, 80, 3)
+    lit = rgb.max(axis=2) > 40
+    print(f"depth view: {lit.mean() * 100:.0f} % of the pixels coloured, channel spread "
+          f"{np.ptp(rgb.reshape(-1, 3), axis=0).tolist()}")
+    assert lit.mean() > 0.5  # readings everywhere but in gaps: not a black (blank or undecoded) picture
+    assert (np.ptp(rgb.reshape(-1, 3), axis=0) > 100).all()  # colours vary: near and far differ
+    f = operator["link"].frames["head_depth"]
+    mm = decode_png16(f.jpeg)
+    assert mm is not None and mm.shape == (240, 320)
+    want = colorize(mm)[::4, ::4].astype(np.int16)
+    err, blank = np.abs(rgb - want).mean(), np.abs(want).mean()
+    print(f"depth view vs the robot's depth frame coloured here: mean error {err:.1f} / 255 (a black picture: "
+          f"{blank:.0f})")
+    assert err < 20 < blank, (err, blank)  # the same picture, up to the page's JPEG
 
 
 def test_viser_panel_stays_folded_away_from_the_3d_view(browser, operator):
