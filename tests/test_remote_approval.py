@@ -109,6 +109,7 @@ def test_the_page_socket_refuses_and_approves_a_take_over(side):
         assert r["ok"] and "alice" in r["message"] and "keeps control" in r["message"], r
         wait_for(lambda: b.request == "refused", 5, what="bob told of the refusal")
         assert a.role == "controller" and b.role == "waiting"
+        assert b.summary()["request"] == "refused"  # what bob's console shows
         st = page.state(lambda s: not s["requests"], "the request gone from the page")
         assert st["controller"]["name"] == "alice" and st["waiting"][0]["request"] == "refused"
         assert not page.ask({"type": "refuse", "number": req["number"]})["ok"]  # nothing left to refuse
@@ -201,3 +202,24 @@ def test_approve_and_refuse_by_clicking_in_chromium(side, browser):
     finally:
         b.stop()
         a.stop()
+
+
+def test_where_the_page_listens():
+    from telemoma.remote.approval_page import parse_where
+
+    assert parse_where("off") is None
+    assert parse_where("0") == ("127.0.0.1", 0)  # loopback by default
+    assert parse_where("lo:8766") == ("127.0.0.1", 8766)  # a network interface by name
+    for bad in ("nowhere", "127.0.0.1:99999", "127.0.0.1:"):
+        with pytest.raises(ValueError, match="--approval-page"):
+            parse_where(bad)
+
+
+def test_a_bad_page_address_stops_remote_serve_with_a_clear_error(procs, tmp_path):
+    import subprocess
+
+    p = procs.telemoma("remote", "serve", "--robot", "tiago", "--dry-run", "--port", "0", "--token-file",
+                       str(tmp_path / "tok"), "--approval-page", "127.0.0.1:http", stdout=subprocess.PIPE,
+                       stderr=subprocess.STDOUT)
+    out = p.communicate(timeout=60)[0]
+    assert p.returncode == 1 and "--approval-page 127.0.0.1:http: expected [HOST:]PORT or off" in out, out

@@ -20,7 +20,7 @@ import secrets
 import sys
 from typing import Any, Callable, Dict, Optional, Tuple
 
-from ..devices.web.access import resolve_host, token_ok
+from ..devices.web.access import is_loopback, resolve_host, token_ok
 from ..devices.web.ratelimit import TokenBucket
 from ..lifecycle import LoopThread
 from . import desk
@@ -93,6 +93,8 @@ class ApprovalPage:
             except OSError as exc:
                 log.warning("approval page: cannot write %s (%s)", self.url_file, exc)
         log.info("approval page at %s?token=... (the full URL is in %s)", where, self.url_file or "no file")
+        if not self.tls and not is_loopback(self.host):
+            log.warning("the approval page on %s has NO TLS: its token crosses the network in clear", self.host)
         try:
             if sys.stdout.isatty():
                 print(f"approval page (take-over requests): {self.url}", flush=True)
