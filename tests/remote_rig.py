@@ -1,12 +1,14 @@
 """Test rig for the remote channel: `telemoma sim` and `telemoma remote serve` as child processes,
 the operator's RemoteLink in the test process (another process than the server), odometry watched
-at the simulator."""
+at the simulator; the robot operator's approval page as its script uses it."""
 
+import json
 import os
+import ssl
 import subprocess
 import threading
 import time
-from typing import Any, Dict, List, Optional, Sequence, Tuple
+from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 
@@ -176,3 +178,52 @@ def start_sim(procs: Any, robot: str = "tiago", camera: bool = True, prefix: Seq
 
         return procs.start(list(prefix) + [os.path.join(VENV_BIN, "telemoma"), *args])
     return procs.telemoma(*args, stdout=subprocess.DEVNULL)
+
+
+def page_url(side: RobotSide) -> str:
+    """The approval page's URL with its token, as `remote serve` wrote it beside the token file."""
+    path = os.path.join(side.tmp, "approval-url.txt")
+    wait_for(lambda: os.path.exists(path), 20, what="the approval page URL file")
+    assert os.stat(path).st_mode & 0o077 == 0  # only the user can read the token
+    with open(path) as f:
+        url = f.read().strip()
+    assert url.startswith("https://127.0.0.1:") and "token=" in url, url  # loopback and TLS by default
+    assert url.split("token=")[1] not in side.text()  # the token is never logged
+    return url
+
+
+def no_verify() -> ssl.SSLContext:
+    ctx = ssl.SSLContext(ssl.PROTOCOL_TLS_CLIENT)
+    ctx.check_hostname = False
+    ctx.verify_mode = ssl.CERT_NONE  # the robot's self-signed certificate
+    return ctx
+
+
+class PageSocket:
+    """The page's WebSocket, as the page's script uses it."""
+
+    def __init__(self, url: str, **kw: Any) -> None:
+        from websockets.sync.client import connect
+
+        base, token = url.split("/?token=")
+        self.ws = connect(base.replace("https://", "wss://") + f"/ws?token={token}", ssl=no_verify(),
+                          open_timeout=10, **kw)
+
+    def state(self, pred: Callable[[Dict[str, Any]], bool], what: str) -> Dict[str, Any]:
+        def one():
+            m = json.loads(self.ws.recv(5))
+            return m if m["type"] == "state" and pred(m) else None
+
+        return wait_for(one, 15, interval=0.0, what=what)
+
+    def ask(self, msg: Any) -> Dict[str, Any]:
+        self.ws.send(json.dumps(msg))
+
+        def one():
+            m = json.loads(self.ws.recv(5))
+            return m if m["type"] == "result" else None
+
+        return wait_for(one, 10, interval=0.0, what=f"the answer to {msg}")
+
+    def close(self) -> None:
+        self.ws.close()

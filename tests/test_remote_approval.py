@@ -3,10 +3,8 @@ a second operator's take-over request is listed with its peer address; Approve p
 keeps the first operator; every decision is logged with the page client's address. Over the page's
 WebSocket directly, and in Debian's headless Chromium; a missing or wrong token is refused."""
 
-import json
 import os
 import re
-import ssl
 import urllib.error
 import urllib.request
 
@@ -14,7 +12,7 @@ import pytest
 
 from browser_rig import chromium, needs_chromium
 from conftest import Processes, wait_for
-from remote_rig import RobotSide
+from remote_rig import PageSocket, RobotSide, no_verify, page_url
 
 
 @pytest.fixture(scope="module")
@@ -24,24 +22,6 @@ def side(tmp_path_factory):
         yield RobotSide(procs, str(tmp_path_factory.mktemp("approval")), dry_run=True)
     finally:
         procs.stop_all()
-
-
-def page_url(side) -> str:
-    path = os.path.join(side.tmp, "approval-url.txt")
-    wait_for(lambda: os.path.exists(path), 20, what="the approval page URL file")
-    assert os.stat(path).st_mode & 0o077 == 0  # only the user can read the token
-    with open(path) as f:
-        url = f.read().strip()
-    assert url.startswith("https://127.0.0.1:") and "token=" in url, url  # loopback and TLS by default
-    assert url.split("token=")[1] not in side.text()  # the token is never logged
-    return url
-
-
-def no_verify() -> ssl.SSLContext:
-    ctx = ssl.SSLContext(ssl.PROTOCOL_TLS_CLIENT)
-    ctx.check_hostname = False
-    ctx.verify_mode = ssl.CERT_NONE  # the robot's self-signed certificate
-    return ctx
 
 
 def peer(side, name: str) -> str:
@@ -57,36 +37,6 @@ def two_operators(side, first: str, second: str):
     b = side.link(second)
     wait_for(lambda: b.role == "waiting" and b.request == "pending", 10, what=f"{second}'s request pending")
     return a, b
-
-
-class PageSocket:
-    """The page's WebSocket, as the page's script uses it."""
-
-    def __init__(self, url: str, **kw) -> None:
-        from websockets.sync.client import connect
-
-        base, token = url.split("/?token=")
-        self.ws = connect(base.replace("https://", "wss://") + f"/ws?token={token}", ssl=no_verify(),
-                          open_timeout=10, **kw)
-
-    def state(self, pred, what: str):
-        def one():
-            m = json.loads(self.ws.recv(5))
-            return m if m["type"] == "state" and pred(m) else None
-
-        return wait_for(one, 15, interval=0.0, what=what)
-
-    def ask(self, msg) -> dict:
-        self.ws.send(json.dumps(msg))
-
-        def one():
-            m = json.loads(self.ws.recv(5))
-            return m if m["type"] == "result" else None
-
-        return wait_for(one, 10, interval=0.0, what=f"the answer to {msg}")
-
-    def close(self) -> None:
-        self.ws.close()
 
 
 def test_the_page_socket_refuses_and_approves_a_take_over(side):

@@ -12,7 +12,7 @@ import pytest
 
 from browser_rig import chromium, needs_chromium
 from conftest import ROOT, Processes, free_port, wait_for
-from remote_rig import Odometry, RobotSide, start_sim
+from remote_rig import Odometry, PageSocket, RobotSide, page_url, start_sim
 
 pytestmark = needs_chromium
 SCRIPT = """
@@ -54,7 +54,7 @@ def operator(ros_node, tmp_path_factory):
         session.start()
         th = threading.Thread(target=session.run, kwargs={"stop": stop}, daemon=True)
         th.start()
-        yield {"console": console, "odom": odom, "link": link, "session": session, "tmp": tmp}
+        yield {"console": console, "odom": odom, "link": link, "session": session, "tmp": tmp, "side": side}
         stop.set()
         th.join(5)
         session.stop()
@@ -211,6 +211,37 @@ def test_viser_panel_stays_folded_away_from_the_3d_view(browser, operator):
         assert "Scene tree" not in text and "Reset View" not in text, text[:500]  # the panel body is hidden
     finally:
         browser.switch_to.default_content()
+
+
+def test_console_shows_its_take_over_request_waiting_for_the_robot_operator(browser, operator):
+    """Another operator gets control (approved on the robot's approval page); "take control" on this
+    console then waits for the robot operator, and the console says so, then that it was refused."""
+    from selenium.webdriver.common.by import By
+
+    side, link = operator["side"], operator["link"]
+    browser.get(operator["console"].url)
+    shown = browser.find_element(By.ID, "controller")
+    wait_for(lambda: "you are controller" in shown.text, 20, what="this console in control")
+    other = side.link("other")
+    page = PageSocket(page_url(side))
+    try:
+        (req,) = page.state(lambda s: s["requests"], "the other operator's request")["requests"]
+        assert req["name"] == "other" and page.ask({"type": "approve", "number": req["number"]})["ok"]
+        wait_for(lambda: link.role == "waiting" and other.role == "controller", 10, what="the hand-over")
+        wait_for(lambda: "you are waiting" in shown.text and shown.get_attribute("data-request") == "", 10,
+                 what="the console waiting, without a request")
+        browser.find_element(By.ID, "take").click()
+        wait_for(lambda: "waiting for the robot operator's approval" in shown.text, 10,
+                 what="the console's request pending")
+        assert shown.get_attribute("data-request") == "pending" and other.role == "controller"
+        (req,) = page.state(lambda s: s["requests"], "this console's request on the page")["requests"]
+        assert req["name"] == "console-op"
+        assert page.ask({"type": "refuse", "number": req["number"]})["ok"]
+        wait_for(lambda: "refused your take-over request" in shown.text, 10, what="the refusal on the console")
+        assert other.role == "controller" and link.role == "waiting"
+    finally:
+        page.close()
+        other.stop()  # signs off: control is free again
 
 
 def test_console_refuses_a_websocket_without_its_key(operator):
