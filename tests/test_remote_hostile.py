@@ -187,6 +187,13 @@ def test_the_robot_operator_approves_a_take_over(side):
         side.command("approve")
         wait_for(lambda: b.role == "controller" and a.role == "waiting", 10, what="the approved take-over")
         assert "take-over (approved): control passes from first" in side.text()
+        a.send_control("take")
+        wait_for(lambda: a.request == "pending", 5, what="first's take-over request")
+        side.command("refuse")
+        wait_for(lambda: a.request == "refused", 5, what="the refusal from the terminal")
+        assert b.role == "controller" and a.role == "waiting"
+        wait_for(lambda: "refuse from the robot operator's terminal: take-over request of first" in side.text(), 5,
+                 what="the refusal logged")
     finally:
         a.stop()
         b.stop()

@@ -125,6 +125,17 @@ def test_the_robot_operator_approves_a_take_over_by_ros_service(rig):
             wait_for(lambda: b.role == "controller" and a.role == "waiting", 10, what="the approved take-over")
             wait_for(lambda: "approve from ROS service caller" in side.text(), 5, what="the call logged")
             assert "take-over (approved): control passes from erin" in side.text()
+            refuse = rospy.ServiceProxy("/telemoma/remote/refuse", Trigger)
+            r = refuse()
+            assert not r.success and "no take-over request" in r.message  # erin released: she has not asked
+            a.send_control("take")
+            wait_for(lambda: a.request == "pending", 5, what="erin's take-over request")
+            assert "erin" in status().message and "asks for control" in status().message
+            r = refuse()
+            assert r.success and "request of erin" in r.message and "frank" in r.message, r.message
+            wait_for(lambda: a.request == "refused", 5, what="erin told")
+            assert b.role == "controller" and a.role == "waiting"
+            wait_for(lambda: "refuse from ROS service caller" in side.text(), 5, what="the refusal logged")
         finally:
             b.stop()
     finally:
