@@ -5,6 +5,8 @@ WebSocket directly, and in Debian's headless Chromium; a missing or wrong token 
 
 import os
 import re
+import socket
+import subprocess
 import urllib.error
 import urllib.request
 
@@ -166,10 +168,17 @@ def test_where_the_page_listens():
 
 
 def test_a_bad_page_address_stops_remote_serve_with_a_clear_error(procs, tmp_path):
-    import subprocess
-
     p = procs.telemoma("remote", "serve", "--robot", "tiago", "--dry-run", "--port", "0", "--token-file",
                        str(tmp_path / "tok"), "--approval-page", "127.0.0.1:http", stdout=subprocess.PIPE,
                        stderr=subprocess.STDOUT)
     out = p.communicate(timeout=60)[0]
     assert p.returncode == 1 and "--approval-page 127.0.0.1:http: expected [HOST:]PORT or off" in out, out
+    with socket.socket() as taken:  # a page asked for on a port in use: it says so and does not serve
+        taken.bind(("127.0.0.1", 0))
+        taken.listen(1)
+        port = taken.getsockname()[1]
+        p = procs.telemoma("remote", "serve", "--robot", "tiago", "--dry-run", "--port", "0", "--token-file",
+                           str(tmp_path / "tok"), "--cert-dir", str(tmp_path / "certs"), "--approval-page",
+                           f"127.0.0.1:{port}", stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
+        out = p.communicate(timeout=60)[0]
+    assert p.returncode == 1 and f"cannot serve the approval page on 127.0.0.1:{port}" in out, out

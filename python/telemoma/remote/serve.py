@@ -32,6 +32,7 @@ from .streams import LinkStreams
 from .video import CameraHub
 
 log = logging.getLogger("telemoma.remote")
+DEFAULT_PAGE = "127.0.0.1:0"
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -59,7 +60,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                         "--synthetic-camera a synthetic head_depth)")
     p.add_argument("--synthetic-camera", default="", metavar="WxH@FPS",
                    help="stream a synthetic pattern camera 'head' instead of ROS topics (tests, benchmarks)")
-    p.add_argument("--approval-page", default="127.0.0.1:0", metavar="[HOST:]PORT|off",
+    p.add_argument("--approval-page", default=DEFAULT_PAGE, metavar="[HOST:]PORT|off",
                    help="the robot operator's page to approve or refuse take-over requests (default "
                         "127.0.0.1:0: loopback, any free port; HOST may be a network interface); its URL, with "
                         "a token made at every start, goes to approval-url.txt beside the token file")
@@ -170,7 +171,13 @@ def run(args: argparse.Namespace) -> int:
         robot.start()
         server.start()
         if page is not None:
-            page.start()
+            try:
+                page.start()
+            except RuntimeError as exc:
+                if args.approval_page != DEFAULT_PAGE:
+                    raise  # the page asked for: a clear error
+                log.error("%s: approve take-overs from this terminal or the ROS services", exc)
+                page = None
     except (RobotError, RuntimeError) as exc:
         log.error("%s", exc)
         server.stop()
