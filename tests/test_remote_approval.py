@@ -13,7 +13,7 @@ import urllib.request
 import pytest
 
 from browser_rig import chromium, needs_chromium
-from conftest import Processes, wait_for
+from conftest import ROOT, Processes, wait_for
 from remote_rig import PageSocket, RobotSide, no_verify, page_url
 
 
@@ -108,7 +108,7 @@ def test_the_page_needs_its_token_and_its_own_origin(side):
 
 @pytest.fixture(scope="module")
 def browser():
-    yield from chromium("--ignore-certificate-errors", "--window-size=1000,800")
+    yield from chromium("--ignore-certificate-errors", "--window-size=900,560", "--force-device-scale-factor=1")
 
 
 @needs_chromium
@@ -136,6 +136,8 @@ def test_approve_and_refuse_by_clicking_in_chromium(side, browser):
         art = os.environ.get("TELEMOMA_ARTIFACTS") or side.tmp
         os.makedirs(art, exist_ok=True)
         browser.save_screenshot(os.path.join(art, "remote_approval_page.png"))
+        if os.environ.get("TELEMOMA_UPDATE_DOCS"):
+            browser.save_screenshot(os.path.join(ROOT, "docs", "remote_approval_page.png"))
         number = r.get_attribute("id").split("-")[1]
         browser.find_element(By.ID, f"refuse-{number}").click()
         wait_for(lambda: b.request == "refused", 10, what="dave told of the refusal")

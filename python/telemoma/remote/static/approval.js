@@ -35,6 +35,7 @@ function onState(s) {
   s.requests.forEach((o) => { body.querySelector(`#request-${o.number} .age`).textContent = `${o.waiting_s.toFixed(0)} s`; });
   $("norequest").classList.toggle("hidden", s.requests.length > 0);
   const w = $("waiting"); w.innerHTML = "";
+  if (!s.waiting.length) { const li = document.createElement("li"); li.className = "muted"; li.textContent = "nobody"; w.appendChild(li); }
   s.waiting.forEach((o) => {
     const li = document.createElement("li"); li.textContent = who(o) + (o.request === "refused" ? " - request refused" : "");
     w.appendChild(li);
