@@ -9,10 +9,13 @@ threads get its outcome as a future, so nobody waits on the control path.
 
 import concurrent.futures
 import logging
-import time
-from typing import Any, Dict, List, Optional, Tuple
+from typing import TYPE_CHECKING, Any, Dict, Optional, Tuple
 
 from ..channel.schema import now
+
+if TYPE_CHECKING:
+    from .control import Operator
+    from .server import RemoteServer
 
 log = logging.getLogger("telemoma.remote")
 
@@ -20,11 +23,11 @@ VERBS = ("approve", "refuse")
 DECISION_TIMEOUT_S = 2.0
 
 
-def _find(server: Any, number: int) -> Any:
+def _find(server: "RemoteServer", number: int) -> "Optional[Operator]":
     return next((o for o in server.arbiter.waiting if o.number == number), None)
 
 
-def decide(server: Any, verb: str, number: Optional[int], by: str) -> Tuple[bool, str]:
+def decide(server: "RemoteServer", verb: str, number: Optional[int], by: str) -> Tuple[bool, str]:
     """Approve or refuse; on the server loop. `number` names a waiting operator (None: approve the
     oldest request, else the first waiting operator; refuse the oldest request)."""
     arb = server.arbiter
@@ -51,12 +54,13 @@ def decide(server: Any, verb: str, number: Optional[int], by: str) -> Tuple[bool
     return ok, msg
 
 
-def submit(server: Any, verb: str, number: Optional[int], by: str) -> "Optional[concurrent.futures.Future[Any]]":
+def submit(server: "RemoteServer", verb: str, number: Optional[int],
+           by: str) -> "Optional[concurrent.futures.Future[Any]]":
     """decide() on the server loop, from any thread; None when the server is not running."""
     return server.submit(lambda: decide(server, verb, number, by))
 
 
-def decide_and_wait(server: Any, verb: str, number: Optional[int], by: str,
+def decide_and_wait(server: "RemoteServer", verb: str, number: Optional[int], by: str,
                     timeout_s: float = DECISION_TIMEOUT_S) -> Tuple[bool, str]:
     """For threads that may wait (a ROS service call, the terminal): the decision's outcome."""
     fut = submit(server, verb, number, by)
@@ -70,26 +74,26 @@ def decide_and_wait(server: Any, verb: str, number: Optional[int], by: str,
         return False, f"no answer from the remote server within {timeout_s:.0f} s"
 
 
-def _who(op: Any, t: float) -> Dict[str, Any]:
+def _who(op: "Operator", t: float) -> Dict[str, Any]:
     d = {"number": op.number, "name": op.name, "peer": op.peer, "request": op.request}
     if op.asked_at:
         d["waiting_s"] = round(max(0.0, t - op.asked_at), 1)
     return d
 
 
-def snapshot(server: Any, estopped: bool) -> Dict[str, Any]:
+def snapshot(server: "RemoteServer", estopped: bool) -> Dict[str, Any]:
     """Who controls, who asks, who waits (on the server loop)."""
     arb, t = server.arbiter, now()
-    requests: List[Any] = arb.requests
+    requests = arb.requests
     return {"robot": server.robot_name,
             "controller": _who(arb.controller, t) if arb.controller else None,
             "requests": [_who(o, t) for o in requests],
             "waiting": [_who(o, t) for o in arb.waiting if o not in requests],
             "reserved": bool(arb.reserved_for and t < arb.reserved_until),
-            "events": list(arb.events), "estop": bool(estopped), "time": time.time()}
+            "events": list(arb.events), "estop": bool(estopped)}
 
 
-def status_line(server: Any, channel: Any) -> str:
+def status_line(server: "RemoteServer", channel: Any) -> str:
     ctl = server.arbiter.controller
     waiting = ", ".join(o.label + (" (asks for control)" if o.asked_at else "") for o in server.arbiter.waiting)
     return f"controller: {ctl.label if ctl else 'none'}; waiting: {waiting or 'none'}; e-stop: {channel.estopped}"
