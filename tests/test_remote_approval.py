@@ -130,7 +130,7 @@ def test_approve_and_refuse_by_clicking_in_chromium(side, browser):
             except (NoSuchElementException, StaleElementReferenceException):
                 return None
 
-        r = wait_for(row, 20, what="dave's request listed on the page")
+        r = wait_for(row, 30, what="dave's request listed on the page")
         assert r.get_attribute("data-peer") == peer(side, "dave") and peer(side, "dave") in r.text
         assert "carol" in browser.find_element(By.ID, "controller").text
         art = os.environ.get("TELEMOMA_ARTIFACTS") or side.tmp
@@ -140,16 +140,16 @@ def test_approve_and_refuse_by_clicking_in_chromium(side, browser):
             browser.save_screenshot(os.path.join(ROOT, "docs", "remote_approval_page.png"))
         number = r.get_attribute("id").split("-")[1]
         browser.find_element(By.ID, f"refuse-{number}").click()
-        wait_for(lambda: b.request == "refused", 10, what="dave told of the refusal")
+        wait_for(lambda: b.request == "refused", 30, what="dave told of the refusal")
         assert a.role == "controller" and b.role == "waiting"  # the first operator keeps control
         wait_for(lambda: not browser.find_elements(By.CSS_SELECTOR, "#requests tbody tr"), 10,
                  what="the request gone from the page")
         assert "refused" in browser.find_element(By.ID, "result").text
         b.send_control("take")
-        r = wait_for(row, 10, what="dave's new request listed")
+        r = wait_for(row, 30, what="dave's new request listed")
         browser.find_element(By.ID, f"approve-{r.get_attribute('id').split('-')[1]}").click()
-        wait_for(lambda: b.role == "controller" and a.role == "waiting", 10, what="control passed to dave")
-        wait_for(lambda: "dave" in browser.find_element(By.ID, "controller").text, 10, what="the page updated")
+        wait_for(lambda: b.role == "controller" and a.role == "waiting", 30, what="control passed to dave")
+        wait_for(lambda: "dave" in browser.find_element(By.ID, "controller").text, 30, what="the page updated")
         text = side.text()
         assert re.search(r"refuse from approval page 127\.0\.0\.1:\d+: take-over request of dave", text)
         assert re.search(r"approve from approval page 127\.0\.0\.1:\d+: control passed to dave", text)

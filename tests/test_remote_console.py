@@ -152,6 +152,16 @@ def test_console_shows_camera_robot_and_its_estop_stops_the_base(browser, operat
     assert all(not b.is_enabled() for b in browser.find_elements(By.CSS_SELECTOR, "button.rec"))
 
 
+def page_without_3d_view(browser, url):
+    """The console with its 3-D view emptied: these tests do not look at it, and its software-rendered WebGL
+    would take the CPU from the page on a busy machine."""
+    from selenium.webdriver.common.by import By
+
+    browser.get(url)
+    wait_for(lambda: browser.find_element(By.ID, "robot").text == "tiago", 30, what="the page to load")
+    browser.execute_script("document.getElementById('view3d').src = 'about:blank';")
+
+
 DEPTH_PIXELS_JS = """
 const i = document.getElementById('cam-head_depth');
 if (!i || +(i.dataset.frames || 0) < 2 || !i.complete || !i.naturalWidth) return null;
@@ -168,12 +178,10 @@ return {w: c.width, h: c.height, enc: i.dataset.enc, rgb: out};
 def test_console_shows_the_depth_stream_decoded_and_false_coloured(browser, operator):
     """The simulator's head depth (16-bit PNG over the link, false-coloured on the operator side): the
     page's depth picture, read back from a canvas, is the robot's depth frame in colour, not a blank."""
-    from selenium.webdriver.common.by import By
 
     from telemoma.remote.depth import colorize, decode_png16
 
-    browser.get(operator["console"].url)
-    wait_for(lambda: browser.find_element(By.ID, "robot").text == "tiago", 20, what="the page to load")
+    page_without_3d_view(browser, operator["console"].url)
     shown = wait_for(lambda: browser.execute_script(DEPTH_PIXELS_JS), 30, what="a decoded depth picture")
     assert shown["enc"] == "png16" and (shown["w"], shown["h"]) == (320, 240)
     rgb = np.array(shown["rgb"], np.int16).reshape(60, 80, 3)
@@ -219,25 +227,26 @@ def test_console_shows_its_take_over_request_waiting_for_the_robot_operator(brow
     from selenium.webdriver.common.by import By
 
     side, link = operator["side"], operator["link"]
-    browser.get(operator["console"].url)
+    page_without_3d_view(browser, operator["console"].url)
     shown = browser.find_element(By.ID, "controller")
-    wait_for(lambda: "you are controller" in shown.text, 20, what="this console in control")
+    wait_for(lambda: "you are controller" in shown.text, 30, what="this console in control")
     other = side.link("other")
     page = PageSocket(page_url(side))
     try:
         (req,) = page.state(lambda s: s["requests"], "the other operator's request")["requests"]
         assert req["name"] == "other" and page.ask({"type": "approve", "number": req["number"]})["ok"]
         wait_for(lambda: link.role == "waiting" and other.role == "controller", 10, what="the hand-over")
-        wait_for(lambda: "you are waiting" in shown.text and shown.get_attribute("data-request") == "", 10,
+        wait_for(lambda: "you are waiting" in shown.text and shown.get_attribute("data-request") == "", 30,
                  what="the console waiting, without a request")
         browser.find_element(By.ID, "take").click()
-        wait_for(lambda: "waiting for the robot operator's approval" in shown.text, 10,
-                 what="the console's request pending")
+        wait_for(lambda: link.request == "pending", 30, what="the console's take-over request at the robot")
+        wait_for(lambda: "waiting for the robot operator's approval" in shown.text, 30,
+                 what="the console's request pending shown")
         assert shown.get_attribute("data-request") == "pending" and other.role == "controller"
         (req,) = page.state(lambda s: s["requests"], "this console's request on the page")["requests"]
         assert req["name"] == "console-op"
         assert page.ask({"type": "refuse", "number": req["number"]})["ok"]
-        wait_for(lambda: "refused your take-over request" in shown.text, 10, what="the refusal on the console")
+        wait_for(lambda: "refused your take-over request" in shown.text, 30, what="the refusal on the console")
         assert other.role == "controller" and link.role == "waiting"
     finally:
         page.close()
