@@ -10,12 +10,11 @@ import time
 import numpy as np
 import pytest
 
+from browser_rig import chromium, needs_chromium
 from conftest import ROOT, Processes, free_port, wait_for
-from remote_rig import Odometry, RobotSide, start_sim
+from remote_rig import Odometry, PageSocket, RobotSide, page_url, start_sim
 
-CHROMIUM, CHROMEDRIVER = shutil.which("chromium"), shutil.which("chromedriver")
-pytestmark = pytest.mark.skipif(not (CHROMIUM and CHROMEDRIVER),
-                                reason="needs Debian's chromium and chromium-driver (apt-get install ...)")
+pytestmark = needs_chromium
 SCRIPT = """
 devices:
   script:
@@ -27,19 +26,8 @@ devices:
 
 @pytest.fixture(scope="module")
 def browser():
-    from selenium import webdriver
-    from selenium.webdriver.chrome.service import Service
-
-    os.environ["SE_OFFLINE"] = "true"  # never let selenium-manager fetch anything
-    opts = webdriver.ChromeOptions()
-    opts.binary_location = CHROMIUM
-    for a in ("--headless=new", "--no-sandbox", "--disable-dev-shm-usage", "--window-size=1500,1000",
-              "--use-angle=swiftshader", "--enable-unsafe-swiftshader", "--force-device-scale-factor=1"):
-        opts.add_argument(a)
-    driver = webdriver.Chrome(service=Service(executable_path=CHROMEDRIVER), options=opts)
-    driver.set_script_timeout(20)
-    yield driver
-    driver.quit()
+    yield from chromium("--window-size=1500,1000", "--use-angle=swiftshader", "--enable-unsafe-swiftshader",
+                        "--force-device-scale-factor=1")
 
 
 @pytest.fixture(scope="module")
@@ -56,7 +44,7 @@ def operator(ros_node, tmp_path_factory):
     stop = threading.Event()
     try:
         start_sim(procs, camera=True)
-        side = RobotSide(procs, tmp)
+        side = RobotSide(procs, tmp, extra=["--depth"])  # the simulator's head depth too
         odom = Odometry()
         link = side.link("console-op", video=[{"camera": "*", "width": 320, "height": 240, "fps": 5}])
         profile = load_profile(link.robot)
@@ -66,7 +54,7 @@ def operator(ros_node, tmp_path_factory):
         session.start()
         th = threading.Thread(target=session.run, kwargs={"stop": stop}, daemon=True)
         th.start()
-        yield {"console": console, "odom": odom, "link": link, "session": session, "tmp": tmp}
+        yield {"console": console, "odom": odom, "link": link, "session": session, "tmp": tmp, "side": side}
         stop.set()
         th.join(5)
         session.stop()
@@ -164,6 +152,54 @@ def test_console_shows_camera_robot_and_its_estop_stops_the_base(browser, operat
     assert all(not b.is_enabled() for b in browser.find_elements(By.CSS_SELECTOR, "button.rec"))
 
 
+def page_without_3d_view(browser, url):
+    """The console with its 3-D view emptied: these tests do not look at it, and its software-rendered WebGL
+    would take the CPU from the page on a busy machine."""
+    from selenium.webdriver.common.by import By
+
+    browser.get(url)
+    wait_for(lambda: browser.find_element(By.ID, "robot").text == "tiago", 30, what="the page to load")
+    browser.execute_script("document.getElementById('view3d').src = 'about:blank';")
+
+
+DEPTH_PIXELS_JS = """
+const i = document.getElementById('cam-head_depth');
+if (!i || +(i.dataset.frames || 0) < 2 || !i.complete || !i.naturalWidth) return null;
+const c = document.createElement('canvas'); c.width = i.naturalWidth; c.height = i.naturalHeight;
+const g = c.getContext('2d'); g.drawImage(i, 0, 0);
+const d = g.getImageData(0, 0, c.width, c.height).data, out = [];
+for (let y = 0; y < c.height; y += 4) for (let x = 0; x < c.width; x += 4) {
+  const k = 4 * (y * c.width + x); out.push(d[k], d[k + 1], d[k + 2]);
+}
+return {w: c.width, h: c.height, enc: i.dataset.enc, rgb: out};
+"""
+
+
+def test_console_shows_the_depth_stream_decoded_and_false_coloured(browser, operator):
+    """The simulator's head depth (16-bit PNG over the link, false-coloured on the operator side): the
+    page's depth picture, read back from a canvas, is the robot's depth frame in colour, not a blank."""
+
+    from telemoma.remote.depth import colorize, decode_png16
+
+    page_without_3d_view(browser, operator["console"].url)
+    shown = wait_for(lambda: browser.execute_script(DEPTH_PIXELS_JS), 30, what="a decoded depth picture")
+    assert shown["enc"] == "png16" and (shown["w"], shown["h"]) == (320, 240)
+    rgb = np.array(shown["rgb"], np.int16).reshape(60, 80, 3)
+    lit = rgb.max(axis=2) > 40
+    print(f"depth view: {lit.mean() * 100:.0f} % of the pixels coloured, channel spread "
+          f"{np.ptp(rgb.reshape(-1, 3), axis=0).tolist()}")
+    assert lit.mean() > 0.5  # readings everywhere but in gaps: not a black (blank or undecoded) picture
+    assert (np.ptp(rgb.reshape(-1, 3), axis=0) > 100).all()  # colours vary: near and far differ
+    f = operator["link"].frames["head_depth"]
+    mm = decode_png16(f.jpeg)
+    assert mm is not None and mm.shape == (240, 320)
+    want = colorize(mm)[::4, ::4].astype(np.int16)
+    err, blank = np.abs(rgb - want).mean(), np.abs(want).mean()
+    print(f"depth view vs the robot's depth frame coloured here: mean error {err:.1f} / 255 (a black picture: "
+          f"{blank:.0f})")
+    assert err < 20 < blank, (err, blank)  # the same picture, up to the page's JPEG
+
+
 def test_viser_panel_stays_folded_away_from_the_3d_view(browser, operator):
     """viser's own panel (scene tree, buttons) is minimised to its title bar: it only is when the view
     is wider than viser's phone layout (576 px), where it would be a sheet over the view."""
@@ -183,6 +219,38 @@ def test_viser_panel_stays_folded_away_from_the_3d_view(browser, operator):
         assert "Scene tree" not in text and "Reset View" not in text, text[:500]  # the panel body is hidden
     finally:
         browser.switch_to.default_content()
+
+
+def test_console_shows_its_take_over_request_waiting_for_the_robot_operator(browser, operator):
+    """Another operator gets control (approved on the robot's approval page); "take control" on this
+    console then waits for the robot operator, and the console says so, then that it was refused."""
+    from selenium.webdriver.common.by import By
+
+    side, link = operator["side"], operator["link"]
+    page_without_3d_view(browser, operator["console"].url)
+    shown = browser.find_element(By.ID, "controller")
+    wait_for(lambda: "you are controller" in shown.text, 30, what="this console in control")
+    other = side.link("other")
+    page = PageSocket(page_url(side))
+    try:
+        (req,) = page.state(lambda s: s["requests"], "the other operator's request")["requests"]
+        assert req["name"] == "other" and page.ask({"type": "approve", "number": req["number"]})["ok"]
+        wait_for(lambda: link.role == "waiting" and other.role == "controller", 10, what="the hand-over")
+        wait_for(lambda: "you are waiting" in shown.text and shown.get_attribute("data-request") == "", 30,
+                 what="the console waiting, without a request")
+        browser.find_element(By.ID, "take").click()
+        wait_for(lambda: link.request == "pending", 30, what="the console's take-over request at the robot")
+        wait_for(lambda: "waiting for the robot operator's approval" in shown.text, 30,
+                 what="the console's request pending shown")
+        assert shown.get_attribute("data-request") == "pending" and other.role == "controller"
+        (req,) = page.state(lambda s: s["requests"], "this console's request on the page")["requests"]
+        assert req["name"] == "console-op"
+        assert page.ask({"type": "refuse", "number": req["number"]})["ok"]
+        wait_for(lambda: "refused your take-over request" in shown.text, 30, what="the refusal on the console")
+        assert other.role == "controller" and link.role == "waiting"
+    finally:
+        page.close()
+        other.stop()  # signs off: control is free again
 
 
 def test_console_refuses_a_websocket_without_its_key(operator):
