@@ -317,6 +317,7 @@ class WebServer:
             consecutive = 0
             last_seq = msg.seq
             stamp, age = clock.observe(msg.t, stamp)
+            age = max(age, now() - stamp)  # its age now: a stall while it was checked counts too
             if age > endpoint.max_age_s:  # a backlog (stall, flood): the operator has moved on since
                 self.stats["late"] += 1
                 if not late:

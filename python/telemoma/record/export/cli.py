@@ -67,8 +67,11 @@ def _terminate_cleanly() -> None:
     import signal
     import threading
 
+    from . import cancel
+
     if threading.current_thread() is threading.main_thread():
         def on_term(signum: int, frame: Any) -> None:
+            cancel.request(128 + signum)
             raise SystemExit(128 + signum)
 
         signal.signal(signal.SIGTERM, on_term)

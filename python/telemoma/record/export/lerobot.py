@@ -25,6 +25,7 @@ from typing import Any, Dict, List, Optional, Sequence
 
 import numpy as np
 
+from . import cancel
 from .images import sample_rows
 from .progress import Progress
 from .rows import Rows
@@ -242,6 +243,7 @@ def write_lerobot(out_dir: str, episodes: Sequence[Any], rows: Sequence[Rows], f
                 "features": features, "telemoma": extra_info}
         with open(os.path.join(tmp, "meta", "info.json"), "w", encoding="utf-8") as f:
             json.dump(info, f, indent=4)
+        cancel.check()  # a SIGTERM whose exception a finaliser swallowed
         os.replace(tmp, out_dir)
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)

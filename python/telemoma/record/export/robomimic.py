@@ -17,6 +17,7 @@ from typing import Any, Dict, List, Optional, Sequence
 
 import numpy as np
 
+from . import cancel
 from .images import ImageColumn
 from .progress import Progress
 from .rows import Rows
@@ -113,6 +114,7 @@ def write_robomimic(out: str, episodes: Sequence[Any], rows: Sequence[Rows], env
             train = [n for n in names if n not in valid]
             f.create_dataset("mask/train", data=np.array(train, dtype="S"))
             f.create_dataset("mask/valid", data=np.array(valid, dtype="S"))
+        cancel.check()  # a SIGTERM whose exception a finaliser swallowed
         os.replace(tmp, out)
     except BaseException:
         if os.path.exists(tmp):
