@@ -82,6 +82,30 @@ def test_torso_and_gripper_wait_for_neutral_after_a_reset(vr):
     assert a.grippers["left"] == pytest.approx(0.0) and a.torso_delta > 0.0
 
 
+def test_a_stalled_stream_is_not_a_release_a_long_silence_is(vr):
+    """After a reset the base waits for neutral. A stream that stalls for longer than the base's
+    staleness timeout (0.15 s) but under RELEASE_SILENCE_S (a loaded machine, a remote link's hiccup)
+    with the stick still pushed must not count as a release; a longer silence (keys let go) does."""
+    from telemoma.channel.neutral import RELEASE_SILENCE_S
+
+    ch, clk, _ = vr
+    ch.observation = None
+    _estop_and_reset(ch, clk)
+    pushed = lambda: ch.submit(BaseCommand(twist=[0.2, 0, 0], source="remote", stamp=clk.t))  # noqa: E731
+    pushed()
+    assert np.all(ch.consolidate().base == 0)
+    gap = (load_profile("tiago").timeouts.base + RELEASE_SILENCE_S) / 2
+    assert gap > load_profile("tiago").timeouts.base
+    clk.t += gap
+    ch.consolidate()
+    pushed()
+    assert np.all(ch.consolidate().base == 0), "a stall was taken for a release"
+    clk.t += RELEASE_SILENCE_S + 0.02
+    ch.consolidate()
+    pushed()
+    assert ch.consolidate().base[0] == pytest.approx(0.2)
+
+
 def test_channel_rules_for_every_part_and_a_device_that_goes_quiet(vr):
     ch, clk, _ = vr
     ch.observation = None

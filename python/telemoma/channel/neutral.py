@@ -4,8 +4,10 @@ engage again), for the base, torso, head and grippers.
 
 Neutral is: a zero twist (stick centred, keys released), a zero torso/head delta, an absolute torso or
 head target where the part is now, a gripper command at the opening the gripper holds. A part whose
-device sends nothing for its staleness timeout counts as released too (a device that only sends while
-a key is held). Samples that are not neutral are dropped, not queued.
+device sends nothing for its staleness timeout, and at least RELEASE_SILENCE_S, counts as released too
+(a device that only sends while a key is held); the floor keeps a stream that only stalled (a loaded
+machine, a network hiccup of a remote operator holding the stick) from counting as a release. Samples
+that are not neutral are dropped, not queued.
 """
 
 import logging
@@ -22,6 +24,7 @@ TWIST_EPS = 1e-3  # m/s, rad/s
 TORSO_EPS_M = 0.02
 HEAD_EPS_RAD = 0.05
 GRIPPER_EPS = 0.05
+RELEASE_SILENCE_S = 0.5  # silence that counts as a release, at least (the base's timeout is 0.15 s)
 
 
 class FreshStart:
@@ -60,7 +63,7 @@ class FreshStart:
     def expire(self, t: float, timeout: Callable[[str], float]) -> None:
         """Parts whose device has sent nothing for its timeout: released, so the next input is fresh."""
         for part, since in list(self.waiting.items()):
-            if t - since > timeout(part):
+            if t - since > max(timeout(part), RELEASE_SILENCE_S):
                 del self.waiting[part]
 
     def _neutral(self, s: PartCommand) -> bool:
