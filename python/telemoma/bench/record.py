@@ -19,7 +19,7 @@ import shutil
 import tempfile
 import time
 from types import SimpleNamespace
-from typing import Any, Dict, List
+from typing import Any, Dict, List, Tuple
 
 import numpy as np
 
@@ -35,15 +35,16 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--streams-in-off", action="store_true",
                    help="recording off still receives the camera streams (an idle recorder process), so on - off "
                         "is the cost of writing alone, not of the simulator sending the images")
+    p.add_argument("--camera-sched", choices=("batch", "normal"), default="batch",
+                   help="the simulator's camera process scheduling class (`telemoma sim --camera-sched`, batch)")
     p.add_argument("--json", action="store_true", help="print only the JSON figures")
 
 
 def _phase(robot: Any, profile: Any, rate: float, duration: float, record_dir: str = "",
            idle_dir: str = "") -> Dict[str, Any]:
     from ..record.session import RecordingSession, RecordSettings
-    from ..robots.bench import driven_loop
 
-    channel, loop, _ = driven_loop(robot, profile, rate)
+    channel, loop, probe = _probed_loop(robot, profile, rate)
     rec = None
     if record_dir:
         session = SimpleNamespace(devices={}, rate_hz=rate, loop=loop, channel=channel, robot=robot)
@@ -65,7 +66,8 @@ def _phase(robot: Any, profile: Any, rate: float, duration: float, record_dir: s
     stats = loop.run(duration=duration)
     wall, cpu = time.monotonic() - w0, time.process_time() - c0
     out: Dict[str, Any] = {"latency_ms": list(metrics.latency_ms), "rate_hz": stats.rate_hz, "ticks": stats.ticks,
-                           "overruns": stats.overruns, "cpu_percent": 100.0 * cpu / wall, "wall_s": wall}
+                           "overruns": stats.overruns, "cpu_percent": 100.0 * cpu / wall, "wall_s": wall,
+                           "probe": probe.rows()}
     if idle is not None:
         idle.stop()
     if rec is not None:
@@ -77,6 +79,67 @@ def _phase(robot: Any, profile: Any, rate: float, duration: float, record_dir: s
         out["topics"] = m.get("topics", {})
         out["error"] = rec.writer.error
     return out
+
+
+class _Probe:
+    """Per tick, on the control thread: the wall time from the driver's sample to the end of the tick,
+    split into the thread's own CPU time, its wait on the CPU run queue (Linux schedstat: another
+    thread or process had the core) and the rest (off the CPU though runnable in Python: waiting for
+    the GIL or a lock)."""
+
+    def __init__(self) -> None:
+        import threading
+
+        self.fd = os.open(f"/proc/self/task/{threading.get_native_id()}/schedstat", os.O_RDONLY)
+        self.samples: List[Tuple[float, float, float]] = []
+        self._t0 = (0.0, 0.0, 0.0)
+
+    def _runq(self) -> float:
+        return int(os.pread(self.fd, 128, 0).split()[1]) * 1e-9
+
+    def begin(self) -> None:
+        self._t0 = (time.monotonic(), time.thread_time(), self._runq())
+
+    def end(self) -> None:
+        w, c, q = time.monotonic(), time.thread_time(), self._runq()
+        self.samples.append((w - self._t0[0], c - self._t0[1], q - self._t0[2]))
+
+    def rows(self) -> List[Tuple[float, float, float]]:
+        os.close(self.fd)
+        return self.samples
+
+
+def _probed_loop(robot: Any, profile: Any, rate: float) -> Tuple[Any, Any, "_Probe"]:
+    """bench loop's tick-aligned loop (robots/bench.py) with a _Probe around each driver sample + tick."""
+    from ..channel.consolidate import Channel
+    from ..channel.loop import ControlLoop
+    from ..robots.bench import Driver
+
+    channel = Channel(profile, None, rate)
+    driver = Driver(channel, profile, rate)
+    probe = _Probe()
+
+    class ProbedLoop(ControlLoop):
+        def tick(self):  # type: ignore[no-untyped-def]
+            probe.begin()
+            driver.submit()
+            action = super().tick()
+            probe.end()
+            return action
+
+    return channel, ProbedLoop(channel, robot, rate), probe
+
+
+def _breakdown(phases: List[Dict[str, Any]]) -> Dict[str, float]:
+    """Where the slowest 1 % of ticks spent their time (ms, means over those ticks)."""
+    a = np.asarray([s for p in phases for s in p["probe"]], dtype=float).reshape(-1, 3) * 1e3
+    if not len(a):
+        return {}
+    slow = a[a[:, 0] >= np.percentile(a[:, 0], 99)]
+    return {"tick_p99_ms": round(float(np.percentile(a[:, 0], 99)), 3),
+            "slow_cpu_ms": round(float(slow[:, 1].mean()), 3), "slow_run_queue_ms": round(float(slow[:, 2].mean()), 3),
+            "slow_other_ms": round(float((slow[:, 0] - slow[:, 1] - slow[:, 2]).mean()), 3),
+            "median_cpu_ms": round(float(np.median(a[:, 1])), 3)}
 
 
 def _proc_cpu(pid: int) -> float:
@@ -98,10 +161,12 @@ def run(args: argparse.Namespace) -> int:
     from ..robots.bench import sim_robot
 
     profile = load_profile(args.robot)
+    load0 = os.getloadavg()[0]
     tmp = tempfile.mkdtemp(prefix="telemoma-bench-record-")
     phases: Dict[str, List[Dict[str, Any]]] = {"off": [], "on": [], "all": []}
     try:
-        with sim_robot(args.robot, "telemoma_bench_record", sim_args=["--camera"]) as (robot, profile, _):
+        sim_args = ["--camera", "--camera-sched", args.camera_sched]
+        with sim_robot(args.robot, "telemoma_bench_record", sim_args=sim_args) as (robot, profile, _):
             for i, mode in enumerate(("off", "on") * max(1, args.pairs)):
                 d = os.path.join(tmp, f"phase{i}")
                 idle = d if mode == "off" and args.streams_in_off else ""
@@ -118,7 +183,9 @@ def run(args: argparse.Namespace) -> int:
             for c in profile.cameras for t in c.topics()}
     result = {
         "robot": args.robot,
+        "load_average_1min": {"start": round(load0, 2), "end": round(os.getloadavg()[0], 2)},
         "streams_in_off": bool(args.streams_in_off),
+        "camera_sched": args.camera_sched,
         "dropped_frames": int(sum(p["dropped"] for p in on)),
         "cpu_percent": round(float(np.mean([p["cpu_percent"] + p["recorder_cpu_percent"] for p in on])), 1),
         "cpu_percent_control_process": round(float(np.mean([p["cpu_percent"] for p in on])), 1),
@@ -134,6 +201,7 @@ def run(args: argparse.Namespace) -> int:
                          "on": round(float(np.mean([p["rate_hz"] for p in on])), 2)},
         "overruns": {"off": sum(p["overruns"] for p in off), "on": sum(p["overruns"] for p in on)},
         "camera_rate_hz": cams,
+        "slowest_ticks": {m: _breakdown(phases[m]) for m in ("off", "on")},
         "errors": [p["error"] for p in on if p["error"]],
     }
     print(json.dumps(result) if args.json else json.dumps(result, indent=2))

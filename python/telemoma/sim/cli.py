@@ -20,7 +20,13 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--robot", choices=ROBOTS, help="robot to simulate (required unless --config is given)")
     p.add_argument("--config", metavar="YAML", help="a sim config file instead of the bundled one")
     p.add_argument("--camera", action="store_true",
-                   help="also publish a synthetic head-camera image + camera_info (+ /compressed) at a few Hz")
+                   help="also publish the robot's cameras from a child process (node NAME_cameras): a synthetic "
+                        "head-camera image + camera_info (+ /compressed) at a few Hz, and the robot profile's RGB-D "
+                        "streams (JPEG colour, PNG depth) at their rates")
+    p.add_argument("--camera-sched", choices=("batch", "normal"), default="batch",
+                   help="the camera process's Linux scheduling class (batch: a frame falling due never preempts "
+                        "another process's running thread, as a robot's camera drivers on the robot's own computer "
+                        "cannot; normal: the default class)")
     p.add_argument("--rate", type=float, metavar="HZ", help="integration rate (default: the config's rate_hz)")
     p.add_argument("--name", default="telemoma_sim", help="ROS node name (default telemoma_sim)")
     p.add_argument("--anonymous", action="store_true", help="a unique node name (NAME_<pid>_<time>)")
@@ -84,14 +90,21 @@ def run(args: argparse.Namespace) -> int:
     from .node import SimNode
 
     try:
-        node = SimNode(cfg, camera=args.camera, set_description=not args.keep_description)
+        node = SimNode(cfg, camera=args.camera, set_description=not args.keep_description,
+                       camera_sched=args.camera_sched)
     except (OSError, ValueError) as exc:
         print(f"telemoma sim: {exc}", file=sys.stderr)
         return 1
     from ..rosnode import init_node
+    from .camera_proc import CameraProcessError
 
     init_node(args.name, anonymous=args.anonymous, disable_signals=False)
-    node.start()
+    try:
+        node.start()
+    except CameraProcessError as exc:
+        print(f"telemoma sim: {exc}", file=sys.stderr)
+        node.stop()
+        return 1
     rospy.loginfo("telemoma sim (%s, %s) ready at %.0f Hz as %s; exposes:\n  %s", cfg.robot, cfg.path, cfg.rate_hz,
                   rospy.get_name(), "\n  ".join(node.exposed))
     try:

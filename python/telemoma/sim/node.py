@@ -12,6 +12,7 @@ from telemoma.paths import project_root
 
 from ..rosnode import shutting_down
 from .base_controller import BaseController
+from .camera_proc import CameraProcess
 from .collision_check import make_check
 from .config import SimConfig
 from .gripper_action import GripperActionController
@@ -32,7 +33,7 @@ def urdf_path(cfg: SimConfig) -> str:
 
 class SimNode:
     def __init__(self, cfg: SimConfig, camera: bool = False, urdf_xml: Optional[str] = None,
-                 set_description: bool = True) -> None:
+                 set_description: bool = True, camera_sched: str = "batch") -> None:
         self.cfg = cfg
         if urdf_xml is None:
             path = urdf_path(cfg)
@@ -46,6 +47,7 @@ class SimNode:
         self.ctx = SimContext(self.store, 1.0 / cfg.rate_hz)
         self.ctx.collision = make_check(urdf_xml, cfg.robot)
         self.want_camera = camera
+        self.camera_sched = camera_sched
         self.set_description = set_description
         self.controllers = [JointTrajectoryController(c, self.ctx) for c in cfg.controllers]
         self.grippers = [GripperActionController(g, self.ctx) for g in cfg.grippers]
@@ -53,7 +55,7 @@ class SimNode:
         self.twist_mux = TwistMux(cfg.twist_mux) if cfg.twist_mux else None
         self.cmd_vel_mux = CmdVelMux(cfg.cmd_vel_mux) if cfg.cmd_vel_mux else None
         self.cartesian = None
-        self.camera = None
+        self.cameras: Optional[CameraProcess] = None  # --camera: the cameras' own process
         self.tf: Optional[TfPublisher] = None
         self.js_pub: Optional[rospy.Publisher] = None
         self.js_names: List[str] = [j.name for j in self.model.movable()]
@@ -79,24 +81,28 @@ class SimNode:
             ctrl = next(c for c in self.controllers if c.cfg.ns == self.cfg.cartesian_twist.controller)
             self.cartesian = CartesianTwistController(self.cfg.cartesian_twist, self.ctx, self.urdf_xml, ctrl)
             parts.append(self.cartesian)
-        if self.want_camera and self.cfg.camera is not None:
-            from .camera import SyntheticCamera
-
-            self.camera = SyntheticCamera(self.cfg.camera)
-            parts.append(self.camera)
-        if self.want_camera:
-            self.rgbd = _rgbd_cameras(self)
-            if self.rgbd is not None:
-                if self.camera is not None and any(c.spec.color == self.cfg.camera.image + "/compressed"
-                                                   for c in self.rgbd.cameras):
-                    self.camera.compressed_pub = None  # the RGB-D camera publishes that topic
-                parts.append(self.rgbd)
         self.ctx.start()
         for p in parts:
             start = getattr(p, "start", None)
             if start is not None:
                 start()
             self.exposed.extend(getattr(p, "exposed", []))
+        if self.want_camera:
+            self._start_cameras()
+
+    def _start_cameras(self) -> None:
+        """The cameras' own node (sim/camera_proc.py): the synthetic head camera and the robot profile's
+        RGB-D streams (configs/robots/), if the robot has either."""
+        from .config import config_path
+        from .rgbd import robot_cameras
+
+        if self.cfg.camera is None and not robot_cameras(self.cfg.robot):
+            return
+        name = rospy.get_name().rsplit("/", 1)[-1] + "_cameras"
+        self.cameras = CameraProcess(self.cfg.path or config_path(self.cfg.robot), name, self.camera_sched)
+        self.cameras.set_view(float(self.base.model.odom.yaw))
+        self.cameras.start()
+        self.exposed.extend(self.cameras.exposed)
 
     def _set_description(self) -> None:
         """/robot_description from the bundled URDF unless a real one is there. A bundled URDF of another
@@ -133,8 +139,8 @@ class SimNode:
             self.base.publish(odom)
         self._publish_joint_states(now, positions, velocities)
         self._publish_tf(now, positions, odom_state)
-        if self.camera is not None:
-            self.camera.maybe_publish(now)
+        if self.cameras is not None:
+            self.cameras.set_view(float(odom_state.yaw))  # the rendered view turns with the base
 
     _last_js = 0.0
     _last_tf = 0.0
@@ -177,8 +183,8 @@ class SimNode:
                 next_wall = time.monotonic()  # overran: re-phase instead of bursting
 
     def stop(self) -> None:
-        if self.rgbd is not None:
-            self.rgbd.stop()
+        if self.cameras is not None:
+            self.cameras.stop()
         for c in self.controllers:
             c.stop()
         self.ctx.stop()
@@ -190,18 +196,6 @@ class SimNode:
                 pass
 
     _description_set = False
-    rgbd = None
-
-
-def _rgbd_cameras(node: "SimNode"):
-    """The robot profile's cameras (configs/robots/), rendered and published (sim/rgbd.py)."""
-    from .rgbd import RgbdCameras, robot_cameras
-
-    specs = list(robot_cameras(node.cfg.robot))
-    if not specs:
-        return None
-    base = node.base.model
-    return RgbdCameras(specs, lambda: float(base.odom.yaw))
 
 
 def _is_bundled(xml: object) -> bool:
