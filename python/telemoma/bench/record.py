@@ -1,14 +1,20 @@
-"""Recording benchmark: the control loop's device -> command latency and rate with recording off and
-on, in the same run, against the simulator publishing the robot's camera streams.
+"""Recording benchmark: the control loop's device -> command latency in this process, with recording
+off and on, in alternating phases of the same run, against the simulator publishing the robot's cameras.
 
 Default load (HSR): two 640x480 colour streams (head, hand; JPEG) and one depth stream (head; PNG
-16UC1) at 30 Hz, joint states and tf from the simulator, and the 100 Hz loop's action and
-observation. Phases alternate off, on, off, on (--pairs, each --duration s); "on" records one episode into a
-temporary directory through the same recorder `--record` uses. Latency is measured like `bench loop`
-(tick-aligned: a sample submitted just before each tick, latency = arm command published - sample
-stamp). Figures: dropped frames (queue drops while recording), process CPU % (of one core) with
-recording on (this process + the recorder process), MB/s written, latency p99 off/on (and per phase)
-and rates.
+16UC1) at 30 Hz from the simulator's camera process, its joint states and tf, and the 100 Hz loop's
+action and observation. Phases alternate off, on, off, on, ... (--pairs, each --duration s); "on"
+records one episode into a temporary directory through the same recorder process `--record` uses.
+
+What the latency is: the loop runs in this process, tick-aligned as in `bench loop`: a whole-body
+sample (arm delta, base twist, torso) is submitted just before each tick; latency = the moment a
+command for a part is published (this process's control thread, inside the tick) - the sample's
+stamp, one value per part and tick (HSR: arm, base, torso). The simulator's and the recorder's work
+enter it only through the CPU: a thread of another process that runs on the control thread's core.
+Figures: dropped frames (queue drops while recording), CPU % (of one core) with recording on (this
+process + the recorder process), MB/s written, latency p50/p99 off/on pooled over the phases (and per
+phase, and on/off per pair), rates, and where the slowest 1 % of ticks spent their time: CPU, waiting
+on the run queue (another thread had the core), other (the GIL, a lock).
 """
 
 import argparse
@@ -30,14 +36,25 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--robot", default="hsr", choices=("tiago", "hsr", "fetch"),
                    help="robot (hsr: 2 colour + 1 depth camera)")
     p.add_argument("--rate", type=float, default=100.0, help="control rate in Hz (100)")
-    p.add_argument("--duration", type=float, default=6.0, help="seconds per phase (6)")
-    p.add_argument("--pairs", type=int, default=2, help="off/on phase pairs, alternating (2: off on off on)")
+    p.add_argument("--duration", type=float, default=10.0,
+                   help="seconds per phase (10: ~3000 latency samples, a p99 resting on ~30 of them)")
+    p.add_argument("--pairs", type=int, default=4,
+                   help="off/on phase pairs, alternating (4: off on off on off on off on, ~95 s in all); the "
+                        "pooled p99 of 4 x 10 s rests on ~120 samples, and the alternation spreads a busy "
+                        "machine's drift over both modes")
     p.add_argument("--streams-in-off", action="store_true",
-                   help="recording off still receives the camera streams (an idle recorder process), so on - off "
-                        "is the cost of writing alone, not of the simulator sending the images")
+                   help="mode: recording off still receives the camera streams (an idle recorder process "
+                        "subscribed to the cameras, tf and joint states, writing nothing), so on - off is the "
+                        "cost of writing alone. Default mode: off has no recorder at all, so on - off is the "
+                        "whole cost of recording (the simulator sending ~9 MB/s of images, the recorder "
+                        "receiving and writing them, this process feeding it each tick)")
     p.add_argument("--camera-sched", choices=("batch", "normal"), default="batch",
                    help="the simulator's camera process scheduling class (`telemoma sim --camera-sched`, batch)")
     p.add_argument("--json", action="store_true", help="print only the JSON figures")
+    p.description = __doc__
+    p.formatter_class = argparse.RawDescriptionHelpFormatter
+    p.epilog = ("Goal (issue 11): 0 dropped frames, latency p99 on <= 1.1 x off. On a busy machine compare "
+                "several runs: loop_latency_p99_ratio_per_pair shows the spread, load_average_1min the load.")
 
 
 def _phase(robot: Any, profile: Any, rate: float, duration: float, record_dir: str = "",
@@ -136,10 +153,11 @@ def _breakdown(phases: List[Dict[str, Any]]) -> Dict[str, float]:
     if not len(a):
         return {}
     slow = a[a[:, 0] >= np.percentile(a[:, 0], 99)]
-    return {"tick_p99_ms": round(float(np.percentile(a[:, 0], 99)), 3),
-            "slow_cpu_ms": round(float(slow[:, 1].mean()), 3), "slow_run_queue_ms": round(float(slow[:, 2].mean()), 3),
-            "slow_other_ms": round(float((slow[:, 0] - slow[:, 1] - slow[:, 2]).mean()), 3),
-            "median_cpu_ms": round(float(np.median(a[:, 1])), 3)}
+    med = lambda v: round(float(np.median(v)), 3)  # noqa: E731
+    return {"ticks": int(len(a)), "tick_p99_ms": round(float(np.percentile(a[:, 0], 99)), 3),
+            "slowest_1pct_median_ms": {"wall": med(slow[:, 0]), "cpu": med(slow[:, 1]), "run_queue": med(slow[:, 2]),
+                                       "other": med(slow[:, 0] - slow[:, 1] - slow[:, 2])},
+            "all_median_cpu_ms": med(a[:, 1])}
 
 
 def _proc_cpu(pid: int) -> float:
@@ -160,6 +178,9 @@ def run(args: argparse.Namespace) -> int:
     from ..robots import RobotError, load_profile
     from ..robots.bench import sim_robot
 
+    if not args.duration > 0 or args.pairs < 1 or not 1.0 <= args.rate <= 1000.0:
+        log.error("--duration must be > 0, --pairs >= 1 and --rate in [1, 1000]")
+        return 2
     profile = load_profile(args.robot)
     load0 = os.getloadavg()[0]
     tmp = tempfile.mkdtemp(prefix="telemoma-bench-record-")
@@ -167,7 +188,7 @@ def run(args: argparse.Namespace) -> int:
     try:
         sim_args = ["--camera", "--camera-sched", args.camera_sched]
         with sim_robot(args.robot, "telemoma_bench_record", sim_args=sim_args) as (robot, profile, _):
-            for i, mode in enumerate(("off", "on") * max(1, args.pairs)):
+            for i, mode in enumerate(("off", "on") * args.pairs):
                 d = os.path.join(tmp, f"phase{i}")
                 idle = d if mode == "off" and args.streams_in_off else ""
                 phases[mode].append(_phase(robot, profile, args.rate, args.duration, d if mode == "on" else "",
@@ -195,6 +216,10 @@ def run(args: argparse.Namespace) -> int:
         "loop_latency_p99_ms": {"off": round(_p99([x for p in off for x in p["latency_ms"]]), 3),
                                 "on": round(_p99([x for p in on for x in p["latency_ms"]]), 3)},
         "loop_latency_p99_ms_per_phase": [round(_p99(p["latency_ms"]), 3) for p in phases["all"]],
+        "loop_latency_p99_ratio_per_pair": [round(_p99(b["latency_ms"]) / _p99(a["latency_ms"]), 3)
+                                            for a, b in zip(off, on)],
+        "latency_samples": {"off": sum(len(p["latency_ms"]) for p in off),
+                            "on": sum(len(p["latency_ms"]) for p in on)},
         "loop_latency_p50_ms": {m: round(float(np.median([x for p in phases[m] for x in p["latency_ms"]])), 3)
                                 for m in ("off", "on")},
         "loop_rate_hz": {"off": round(float(np.mean([p["rate_hz"] for p in off])), 2),
