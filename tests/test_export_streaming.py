@@ -228,3 +228,68 @@ def test_a_terminated_export_leaves_no_temporary_file(camera_episode, tmp_path):
         if p.poll() is None:
             p.kill()
     assert p.returncode != 0 and os.listdir(out) == []
+
+
+def _long_rows(camera_episode, n):
+    """The recorded episode's real rows (low-dimensional only), tiled to `n` rows: an hour-long
+    episode's columns without recording one."""
+    from telemoma.record.bagread import read_episode
+    from telemoma.record.export.rows import Options, Rows, build_rows
+    from telemoma.robots import load_profile
+
+    d, _ = camera_episode
+    ep = read_episode(str(d / "episode_0001.bag"))
+    r = build_rows(ep, load_profile("tiago").arms, [], Options(cameras=False))
+    reps = -(-n // len(r.actions))
+    tile = lambda a: np.ascontiguousarray(np.tile(a, (reps,) + (1,) * (a.ndim - 1))[:n])  # noqa: E731
+    return ep, Rows(tile(r.actions), r.layout, {k: tile(v) for k, v in r.obs.items()}, tile(r.stamps),
+                    tile(r.ticks), 0, r.obs_info)
+
+
+def _lerobot_peak(out, episodes, rows):
+    from telemoma.record.export.lerobot import write_lerobot
+
+    tracemalloc.start()
+    try:
+        write_lerobot(str(out), episodes, rows, 100, "tiago", {})
+        return tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+
+
+def test_lerobot_frame_table_is_written_in_row_groups_not_collected(camera_episode, tmp_path):
+    """The low-dimensional columns go to the data parquet one row group at a time: the peak memory of
+    an export does not grow with the episodes exported, stays near one episode's own arrays (the
+    per-episode statistics need those), and the file reads back equal, schema and values, to the one
+    table a whole-dataset write gave."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    from lerobot_schema import check_lerobot_v3
+    from telemoma.record.export.lerobot import ROW_GROUP
+
+    n = 12 * ROW_GROUP + 123
+    ep, r = _long_rows(camera_episode, n)
+    own = r.actions.nbytes + sum(v.nbytes for v in r.obs.values())
+    one = _lerobot_peak(tmp_path / "one", [ep], [r])
+    four = _lerobot_peak(tmp_path / "four", [ep] * 4, [r] * 4)
+    # collected as Python lists (the former writer) the peak was ~7x one episode's arrays, and 4x that for 4
+    assert one < 3 * own and four < 1.3 * one, (one / 1e6, four / 1e6, own / 1e6)
+    info = check_lerobot_v3(str(tmp_path / "four"))
+    assert info["total_frames"] == 4 * n
+    f = pq.ParquetFile(tmp_path / "four" / "data" / "chunk-000" / "file-000.parquet")
+    assert f.metadata.num_row_groups == 4 * -(-n // ROW_GROUP)
+    assert max(f.metadata.row_group(i).num_rows for i in range(f.metadata.num_row_groups)) == ROW_GROUP
+    state = np.concatenate([r.obs[k] for k in r.obs], axis=1).astype(np.float32)
+    na, ns = r.actions.shape[1], state.shape[1]
+    want = pa.table({
+        "action": pa.array(np.tile(r.actions.astype(np.float32), (4, 1)).tolist(), pa.list_(pa.float32(), na)),
+        "observation.state": pa.array(np.tile(state, (4, 1)).tolist(), pa.list_(pa.float32(), ns)),
+        "timestamp": pa.array(np.tile((np.arange(n) / 100).astype(np.float32), 4), pa.float32()),
+        "frame_index": pa.array(np.tile(np.arange(n), 4), pa.int64()),
+        "episode_index": pa.array(np.repeat(np.arange(4), n), pa.int64()),
+        "index": pa.array(np.arange(4 * n), pa.int64()),
+        "task_index": pa.array(np.zeros(4 * n, np.int64), pa.int64()),
+    })
+    got = f.read()
+    assert got.schema.remove_metadata() == want.schema and got.equals(want)

@@ -66,6 +66,7 @@ def test_cameras_are_their_own_node_and_process_and_the_view_turns_with_the_base
     with open(f"/proc/{cam_pid}/stat", encoding="ascii") as f:
         assert int(f.read().rsplit(")", 1)[1].split()[1]) == sim_pid  # a child of the simulator
     assert os.sched_getscheduler(cam_pid) == os.SCHED_BATCH
+    assert os.sched_getscheduler(sim_pid) == os.SCHED_OTHER  # the simulator itself: normal unless --sched batch
     head, depth, raw = Latest(HEAD, CompressedImage), Latest(DEPTH, CompressedImage), Latest(RAW, Image)
     try:
         first = head.wait(10)
@@ -91,10 +92,13 @@ def test_cameras_are_their_own_node_and_process_and_the_view_turns_with_the_base
     wait_for(lambda: _gone(cam_pid), 30, what="the camera process to exit with the simulator")
 
 
-def test_a_killed_simulator_leaves_no_camera_process_and_normal_scheduling_can_be_chosen(ros_node, procs, tmp_path):
-    p = _start(procs, tmp_path, "--camera-sched", "normal")
+def test_a_killed_simulator_leaves_no_camera_process_and_the_scheduling_classes_are_chosen(ros_node, procs,
+                                                                                          tmp_path):
+    p = _start(procs, tmp_path, "--sched", "batch", "--camera-sched", "normal")
     cam_pid = _pid("/cam_sim_cameras")
     assert os.sched_getscheduler(cam_pid) == os.SCHED_OTHER
+    tasks = os.listdir(f"/proc/{p.pid}/task")  # every thread of the simulator, started after the choice
+    assert len(tasks) > 3 and {os.sched_getscheduler(int(t)) for t in tasks} == {os.SCHED_BATCH}
     os.kill(p.pid, signal.SIGKILL)  # the simulator alone: its camera child sees its stdin close
     p.wait(10)
     wait_for(lambda: _gone(cam_pid), 30, what="the camera process to exit after the simulator was killed")
@@ -105,4 +109,4 @@ def test_sim_help_names_the_camera_process():
 
     r = subprocess.run([os.path.join(VENV_BIN, "telemoma"), "sim", "--help"], capture_output=True, text=True,
                        timeout=60)
-    assert r.returncode == 0 and "--camera-sched" in r.stdout and "child process" in r.stdout
+    assert r.returncode == 0 and "--camera-sched" in r.stdout and "--sched" in r.stdout and "child process" in r.stdout

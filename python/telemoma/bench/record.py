@@ -10,7 +10,8 @@ What the latency is: the loop runs in this process, tick-aligned as in `bench lo
 sample (arm delta, base twist, torso) is submitted just before each tick; latency = the moment a
 command for a part is published (this process's control thread, inside the tick) - the sample's
 stamp, one value per part and tick (HSR: arm, base, torso). The simulator's and the recorder's work
-enter it only through the CPU: a thread of another process that runs on the control thread's core.
+enter it only through the CPU: a thread of another process that runs on the control thread's core
+(the simulator and its camera process run SCHED_BATCH here by default: see --sim-sched).
 Figures: dropped frames (queue drops while recording), CPU % (of one core) with recording on (this
 process + the recorder process), MB/s written, latency p50/p99 off/on pooled over the phases (and per
 phase, and on/off per pair), rates, and where the slowest 1 % of ticks spent their time: CPU, waiting
@@ -50,6 +51,11 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                         "receiving and writing them, this process feeding it each tick)")
     p.add_argument("--camera-sched", choices=("batch", "normal"), default="batch",
                    help="the simulator's camera process scheduling class (`telemoma sim --camera-sched`, batch)")
+    p.add_argument("--sim-sched", choices=("batch", "normal"), default="batch",
+                   help="the simulator's own scheduling class (`telemoma sim --sched`, batch). The simulator stands "
+                        "for the robot's computer: with batch, a command it receives, a frame or a state message "
+                        "it sends never preempts the control thread mid-tick, which a real robot's controllers "
+                        "and camera drivers cannot either; normal shows the co-located mock's interference too")
     p.add_argument("--json", action="store_true", help="print only the JSON figures")
     p.description = __doc__
     p.formatter_class = argparse.RawDescriptionHelpFormatter
@@ -186,7 +192,7 @@ def run(args: argparse.Namespace) -> int:
     tmp = tempfile.mkdtemp(prefix="telemoma-bench-record-")
     phases: Dict[str, List[Dict[str, Any]]] = {"off": [], "on": [], "all": []}
     try:
-        sim_args = ["--camera", "--camera-sched", args.camera_sched]
+        sim_args = ["--camera", "--camera-sched", args.camera_sched, "--sched", args.sim_sched]
         with sim_robot(args.robot, "telemoma_bench_record", sim_args=sim_args) as (robot, profile, _):
             for i, mode in enumerate(("off", "on") * args.pairs):
                 d = os.path.join(tmp, f"phase{i}")
@@ -207,6 +213,7 @@ def run(args: argparse.Namespace) -> int:
         "load_average_1min": {"start": round(load0, 2), "end": round(os.getloadavg()[0], 2)},
         "streams_in_off": bool(args.streams_in_off),
         "camera_sched": args.camera_sched,
+        "sim_sched": args.sim_sched,
         "dropped_frames": int(sum(p["dropped"] for p in on)),
         "cpu_percent": round(float(np.mean([p["cpu_percent"] + p["recorder_cpu_percent"] for p in on])), 1),
         "cpu_percent_control_process": round(float(np.mean([p["cpu_percent"] for p in on])), 1),

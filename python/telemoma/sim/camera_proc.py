@@ -100,12 +100,23 @@ class CameraProcess:
 
 
 # --------------------------------------------------------------------------- the child process
-def _set_sched(sched: str) -> None:
-    if sched == "batch" and hasattr(os, "SCHED_BATCH"):
+def set_sched(sched: str) -> None:
+    """This process's Linux scheduling class, for its threads so far and the ones they start: batch
+    (SCHED_BATCH: never preempts a running thread on waking) or normal (SCHED_OTHER)."""
+    policy = getattr(os, "SCHED_BATCH" if sched == "batch" else "SCHED_OTHER", None)
+    if policy is None:
+        return
+    try:
+        tids = [int(t) for t in os.listdir("/proc/self/task")]
+    except OSError:
+        tids = [0]
+    for tid in tids:
         try:
-            os.sched_setscheduler(0, os.SCHED_BATCH, os.sched_param(0))
+            os.sched_setscheduler(tid, policy, os.sched_param(0))
+        except ProcessLookupError:  # the thread has ended
+            pass
         except OSError as exc:
-            log.warning("sim cameras: SCHED_BATCH not set (%s)", exc)
+            log.warning("scheduling class %s not set for thread %d (%s)", sched, tid, exc)
 
 
 def main(argv: Optional[List[str]] = None) -> int:
@@ -118,7 +129,7 @@ def main(argv: Optional[List[str]] = None) -> int:
     p.add_argument("--sched", choices=SCHED_CHOICES, default="batch")
     args = p.parse_args(argv)
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C reaches the group: the simulator stops us
-    _set_sched(args.sched)
+    set_sched(args.sched)
     from ..rosnode import init_node
     from .config import load
 

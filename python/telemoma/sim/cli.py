@@ -27,6 +27,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="the camera process's Linux scheduling class (batch: a frame falling due never preempts "
                         "another process's running thread, as a robot's camera drivers on the robot's own computer "
                         "cannot; normal: the default class)")
+    p.add_argument("--sched", choices=("normal", "batch"), default="normal",
+                   help="the simulator process's Linux scheduling class (normal). batch: its controllers never "
+                        "preempt another process's running thread when a command wakes them, as a robot's "
+                        "controllers on the robot's own computer cannot (`bench record` uses it)")
     p.add_argument("--rate", type=float, metavar="HZ", help="integration rate (default: the config's rate_hz)")
     p.add_argument("--name", default="telemoma_sim", help="ROS node name (default telemoma_sim)")
     p.add_argument("--anonymous", action="store_true", help="a unique node name (NAME_<pid>_<time>)")
@@ -50,6 +54,9 @@ def run(args: argparse.Namespace) -> int:
         print(f"telemoma sim: --rate must be in (0, 1000] Hz, got {args.rate}", file=sys.stderr)
         return 2
 
+    from .camera_proc import set_sched
+
+    set_sched(args.sched)  # before any thread starts: they all inherit it
     from telemoma.config import ConfigError
 
     from . import config as simconfig

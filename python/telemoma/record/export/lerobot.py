@@ -12,8 +12,10 @@ pyarrow and PyAV:
 
 Depth goes into a video too (LeRobot has no 16-bit video): grey levels = depth clipped to
 DEPTH_MAX_MM, 255 = DEPTH_MAX_MM (feature info `video.is_depth_map`, `depth_max_mm`).
-Camera columns are decoded and encoded chunk by chunk (an episode's images are never all in memory).
-Written into a temporary directory next to DIR and renamed at the end.
+Camera columns are decoded and encoded chunk by chunk (an episode's images are never all in memory);
+the frame table is written as it goes, one parquet row group per ROW_GROUP rows (pyarrow's
+ParquetWriter, the same schema a single write_table gave), so no episode's columns are collected in
+Python lists. Written into a temporary directory next to DIR and renamed at the end.
 """
 
 import json
@@ -33,6 +35,7 @@ CODEBASE_VERSION = "v3.0"
 DEPTH_MAX_MM = 5000.0
 QUANTILES = (0.01, 0.10, 0.50, 0.90, 0.99)
 CHUNK = "chunk-000/file-000"
+ROW_GROUP = 4096  # frame-table rows per parquet row group (~0.3 MB of the default 17-D action + state)
 
 
 def _stats(x: np.ndarray, image: bool = False) -> Dict[str, Any]:
@@ -116,6 +119,32 @@ def _encode_column(video: "_Video", key: str, col: Any, progress: Optional[Progr
     return np.stack(samples)
 
 
+def _data_schema(na: int, ns: int) -> Any:
+    import pyarrow as pa
+
+    return pa.schema([("action", pa.list_(pa.float32(), na)), ("observation.state", pa.list_(pa.float32(), ns)),
+                      ("timestamp", pa.float32()), ("frame_index", pa.int64()), ("episode_index", pa.int64()),
+                      ("index", pa.int64()), ("task_index", pa.int64())])
+
+
+def _write_frames(writer: Any, action: np.ndarray, state: np.ndarray, ts: np.ndarray, episode: int, start: int,
+                  task: int) -> None:
+    """One episode's frame rows, ROW_GROUP at a time, straight from its arrays (no Python lists)."""
+    import pyarrow as pa
+
+    def fixed(a: np.ndarray) -> Any:
+        a = np.ascontiguousarray(a, dtype=np.float32)
+        return pa.FixedSizeListArray.from_arrays(pa.array(a.reshape(-1)), a.shape[1])
+
+    for a in range(0, len(action), ROW_GROUP):
+        b = min(a + ROW_GROUP, len(action))
+        frame = np.arange(a, b, dtype=np.int64)
+        writer.write_table(pa.Table.from_arrays(
+            [fixed(action[a:b]), fixed(state[a:b]), pa.array(ts[a:b]), pa.array(frame),
+             pa.array(np.full(b - a, episode, np.int64)), pa.array(frame + start),
+             pa.array(np.full(b - a, task, np.int64))], schema=writer.schema))
+
+
 def _tasks_table(tasks: List[str]) -> Any:
     import pyarrow as pa
 
@@ -140,6 +169,7 @@ def write_lerobot(out_dir: str, episodes: Sequence[Any], rows: Sequence[Rows], f
     parent = os.path.dirname(out_dir)
     os.makedirs(parent, exist_ok=True)
     tmp = tempfile.mkdtemp(prefix=".export-", dir=parent)
+    data_writer = None
     try:
         r0 = rows[0]
         low = [k for k, v in r0.obs.items() if v.ndim == 2]
@@ -165,8 +195,9 @@ def write_lerobot(out_dir: str, episodes: Sequence[Any], rows: Sequence[Rows], f
                         ("index", "int64"), ("task_index", "int64")):
             features[k] = {"dtype": spec, "shape": [1], "names": None}
         tasks: List[str] = []
-        cols: Dict[str, List[Any]] = {k: [] for k in ("action", "observation.state", "timestamp", "frame_index",
-                                                      "episode_index", "index", "task_index")}
+        os.makedirs(os.path.join(tmp, "data", "chunk-000"))
+        data_writer = pq.ParquetWriter(os.path.join(tmp, "data", CHUNK + ".parquet"),
+                                  _data_schema(len(act_names), len(state_names)))
         ep_rows: List[Dict[str, Any]] = []
         all_stats: Dict[str, List[Dict[str, Any]]] = {}
         start = 0
@@ -177,13 +208,7 @@ def write_lerobot(out_dir: str, episodes: Sequence[Any], rows: Sequence[Rows], f
                 tasks.append(task)
             state = np.concatenate([r.obs[k] for k in low], axis=1).astype(np.float32)
             ts = (np.arange(n) / fps).astype(np.float32)
-            cols["action"].extend(r.actions.astype(np.float32).tolist())
-            cols["observation.state"].extend(state.tolist())
-            cols["timestamp"].extend(ts.tolist())
-            cols["frame_index"].extend(range(n))
-            cols["episode_index"].extend([e] * n)
-            cols["index"].extend(range(start, start + n))
-            cols["task_index"].extend([tasks.index(task)] * n)
+            _write_frames(data_writer, r.actions, state, ts, e, start, tasks.index(task))
             row: Dict[str, Any] = {"episode_index": e, "tasks": [task], "length": n, "data/chunk_index": 0,
                                    "data/file_index": 0, "dataset_from_index": start, "dataset_to_index": start + n}
             st = {"action": _stats(r.actions), "observation.state": _stats(state),
@@ -215,18 +240,7 @@ def write_lerobot(out_dir: str, episodes: Sequence[Any], rows: Sequence[Rows], f
             start += n
         for v in videos.values():
             v.close()
-        na, ns = len(act_names), len(state_names)
-        data = pa.table({
-            "action": pa.array(cols["action"], pa.list_(pa.float32(), na)),
-            "observation.state": pa.array(cols["observation.state"], pa.list_(pa.float32(), ns)),
-            "timestamp": pa.array(cols["timestamp"], pa.float32()),
-            "frame_index": pa.array(cols["frame_index"], pa.int64()),
-            "episode_index": pa.array(cols["episode_index"], pa.int64()),
-            "index": pa.array(cols["index"], pa.int64()),
-            "task_index": pa.array(cols["task_index"], pa.int64()),
-        })
-        os.makedirs(os.path.join(tmp, "data", "chunk-000"))
-        pq.write_table(data, os.path.join(tmp, "data", CHUNK + ".parquet"))
+        data_writer.close()
         os.makedirs(os.path.join(tmp, "meta", "episodes", "chunk-000"))
         pq.write_table(pa.Table.from_pylist(ep_rows), os.path.join(tmp, "meta", "episodes", CHUNK + ".parquet"))
         pq.write_table(_tasks_table(tasks), os.path.join(tmp, "meta", "tasks.parquet"))
@@ -244,6 +258,8 @@ def write_lerobot(out_dir: str, episodes: Sequence[Any], rows: Sequence[Rows], f
             json.dump(info, f, indent=4)
         os.replace(tmp, out_dir)
     except BaseException:
+        if data_writer is not None and data_writer.is_open:
+            data_writer.close()
         shutil.rmtree(tmp, ignore_errors=True)
         raise
     return {"dir": out_dir, "episodes": len(rows), "frames": start}
