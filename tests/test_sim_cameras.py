@@ -104,6 +104,18 @@ def test_a_killed_simulator_leaves_no_camera_process_and_the_scheduling_classes_
     wait_for(lambda: _gone(cam_pid), 30, what="the camera process to exit after the simulator was killed")
 
 
+def test_a_dead_camera_process_is_reported_and_the_simulator_goes_on(ros_node, procs, tmp_path):
+    import rospy
+    from sensor_msgs.msg import JointState
+
+    p = _start(procs, tmp_path)
+    os.kill(_pid("/cam_sim_cameras"), signal.SIGKILL)
+    wait_for(lambda: "the camera process exited" in (tmp_path / "sim.log").read_text(), 30,
+             what="the simulator to report its camera process gone")
+    assert p.poll() is None
+    rospy.wait_for_message("/hsrb/joint_states", JointState, timeout=10)  # the controllers still publish
+
+
 def test_sim_help_names_the_camera_process():
     from conftest import VENV_BIN
 

@@ -48,6 +48,8 @@ class CameraProcess:
             raise CameraProcessError("the camera process needs Linux (memfd_create)")
         os.ftruncate(self._fd, VIEW.size)
         self._view = mmap.mmap(self._fd, VIEW.size)
+        self._next_check = 0.0
+        self._reported = False
 
     def start(self, timeout: float = 60.0) -> None:
         import rospy
@@ -82,7 +84,17 @@ class CameraProcess:
                  len(self.exposed))
 
     def set_view(self, yaw: float) -> None:
+        """The base's yaw for the next frames (the simulator's tick); says once if the process died."""
+        if self._fd < 0:
+            return
         VIEW.pack_into(self._view, 0, yaw)
+        now = time.monotonic()
+        if now >= self._next_check and self.proc is not None:
+            self._next_check = now + 1.0
+            code = self.proc.poll()
+            if code is not None and not self._reported:
+                self._reported = True
+                log.error("sim cameras: the camera process exited (code %s): no camera images from now on", code)
 
     def stop(self, timeout: float = 10.0) -> None:
         p = self.proc
