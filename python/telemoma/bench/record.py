@@ -7,9 +7,9 @@ action and observation. Phases alternate off, on, off, on, ... (--pairs, each --
 records one episode into a temporary directory through the same recorder process `--record` uses.
 
 What the latency is: the loop runs in this process, tick-aligned as in `bench loop`: a whole-body
-sample (arm delta, base twist, torso) is submitted just before each tick; latency = the moment a
-command for a part is published (this process's control thread, inside the tick) - the sample's
-stamp, one value per part and tick (HSR: arm, base, torso). The simulator's and the recorder's work
+sample (arm delta, base twist, torso) is submitted just before each tick; latency = the moment the
+arm command is published (this process's control thread, inside the tick) - the sample's stamp, one
+value per arm and tick (HSR: one arm, 100 values a second). The simulator's and the recorder's work
 enter it only through the CPU: a thread of another process that runs on the control thread's core
 (the simulator and its camera process run SCHED_BATCH here by default: see --sim-sched).
 Figures: dropped frames (queue drops while recording), CPU % (of one core) with recording on (this
@@ -38,11 +38,11 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="robot (hsr: 2 colour + 1 depth camera)")
     p.add_argument("--rate", type=float, default=100.0, help="control rate in Hz (100)")
     p.add_argument("--duration", type=float, default=10.0,
-                   help="seconds per phase (10: ~3000 latency samples, a p99 resting on ~30 of them)")
+                   help="seconds per phase (10: 1000 latency samples at 100 Hz)")
     p.add_argument("--pairs", type=int, default=4,
                    help="off/on phase pairs, alternating (4: off on off on off on off on, ~95 s in all); the "
-                        "pooled p99 of 4 x 10 s rests on ~120 samples, and the alternation spreads a busy "
-                        "machine's drift over both modes")
+                        "pooled p99 of 4 x 10 s is the 40th slowest of 4000 samples per mode, and the alternation "
+                        "spreads a busy machine's drift over both modes")
     p.add_argument("--streams-in-off", action="store_true",
                    help="mode: recording off still receives the camera streams (an idle recorder process "
                         "subscribed to the cameras, tf and joint states, writing nothing), so on - off is the "
