@@ -1,14 +1,21 @@
-"""Recording benchmark: the control loop's device -> command latency and rate with recording off and
-on, in the same run, against the simulator publishing the robot's camera streams.
+"""Recording benchmark: the control loop's device -> command latency in this process, with recording
+off and on, in alternating phases of the same run, against the simulator publishing the robot's cameras.
 
 Default load (HSR): two 640x480 colour streams (head, hand; JPEG) and one depth stream (head; PNG
-16UC1) at 30 Hz, joint states and tf from the simulator, and the 100 Hz loop's action and
-observation. Phases alternate off, on, off, on (--pairs, each --duration s); "on" records one episode into a
-temporary directory through the same recorder `--record` uses. Latency is measured like `bench loop`
-(tick-aligned: a sample submitted just before each tick, latency = arm command published - sample
-stamp). Figures: dropped frames (queue drops while recording), process CPU % (of one core) with
-recording on (this process + the recorder process), MB/s written, latency p99 off/on (and per phase)
-and rates.
+16UC1) at 30 Hz from the simulator's camera process, its joint states and tf, and the 100 Hz loop's
+action and observation. Phases alternate off, on, off, on, ... (--pairs, each --duration s); "on"
+records one episode into a temporary directory through the same recorder process `--record` uses.
+
+What the latency is: the loop runs in this process, tick-aligned as in `bench loop`: a whole-body
+sample (arm delta, base twist, torso) is submitted just before each tick; latency = the moment the
+arm command is published (this process's control thread, inside the tick) - the sample's stamp, one
+value per arm and tick (HSR: one arm, 100 values a second). The simulator's and the recorder's work
+enter it only through the CPU: a thread of another process that runs on the control thread's core
+(the simulator and its camera process run SCHED_BATCH here by default: see --sim-sched).
+Figures: dropped frames (queue drops while recording), CPU % (of one core) with recording on (this
+process + the recorder process), MB/s written, latency p50/p99 off/on pooled over the phases (and per
+phase, and on/off per pair), rates, and where the slowest 1 % of ticks spent their time: CPU, waiting
+on the run queue (another thread had the core), other (the GIL, a lock).
 """
 
 import argparse
@@ -19,7 +26,7 @@ import shutil
 import tempfile
 import time
 from types import SimpleNamespace
-from typing import Any, Dict, List
+from typing import Any, Dict, List, Tuple
 
 import numpy as np
 
@@ -30,20 +37,37 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--robot", default="hsr", choices=("tiago", "hsr", "fetch"),
                    help="robot (hsr: 2 colour + 1 depth camera)")
     p.add_argument("--rate", type=float, default=100.0, help="control rate in Hz (100)")
-    p.add_argument("--duration", type=float, default=6.0, help="seconds per phase (6)")
-    p.add_argument("--pairs", type=int, default=2, help="off/on phase pairs, alternating (2: off on off on)")
+    p.add_argument("--duration", type=float, default=10.0,
+                   help="seconds per phase (10: 1000 latency samples at 100 Hz)")
+    p.add_argument("--pairs", type=int, default=4,
+                   help="off/on phase pairs, alternating (4: off on off on off on off on, ~95 s in all); the "
+                        "pooled p99 of 4 x 10 s is the 40th slowest of 4000 samples per mode, and the alternation "
+                        "spreads a busy machine's drift over both modes")
     p.add_argument("--streams-in-off", action="store_true",
-                   help="recording off still receives the camera streams (an idle recorder process), so on - off "
-                        "is the cost of writing alone, not of the simulator sending the images")
+                   help="mode: recording off still receives the camera streams (an idle recorder process "
+                        "subscribed to the cameras, tf and joint states, writing nothing), so on - off is the "
+                        "cost of writing alone. Default mode: off has no recorder at all, so on - off is the "
+                        "whole cost of recording (the simulator sending ~9 MB/s of images, the recorder "
+                        "receiving and writing them, this process feeding it each tick)")
+    p.add_argument("--camera-sched", choices=("batch", "normal"), default="batch",
+                   help="the simulator's camera process scheduling class (`telemoma sim --camera-sched`, batch)")
+    p.add_argument("--sim-sched", choices=("batch", "normal"), default="batch",
+                   help="the simulator's own scheduling class (`telemoma sim --sched`, batch). The simulator stands "
+                        "for the robot's computer: with batch, a command it receives, a frame or a state message "
+                        "it sends never preempts the control thread mid-tick, which a real robot's controllers "
+                        "and camera drivers cannot either; normal shows the co-located mock's interference too")
     p.add_argument("--json", action="store_true", help="print only the JSON figures")
+    p.description = __doc__
+    p.formatter_class = argparse.RawDescriptionHelpFormatter
+    p.epilog = ("Goal (issue 11): 0 dropped frames, latency p99 on <= 1.1 x off. On a busy machine compare "
+                "several runs: loop_latency_p99_ratio_per_pair shows the spread, load_average_1min the load.")
 
 
 def _phase(robot: Any, profile: Any, rate: float, duration: float, record_dir: str = "",
            idle_dir: str = "") -> Dict[str, Any]:
     from ..record.session import RecordingSession, RecordSettings
-    from ..robots.bench import driven_loop
 
-    channel, loop, _ = driven_loop(robot, profile, rate)
+    channel, loop, probe = _probed_loop(robot, profile, rate)
     rec = None
     if record_dir:
         session = SimpleNamespace(devices={}, rate_hz=rate, loop=loop, channel=channel, robot=robot)
@@ -65,7 +89,8 @@ def _phase(robot: Any, profile: Any, rate: float, duration: float, record_dir: s
     stats = loop.run(duration=duration)
     wall, cpu = time.monotonic() - w0, time.process_time() - c0
     out: Dict[str, Any] = {"latency_ms": list(metrics.latency_ms), "rate_hz": stats.rate_hz, "ticks": stats.ticks,
-                           "overruns": stats.overruns, "cpu_percent": 100.0 * cpu / wall, "wall_s": wall}
+                           "overruns": stats.overruns, "cpu_percent": 100.0 * cpu / wall, "wall_s": wall,
+                           "probe": probe.rows()}
     if idle is not None:
         idle.stop()
     if rec is not None:
@@ -77,6 +102,68 @@ def _phase(robot: Any, profile: Any, rate: float, duration: float, record_dir: s
         out["topics"] = m.get("topics", {})
         out["error"] = rec.writer.error
     return out
+
+
+class _Probe:
+    """Per tick, on the control thread: the wall time from the driver's sample to the end of the tick,
+    split into the thread's own CPU time, its wait on the CPU run queue (Linux schedstat: another
+    thread or process had the core) and the rest (off the CPU though runnable in Python: waiting for
+    the GIL or a lock)."""
+
+    def __init__(self) -> None:
+        import threading
+
+        self.fd = os.open(f"/proc/self/task/{threading.get_native_id()}/schedstat", os.O_RDONLY)
+        self.samples: List[Tuple[float, float, float]] = []
+        self._t0 = (0.0, 0.0, 0.0)
+
+    def _runq(self) -> float:
+        return int(os.pread(self.fd, 128, 0).split()[1]) * 1e-9
+
+    def begin(self) -> None:
+        self._t0 = (time.monotonic(), time.thread_time(), self._runq())
+
+    def end(self) -> None:
+        w, c, q = time.monotonic(), time.thread_time(), self._runq()
+        self.samples.append((w - self._t0[0], c - self._t0[1], q - self._t0[2]))
+
+    def rows(self) -> List[Tuple[float, float, float]]:
+        os.close(self.fd)
+        return self.samples
+
+
+def _probed_loop(robot: Any, profile: Any, rate: float) -> Tuple[Any, Any, "_Probe"]:
+    """bench loop's tick-aligned loop (robots/bench.py) with a _Probe around each driver sample + tick."""
+    from ..channel.consolidate import Channel
+    from ..channel.loop import ControlLoop
+    from ..robots.bench import Driver
+
+    channel = Channel(profile, None, rate)
+    driver = Driver(channel, profile, rate)
+    probe = _Probe()
+
+    class ProbedLoop(ControlLoop):
+        def tick(self):  # type: ignore[no-untyped-def]
+            probe.begin()
+            driver.submit()
+            action = super().tick()
+            probe.end()
+            return action
+
+    return channel, ProbedLoop(channel, robot, rate), probe
+
+
+def _breakdown(phases: List[Dict[str, Any]]) -> Dict[str, float]:
+    """Where the slowest 1 % of ticks spent their time (ms, means over those ticks)."""
+    a = np.asarray([s for p in phases for s in p["probe"]], dtype=float).reshape(-1, 3) * 1e3
+    if not len(a):
+        return {}
+    slow = a[a[:, 0] >= np.percentile(a[:, 0], 99)]
+    med = lambda v: round(float(np.median(v)), 3)  # noqa: E731
+    return {"ticks": int(len(a)), "tick_p99_ms": round(float(np.percentile(a[:, 0], 99)), 3),
+            "slowest_1pct_median_ms": {"wall": med(slow[:, 0]), "cpu": med(slow[:, 1]), "run_queue": med(slow[:, 2]),
+                                       "other": med(slow[:, 0] - slow[:, 1] - slow[:, 2])},
+            "all_median_cpu_ms": med(a[:, 1])}
 
 
 def _proc_cpu(pid: int) -> float:
@@ -97,12 +184,17 @@ def run(args: argparse.Namespace) -> int:
     from ..robots import RobotError, load_profile
     from ..robots.bench import sim_robot
 
+    if not args.duration > 0 or args.pairs < 1 or not 1.0 <= args.rate <= 1000.0:
+        log.error("--duration must be > 0, --pairs >= 1 and --rate in [1, 1000]")
+        return 2
     profile = load_profile(args.robot)
+    load0 = os.getloadavg()[0]
     tmp = tempfile.mkdtemp(prefix="telemoma-bench-record-")
     phases: Dict[str, List[Dict[str, Any]]] = {"off": [], "on": [], "all": []}
     try:
-        with sim_robot(args.robot, "telemoma_bench_record", sim_args=["--camera"]) as (robot, profile, _):
-            for i, mode in enumerate(("off", "on") * max(1, args.pairs)):
+        sim_args = ["--camera", "--camera-sched", args.camera_sched, "--sched", args.sim_sched]
+        with sim_robot(args.robot, "telemoma_bench_record", sim_args=sim_args) as (robot, profile, _):
+            for i, mode in enumerate(("off", "on") * args.pairs):
                 d = os.path.join(tmp, f"phase{i}")
                 idle = d if mode == "off" and args.streams_in_off else ""
                 phases[mode].append(_phase(robot, profile, args.rate, args.duration, d if mode == "on" else "",
@@ -118,7 +210,10 @@ def run(args: argparse.Namespace) -> int:
             for c in profile.cameras for t in c.topics()}
     result = {
         "robot": args.robot,
+        "load_average_1min": {"start": round(load0, 2), "end": round(os.getloadavg()[0], 2)},
         "streams_in_off": bool(args.streams_in_off),
+        "camera_sched": args.camera_sched,
+        "sim_sched": args.sim_sched,
         "dropped_frames": int(sum(p["dropped"] for p in on)),
         "cpu_percent": round(float(np.mean([p["cpu_percent"] + p["recorder_cpu_percent"] for p in on])), 1),
         "cpu_percent_control_process": round(float(np.mean([p["cpu_percent"] for p in on])), 1),
@@ -128,12 +223,17 @@ def run(args: argparse.Namespace) -> int:
         "loop_latency_p99_ms": {"off": round(_p99([x for p in off for x in p["latency_ms"]]), 3),
                                 "on": round(_p99([x for p in on for x in p["latency_ms"]]), 3)},
         "loop_latency_p99_ms_per_phase": [round(_p99(p["latency_ms"]), 3) for p in phases["all"]],
+        "loop_latency_p99_ratio_per_pair": [round(_p99(b["latency_ms"]) / _p99(a["latency_ms"]), 3)
+                                            for a, b in zip(off, on)],
+        "latency_samples": {"off": sum(len(p["latency_ms"]) for p in off),
+                            "on": sum(len(p["latency_ms"]) for p in on)},
         "loop_latency_p50_ms": {m: round(float(np.median([x for p in phases[m] for x in p["latency_ms"]])), 3)
                                 for m in ("off", "on")},
         "loop_rate_hz": {"off": round(float(np.mean([p["rate_hz"] for p in off])), 2),
                          "on": round(float(np.mean([p["rate_hz"] for p in on])), 2)},
         "overruns": {"off": sum(p["overruns"] for p in off), "on": sum(p["overruns"] for p in on)},
         "camera_rate_hz": cams,
+        "slowest_ticks": {m: _breakdown(phases[m]) for m in ("off", "on")},
         "errors": [p["error"] for p in on if p["error"]],
     }
     print(json.dumps(result) if args.json else json.dumps(result, indent=2))
