@@ -28,6 +28,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--no-sim", action="store_true", help="do not start the simulator (one is already running)")
     p.add_argument("--rate", type=float, default=None, help="control rate in Hz (default: the config's, 100)")
     p.add_argument("--timeout", type=float, default=15.0, help="seconds to wait for the simulator (15)")
+    from . import realtime
+
+    realtime.add_argument(p)
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
     from .record.attach import add_record_arguments
 
@@ -194,7 +197,8 @@ def _session(args: argparse.Namespace, profile: Any, assignment: Any, stack: Any
     progress = Progress(session, metrics, out)
     progress.start()
     try:
-        stats = session.run(duration=max(r.duration for r in session.replayers) + 1.0)
+        stats = session.run(duration=max(r.duration for r in session.replayers) + 1.0,
+                            rt_priority=getattr(args, "rt_priority", 0))
     finally:
         progress.stop()
         delivered = sum(r.delivered for r in session.replayers)

@@ -15,6 +15,7 @@ import sys
 import threading
 from typing import Any, Dict, List, Optional
 
+from . import realtime
 from .channel.assignment import Assignment, check_against_robot
 from .channel.consolidate import Channel
 from .channel.loop import ControlLoop, LoopStats
@@ -68,8 +69,15 @@ class TeleopSession:
             self.robot.stop()
             raise
 
-    def run(self, duration: Optional[float] = None, stop: Optional[threading.Event] = None) -> LoopStats:
-        return self.loop.run(duration=duration, stop=stop)
+    def run(self, duration: Optional[float] = None, stop: Optional[threading.Event] = None,
+            rt_priority: int = 0) -> LoopStats:
+        """Runs the loop in the calling thread; `rt_priority` > 0: that thread is SCHED_RR meanwhile."""
+        if not realtime.apply(rt_priority, "control loop"):
+            return self.loop.run(duration=duration, stop=stop)
+        try:
+            return self.loop.run(duration=duration, stop=stop)
+        finally:
+            realtime.normal()
 
     def stop(self) -> None:
         self.loop.stop()
@@ -299,7 +307,7 @@ def _run_session(args: argparse.Namespace, session: TeleopSession, settings: Any
 
             console = start_local_console(session, args.console)
         running.set()
-        stats = session.run(duration=args.duration, stop=stop)
+        stats = session.run(duration=args.duration, stop=stop, rt_priority=getattr(args, "rt_priority", 0))
     except (RobotError, DeviceError) as exc:
         log.error("%s", exc)
         rc = 1

@@ -30,6 +30,8 @@ from typing import Any, Dict, List, Tuple
 
 import numpy as np
 
+from .. import realtime
+
 log = logging.getLogger("telemoma.bench.record")
 
 
@@ -56,6 +58,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                         "for the robot's computer: with batch, a command it receives, a frame or a state message "
                         "it sends never preempts the control thread mid-tick, which a real robot's controllers "
                         "and camera drivers cannot either; normal shows the co-located mock's interference too")
+    realtime.add_argument(p, "the control thread (the loop measured here)")
     p.add_argument("--json", action="store_true", help="print only the JSON figures")
     p.description = __doc__
     p.formatter_class = argparse.RawDescriptionHelpFormatter
@@ -64,7 +67,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def _phase(robot: Any, profile: Any, rate: float, duration: float, record_dir: str = "",
-           idle_dir: str = "") -> Dict[str, Any]:
+           idle_dir: str = "", rt_priority: int = 0) -> Dict[str, Any]:
     from ..record.session import RecordingSession, RecordSettings
 
     channel, loop, probe = _probed_loop(robot, profile, rate)
@@ -86,7 +89,12 @@ def _phase(robot: Any, profile: Any, rate: float, duration: float, record_dir: s
     robot.observers[:] = [metrics]
     child0 = _proc_cpu(getattr(rec.writer, "pid", 0)) if rec is not None else 0.0
     w0, c0 = time.monotonic(), time.process_time()
-    stats = loop.run(duration=duration)
+    rt = realtime.apply(rt_priority, "control loop")
+    try:
+        stats = loop.run(duration=duration)
+    finally:
+        if rt:
+            realtime.normal()
     wall, cpu = time.monotonic() - w0, time.process_time() - c0
     out: Dict[str, Any] = {"latency_ms": list(metrics.latency_ms), "rate_hz": stats.rate_hz, "ticks": stats.ticks,
                            "overruns": stats.overruns, "cpu_percent": 100.0 * cpu / wall, "wall_s": wall,
@@ -198,7 +206,7 @@ def run(args: argparse.Namespace) -> int:
                 d = os.path.join(tmp, f"phase{i}")
                 idle = d if mode == "off" and args.streams_in_off else ""
                 phases[mode].append(_phase(robot, profile, args.rate, args.duration, d if mode == "on" else "",
-                                           idle))
+                                           idle, args.rt_priority))
                 phases["all"].append(phases[mode][-1])
     except RobotError as exc:
         log.error("%s", exc)
@@ -214,6 +222,7 @@ def run(args: argparse.Namespace) -> int:
         "streams_in_off": bool(args.streams_in_off),
         "camera_sched": args.camera_sched,
         "sim_sched": args.sim_sched,
+        "rt_priority": args.rt_priority,
         "dropped_frames": int(sum(p["dropped"] for p in on)),
         "cpu_percent": round(float(np.mean([p["cpu_percent"] + p["recorder_cpu_percent"] for p in on])), 1),
         "cpu_percent_control_process": round(float(np.mean([p["cpu_percent"] for p in on])), 1),

@@ -64,7 +64,7 @@ def measure(url: str, token_file: str, known_hosts: str, seconds: float, quality
     stop = threading.Event()
 
     def send() -> None:
-        from ..remote import realtime
+        from .. import realtime
 
         realtime.apply(rt_priority, "bench sender")
         nxt = time.monotonic()
@@ -184,7 +184,7 @@ def run(args: argparse.Namespace) -> int:
         print(json.dumps(measure(args.client_only, args.token_file, args.known_hosts, args.seconds, args.quality,
                                  args.base, args.rt_priority)))
         return 0
-    from ..remote import realtime
+    from .. import realtime
 
     try:
         realtime.check(args.rt_priority)

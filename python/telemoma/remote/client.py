@@ -145,7 +145,7 @@ class RemoteLink:
 
     # ------------------------------------------------------------------ loop side
     def _main(self) -> None:
-        from . import realtime
+        from .. import realtime
 
         realtime.apply(self.s.rt_priority, "remote link")
         loop = asyncio.new_event_loop()

@@ -50,9 +50,9 @@ def add_remote_arguments(p: argparse.ArgumentParser) -> None:
                                                     "or set TELEMOMA_REMOTE_TOKEN)")
     g.add_argument("--fingerprint", default="", help="the robot's certificate SHA-256 (default: remembered on "
                                                      "first contact in ~/.config/telemoma/remote/known_robots)")
-    g.add_argument("--rt-priority", type=int, default=0, metavar="N",
-                   help="real-time priority (SCHED_RR 1-49) for the link and control threads (needs root, "
-                        "CAP_SYS_NICE or an rtprio limit; default 0: normal scheduling)")
+    from .. import realtime
+
+    realtime.add_argument(g, "the control thread (and with --remote the link's)")
     g.add_argument("--operator", default="", help="your name, shown to the robot side (default: login name)")
     g.add_argument("--video", default="640x480@15:70", metavar="WxH@FPS:QUALITY",
                    help="camera stream settings, adapted down on a slow link (default 640x480@15:70; 'off')")
@@ -88,7 +88,7 @@ def run_remote(args: argparse.Namespace) -> int:
     try:
         settings = read_settings(args.remote, args.token_file, args.operator, args.fingerprint)
         settings.video = video_requests(args.video)
-        from . import realtime
+        from .. import realtime
 
         settings.rt_priority = realtime.check(args.rt_priority)
         a = resolve_bag_paths(load_assignment(args.config))

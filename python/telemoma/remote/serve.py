@@ -19,11 +19,12 @@ import sys
 import threading
 from typing import Any, Optional, Tuple
 
+from .. import realtime
 from ..channel.consolidate import Channel
 from ..channel.loop import ControlLoop
 from ..channel.schema import Action, SafetySignal
 from ..config import ConfigError
-from . import DEFAULT_PORT, auth, realtime
+from . import DEFAULT_PORT, auth
 from .approval_page import ApprovalPage, parse_where
 from .console_sources import robot_targets
 from .desk import decide_and_wait, status_line

@@ -53,7 +53,7 @@ class LinkStreams:
     async def _run(self, ws: Any, a: Adapter) -> None:
         assert self.hub is not None
         if self._pool is None:
-            from .realtime import normal
+            from ..realtime import normal
 
             self._pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="jpeg", initializer=normal)
         loop = asyncio.get_event_loop()
