@@ -3,6 +3,7 @@ clean exit codes, clear errors, no leftover processes."""
 
 import json
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -39,13 +40,31 @@ def test_demo_runs_a_recording_on_its_own_stack_and_reports():
     assert p.stdout.count("ticks=") >= 2
 
 
+def _processes_of(uri: str):
+    """Pids of this user's processes that use the ROS master at `uri` (its roscore, simulator, nodes):
+    another test's or a benchmark's simulator on the same machine is not the demo's."""
+    port = uri.rstrip("/").rsplit(":", 1)[1]
+    found = []
+    for pid in filter(str.isdigit, os.listdir("/proc")):
+        try:
+            with open(f"/proc/{pid}/environ", "rb") as f:
+                env = f.read().split(b"\0")
+            with open(f"/proc/{pid}/cmdline", "rb") as f:
+                cmd = f.read().split(b"\0")
+        except OSError:  # ended meanwhile, or not ours
+            continue
+        if f"ROS_MASTER_URI={uri}".encode() in env or (b"-p" in cmd and port.encode() in cmd):
+            found.append(int(pid))
+    return found
+
+
 def test_demo_cleans_up_its_roscore_and_simulator():
-    before = set(subprocess.run(["pgrep", "-f", "telemoma.cli sim"], capture_output=True, text=True).stdout.split())
     p = run("-q", "demo", "--robot", "hsr", "--bag", SHORT_BAG)
     assert p.returncode == 0, p.stdout[-2000:] + p.stderr[-2000:]
     assert "demo summary (hsr)" in p.stdout and "command latency" in p.stdout
-    after = set(subprocess.run(["pgrep", "-f", "telemoma.cli sim"], capture_output=True, text=True).stdout.split())
-    assert after <= before, "the demo left a simulator running"
+    m = re.search(r"simulator at (http://\S+?),", p.stdout)
+    assert m, p.stdout[-2000:]
+    assert _processes_of(m.group(1)) == [], "the demo left its roscore or simulator running"
 
 
 def test_demo_without_roscore_says_so():
