@@ -132,8 +132,13 @@ class _Probe:
         self._t0 = (time.monotonic(), time.thread_time(), self._runq())
 
     def end(self) -> None:
-        w, c, q = time.monotonic(), time.thread_time(), self._runq()
-        self.samples.append((w - self._t0[0], c - self._t0[1], q - self._t0[2]))
+        # CPU and run queue first, wall last: the wall interval then contains the other two (read in the
+        # opposite order they overhung it by a clock call, and a tick that was all CPU came out with
+        # cpu > wall: soak, 0.783 vs 0.782 ms). The two clocks may still disagree by NTP slew (ppm): clamp.
+        c, q = time.thread_time(), self._runq()
+        w = time.monotonic()
+        wall = w - self._t0[0]
+        self.samples.append((wall, min(c - self._t0[1], wall), q - self._t0[2]))
 
     def rows(self) -> List[Tuple[float, float, float]]:
         os.close(self.fd)
