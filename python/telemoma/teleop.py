@@ -72,12 +72,12 @@ class TeleopSession:
     def run(self, duration: Optional[float] = None, stop: Optional[threading.Event] = None,
             rt_priority: int = 0) -> LoopStats:
         """Runs the loop in the calling thread; `rt_priority` > 0: that thread is SCHED_RR meanwhile."""
-        if not realtime.apply(rt_priority, "control loop"):
-            return self.loop.run(duration=duration, stop=stop)
+        rt = realtime.apply(rt_priority, "control loop")
         try:
             return self.loop.run(duration=duration, stop=stop)
         finally:
-            realtime.normal()
+            if rt:
+                realtime.normal()
 
     def stop(self) -> None:
         self.loop.stop()
