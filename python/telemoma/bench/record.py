@@ -69,8 +69,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 def _phase(robot: Any, profile: Any, rate: float, duration: float, record_dir: str = "",
            idle_dir: str = "", rt_priority: int = 0) -> Dict[str, Any]:
     from ..record.session import RecordingSession, RecordSettings
+    from ..robots.bench import driven_loop
 
-    channel, loop, probe = _probed_loop(robot, profile, rate)
+    probe = _Probe()
+    channel, loop, _ = driven_loop(robot, profile, rate, probe=probe)
     rec = None
     if record_dir:
         session = SimpleNamespace(devices={}, rate_hz=rate, loop=loop, channel=channel, robot=robot)
@@ -143,27 +145,6 @@ class _Probe:
     def rows(self) -> List[Tuple[float, float, float]]:
         os.close(self.fd)
         return self.samples
-
-
-def _probed_loop(robot: Any, profile: Any, rate: float) -> Tuple[Any, Any, "_Probe"]:
-    """bench loop's tick-aligned loop (robots/bench.py) with a _Probe around each driver sample + tick."""
-    from ..channel.consolidate import Channel
-    from ..channel.loop import ControlLoop
-    from ..robots.bench import Driver
-
-    channel = Channel(profile, None, rate)
-    driver = Driver(channel, profile, rate)
-    probe = _Probe()
-
-    class ProbedLoop(ControlLoop):
-        def tick(self):  # type: ignore[no-untyped-def]
-            probe.begin()
-            driver.submit()
-            action = super().tick()
-            probe.end()
-            return action
-
-    return channel, ProbedLoop(channel, robot, rate), probe
 
 
 def _breakdown(phases: List[Dict[str, Any]]) -> Dict[str, float]:

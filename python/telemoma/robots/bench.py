@@ -60,9 +60,11 @@ class Driver:
         self.k += 1
 
 
-def driven_loop(robot: Any, profile: Any, rate: float, aligned: bool = True) -> Tuple[Any, Any, Driver]:
+def driven_loop(robot: Any, profile: Any, rate: float, aligned: bool = True,
+                probe: Any = None) -> Tuple[Any, Any, Driver]:
     """(channel, loop, driver) for a benchmark phase; `aligned`: the driver submits right before each
-    tick consolidates (the loop runs it), else the caller feeds it from its own thread."""
+    tick consolidates (the loop runs it), else the caller feeds it from its own thread. `probe` (aligned
+    only): its begin() and end() bracket each driver sample + tick (bench record's per-tick timing)."""
     from ..channel.consolidate import Channel
     from ..channel.loop import ControlLoop
 
@@ -73,6 +75,17 @@ def driven_loop(robot: Any, profile: Any, rate: float, aligned: bool = True) -> 
         def tick(self):  # type: ignore[no-untyped-def]
             driver.submit()
             return super().tick()
+
+    class ProbedLoop(ControlLoop):
+        def tick(self):  # type: ignore[no-untyped-def]
+            probe.begin()
+            driver.submit()
+            action = super().tick()
+            probe.end()
+            return action
+
+    if probe is not None and aligned:
+        return channel, ProbedLoop(channel, robot, rate), driver
 
     return channel, (AlignedLoop if aligned else ControlLoop)(channel, robot, rate), driver
 
