@@ -236,10 +236,16 @@ def test_console_shows_its_take_over_request_waiting_for_the_robot_operator(brow
         (req,) = page.state(lambda s: s["requests"], "the other operator's request")["requests"]
         assert req["name"] == "other" and page.ask({"type": "approve", "number": req["number"]})["ok"]
         wait_for(lambda: link.role == "waiting" and other.role == "controller", 10, what="the hand-over")
-        wait_for(lambda: "you are waiting" in shown.text and shown.get_attribute("data-request") == "", 30,
-                 what="the console waiting, without a request")
+        wait_for(lambda: "control: other (" in shown.text and "you are waiting" in shown.text
+                 and shown.get_attribute("data-request") == "", 30,
+                 what="the console waiting, without a request, with the other operator in control")
         browser.find_element(By.ID, "take").click()
-        wait_for(lambda: link.request == "pending", 30, what="the console's take-over request at the robot")
+        try:
+            wait_for(lambda: link.request == "pending", 30, what="the console's take-over request at the robot")
+        except BaseException:
+            print("page:", browser.find_element(By.ID, "link").text, "|", shown.text)
+            print("server log (tail):\n" + "\n".join(side.text().splitlines()[-40:]))
+            raise
         wait_for(lambda: "waiting for the robot operator's approval" in shown.text, 30,
                  what="the console's request pending shown")
         assert shown.get_attribute("data-request") == "pending" and other.role == "controller"
