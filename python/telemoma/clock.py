@@ -36,8 +36,8 @@ class WallClock:
 
     virtual = False
 
-    def now(self) -> float:
-        return time.monotonic()
+    # time.monotonic itself, not a method calling it: read several times every tick, one frame fewer
+    now = staticmethod(time.monotonic)
 
     def sleep(self, seconds: float) -> None:
         if seconds > 0:

@@ -155,6 +155,14 @@ def apply_delta(
     return pos + dpos, np.array(_qnorm(*_qmul(_q_from_rv(*_floats(drot)), _floats(quat))))
 
 
+def apply_delta6(pos: np.ndarray, quat: np.ndarray, delta: Sequence[float]) -> Tuple[np.ndarray, np.ndarray]:
+    """apply_delta with the delta as six floats (dx, dy, dz, rx, ry, rz): the very same arrays, without
+    the slices and array additions (the per-tick arm target)."""
+    x, y, z, rx, ry, rz = delta
+    px, py, pz = pos.tolist()
+    return np.array((px + x, py + y, pz + z)), np.array(_qnorm(*_qmul(_q_from_rv(rx, ry, rz), quat.tolist())))
+
+
 def relative_delta(
     prev_pos: np.ndarray, prev_quat: np.ndarray, pos: np.ndarray, quat: np.ndarray
 ) -> Tuple[np.ndarray, np.ndarray]:

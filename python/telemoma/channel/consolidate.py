@@ -69,12 +69,18 @@ def _backlog(rest: float, step: float) -> float:
 
 
 
+_NO_MOTION = (0.0,) * 6
+_ARM_PARTS = {"left": "left_arm", "right": "right_arm"}  # side -> part name, without an f-string per tick
+_GRIPPER_PARTS = {"left": "left_gripper", "right": "right_gripper"}
+
+
 class _ArmSlot:
     __slots__ = ("last", "acc", "prev_engaged", "need_release")
 
     def __init__(self) -> None:
         self.last: Optional[ArmCommand] = None
-        self.acc = np.zeros(6)
+        # accumulated delta on Python floats, replaced rather than written (a 6-vector costs more in numpy)
+        self.acc: Tuple[float, ...] = _NO_MOTION
         self.prev_engaged = False
         self.need_release = False
 
@@ -100,7 +106,7 @@ class Channel:
         self._torso_last: Optional[TorsoCommand] = None
         self._torso_acc = 0.0
         self._head_last: Optional[HeadCommand] = None
-        self._head_acc = np.zeros(2)
+        self._head_acc = (0.0, 0.0)  # pan, tilt (Python floats: replaced, never written)
         self._estop = False
         self._estop_source = ""
         self._reset_at = -np.inf
@@ -129,15 +135,16 @@ class Channel:
                 self._warn_once(("type", type(sample).__name__), "rejected a %s: not a channel sample",
                                 type(sample).__name__)
                 return False
-        part, source = sample.part, sample.source
+        source = sample.source
         if sample.stamp > t + MAX_FUTURE_S:
             self.counts["rejected"] += 1
             self._warn_once((source, "future"), "rejected %s sample from %s stamped %.3f s in the future",
-                            part, source, sample.stamp - t)
+                            sample.part, source, sample.stamp - t)
             return False
         if kind is SafetySignal:
             return self._safety(sample, t)
         if self.assignment is not None:
+            part = sample.part
             owner = self.assignment.owner.get(part)
             if owner != source:
                 self.counts["dropped_foreign"] += 1
@@ -152,10 +159,10 @@ class Channel:
                 slot = self._arms[sample.side]
                 if sample.delta is not None and slot.last is not None and slot.last.engaged and sample.engaged:
                     # accumulated on Python floats: the same sums as in numpy, without its per-call cost
-                    a, d = slot.acc.tolist(), sample.delta.tolist()
-                    slot.acc[:] = (a[0] + d[0], a[1] + d[1], a[2] + d[2]) + compose_rotvecs(a[3:], d[3:])
+                    a, d = slot.acc, sample.delta.tolist()
+                    slot.acc = (a[0] + d[0], a[1] + d[1], a[2] + d[2]) + compose_rotvecs(a[3:], d[3:])
                 elif not sample.engaged:
-                    slot.acc[:] = 0.0
+                    slot.acc = _NO_MOTION
                 slot.last = sample
                 self.counts["accepted"] += 1
                 return True
@@ -177,7 +184,8 @@ class Channel:
                 self._torso_last = sample
             elif kind is HeadCommand:
                 if sample.relative:
-                    self._head_acc += (sample.pan, sample.tilt)
+                    pan, tilt = self._head_acc
+                    self._head_acc = (pan + sample.pan, tilt + sample.tilt)
                 self._head_last = sample
             self.counts["accepted"] += 1
         return True
@@ -195,7 +203,7 @@ class Channel:
                 self._reset_at = t
                 for slot in self._arms.values():
                     slot.need_release = True
-                    slot.acc[:] = 0.0
+                    slot.acc = _NO_MOTION
                 self._fresh_start(GATED_PARTS, t, "e-stop reset")
             if s.deadman is not None:
                 self._deadman[s.source] = bool(s.deadman)
@@ -224,7 +232,7 @@ class Channel:
             self._torso_last, self._torso_acc = None, 0.0
         if "head" in parts:
             self._head_last = None
-            self._head_acc[:] = 0.0
+            self._head_acc = (0.0, 0.0)
         self._fresh.arm(parts, t, reason, refs)
 
     def _timeout(self, part: str) -> float:
@@ -252,55 +260,60 @@ class Channel:
 
     def consolidate(self, t: Optional[float] = None) -> Action:
         t = self.clock() if t is None else t
-        lim = self.profile.limits
-        to = self.profile.timeouts
+        profile = self.profile
+        lim = profile.limits
+        to = profile.timeouts
         stale = []
         sources: Dict[str, str] = {}
         with self._lock:
             if self._fresh.waiting:
                 self._fresh.expire(t, self._timeout)
             estop = self._estop
-            motion_ok = not estop and self._deadman_held()
+            motion_ok = not estop and (not self.require_deadman or self._deadman_held())
+            gated = bool(self._arm_gate)
             arms: Dict[str, ArmAction] = {}
-            for side in self.profile.arms:
+            for side in profile.arms:
                 slot = self._arms[side]
-                act = ArmAction()
                 last = slot.last
                 if last is not None and t - last.stamp > to.arm:
-                    stale.append(f"{side}_arm")
+                    stale.append(_ARM_PARTS[side])
                     slot.last, last = None, None
-                    slot.acc[:] = 0.0
-                engaged = last is not None and last.engaged and motion_ok and self._arm_enabled(side)
+                    slot.acc = _NO_MOTION
+                engaged = last is not None and last.engaged and motion_ok and (not gated or self._arm_enabled(side))
                 if slot.need_release:
                     if last is not None and not last.engaged:
                         slot.need_release = False
                     engaged = False
-                if engaged and last is not None:
-                    act.engaged = True
-                    act.reanchor = not slot.prev_engaged
-                    act.source, act.stamp = last.source, last.stamp
-                    sources[f"{side}_arm"] = last.source
+                if engaged:
+                    source, reanchor = last.source, not slot.prev_engaged
+                    sources[_ARM_PARTS[side]] = source
                     if last.pose is not None:
-                        act.mode, act.pose = "pose", last.pose
+                        act = ArmAction("pose", pose=last.pose, engaged=True, reanchor=reanchor, source=source,
+                                        stamp=last.stamp)
                     elif last.joints is not None:
-                        act.mode, act.joints = "joints", last.joints
+                        act = ArmAction("joints", joints=last.joints, engaged=True, reanchor=reanchor, source=source,
+                                        stamp=last.stamp)
                     else:
                         # submit() already dropped the delta that came with the engaging sample:
                         # the motion before engaging is not the robot's to follow.
-                        act.mode = "delta"
-                        act.delta, act.clamped = self._take_step(slot, lim.ee_step_m, lim.ee_step_rad)
+                        delta, clamped = self._take_step(slot, lim.ee_step_m, lim.ee_step_rad)
+                        act = ArmAction("delta", delta, engaged=True, reanchor=reanchor, clamped=clamped,
+                                        source=source, stamp=last.stamp)
                 else:
-                    slot.acc[:] = 0.0
+                    slot.acc = _NO_MOTION
+                    act = ArmAction()
                 slot.prev_engaged = engaged
                 arms[side] = act
             grippers: Dict[str, Optional[float]] = {}
-            for side in self.profile.arms:
+            for side in profile.arms:
                 g = self._grippers[side]
                 if g is not None and t - g.stamp > to.gripper:
                     self._grippers[side], g = None, None
-                grippers[side] = None if (g is None or estop) else g.opening
-                if g is not None and not estop:
-                    sources[f"{side}_gripper"] = g.source
+                if g is None or estop:
+                    grippers[side] = None
+                else:
+                    grippers[side] = g.opening
+                    sources[_GRIPPER_PARTS[side]] = g.source
                     self._gripper_applied[side] = g.opening
             base = _ZERO3
             b = self._base
@@ -310,7 +323,7 @@ class Channel:
             if b is not None and motion_ok:
                 # clipped to the velocity limits on Python floats (what np.clip gives, without its overhead)
                 (vx, vy, wz), (mx, my, mw) = b.twist.tolist(), lim.base_max_vel
-                base = np.array([min(mx, max(-mx, vx)), 0.0 if self.profile.base == "diff" else min(my, max(-my, vy)),
+                base = np.array([min(mx, max(-mx, vx)), 0.0 if profile.base == "diff" else min(my, max(-my, vy)),
                                  min(mw, max(-mw, wz))])
                 sources["base"] = b.source
             torso_delta, torso_height = 0.0, None
@@ -319,9 +332,10 @@ class Channel:
                 stale.append("torso")
                 self._torso_last, tl = None, None
                 self._torso_acc = 0.0
-            if self.profile.torso and tl is not None and motion_ok:
-                torso_delta = _take_scalar_step(self._torso_acc, lim.torso_max_vel * self.dt)
-                self._torso_acc = _backlog(self._torso_acc - torso_delta, lim.torso_max_vel * self.dt)
+            if profile.torso and tl is not None and motion_ok:
+                step = lim.torso_max_vel * self.dt
+                torso_delta = _take_scalar_step(self._torso_acc, step)
+                self._torso_acc = _backlog(self._torso_acc - torso_delta, step)
                 if tl.height is not None:
                     torso_height = float(np.clip(tl.height, *lim.torso_range))
                 sources["torso"] = tl.source
@@ -331,32 +345,30 @@ class Channel:
             hl = self._head_last
             if hl is not None and t - hl.stamp > to.head:
                 self._head_last, hl = None, None
-            if self.profile.head and hl is not None and motion_ok:
+            if profile.head and hl is not None and motion_ok:
                 if hl.relative:
                     step = lim.head_max_vel * self.dt
-                    pan = _take_scalar_step(float(self._head_acc[0]), step)
-                    tilt = _take_scalar_step(float(self._head_acc[1]), step)
-                    self._head_acc[:] = (_backlog(self._head_acc[0] - pan, step),
-                                         _backlog(self._head_acc[1] - tilt, step))
+                    acc_pan, acc_tilt = self._head_acc
+                    pan = _take_scalar_step(acc_pan, step)
+                    tilt = _take_scalar_step(acc_tilt, step)
+                    self._head_acc = (_backlog(acc_pan - pan, step), _backlog(acc_tilt - tilt, step))
                     head = (pan, tilt, True)
                 else:
                     head = (hl.pan, hl.tilt, False)
-                    self._head_acc[:] = 0.0
+                    self._head_acc = (0.0, 0.0)
                 sources["head"] = hl.source
             else:
-                self._head_acc[:] = 0.0
+                self._head_acc = (0.0, 0.0)
         if stale:
             self.counts["dropped_stale"] += len(stale)
-        return Action(stamp=t, arms=arms, grippers=grippers, base=base, torso_delta=torso_delta,
-                      torso_height=torso_height, head=head, estopped=estop, sources=sources,
-                      stale=tuple(stale))
+        return Action(t, arms, grippers, base, torso_delta, torso_height, head, estop, sources, tuple(stale))
 
     @staticmethod
     def _take_step(slot: _ArmSlot, max_m: float, max_rad: float) -> Tuple[np.ndarray, bool]:
         """Consume up to one tick's step from the accumulated delta; keep a bounded backlog.
 
         Plain float arithmetic: on 3-vectors it is several times faster than numpy calls."""
-        acc = slot.acc.tolist()
+        acc = list(slot.acc)
         out = [0.0] * 6
         clamped = False
         for k, limit in ((0, max_m), (3, max_rad)):
@@ -371,5 +383,5 @@ class Channel:
             cap = MAX_BACKLOG_TICKS * limit
             keep = 0.0 if n == 0 else (1.0 - scale) * (1.0 if rest <= cap else cap / rest)
             acc[k], acc[k + 1], acc[k + 2] = x * keep, y * keep, z * keep
-        slot.acc[:] = acc
+        slot.acc = tuple(acc)
         return np.array(out), clamped

@@ -168,8 +168,10 @@ class ControlLoop:
                 self.tick()
                 done = clock()
                 st.ticks += 1
-                if self.keep_stats:
-                    st.add(done - start, None if last_start is None else start - last_start)
+                if self.keep_stats:  # st.add(), inline
+                    st.tick_s.append(done - start)
+                    if last_start is not None:
+                        st.period_s.append(start - last_start)
                 last_start = start
                 next_t += self.period
                 if done > next_t:  # overran: skip missed deadlines rather than burst to catch up

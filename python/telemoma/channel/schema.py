@@ -6,9 +6,10 @@ device that produced it. Construction validates: a NaN, a wrong shape or an out-
 raises InvalidCommand naming the field and the value, so bad values never reach a robot.
 """
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
-from typing import Dict, Optional, Sequence, Tuple, Union
+from typing import Dict, Optional, Sequence, Tuple, Type, TypeVar, Union
 
 import numpy as np
 
@@ -19,16 +20,16 @@ ARM_PARTS = ("left_arm", "right_arm")
 GRIPPER_PARTS = ("left_gripper", "right_gripper")
 PARTS = ARM_PARTS + GRIPPER_PARTS + ("base", "torso", "head")
 SIDES = ("left", "right")
+_ARM_PARTS = {"left": "left_arm", "right": "right_arm"}
 
 
 class InvalidCommand(TelemomaError, ValueError):
     """A command or observation value that must not reach a robot."""
 
 
-def now() -> float:
-    """The channel's clock: the process's current clock (telemoma.clock; monotonic seconds, immune to
-    wall-clock jumps, or virtual time in an offline replay)."""
-    return _clock.now()
+# The channel's clock: the process's current clock (telemoma.clock; monotonic seconds, immune to
+# wall-clock jumps, or virtual time in an offline replay). clock.now itself: read several times a tick.
+now = _clock.now
 
 
 def _checked(name: str, value: Sequence[float], n: int, limit: Optional[float] = None) -> Tuple[np.ndarray, list]:
@@ -55,6 +56,8 @@ def _vector(name: str, value: Sequence[float], n: int, limit: Optional[float] = 
 
 
 def _scalar(name: str, value: float, lo: float = -math.inf, hi: float = math.inf) -> float:
+    if value.__class__ is float and lo <= value <= hi and value - value == 0.0:
+        return value  # a finite float in range: what the checks below return, without them
     if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
         raise InvalidCommand(f"{name}: expected a number, got {value!r}")
     v = float(value)
@@ -66,7 +69,7 @@ def _scalar(name: str, value: float, lo: float = -math.inf, hi: float = math.inf
 
 
 def _quat(name: str, value: Sequence[float]) -> np.ndarray:
-    q = _vector(name, value, 4)
+    q = _checked(name, value, 4)[0]
     n = math.sqrt(float(q.dot(q)))  # what np.linalg.norm computes, without its per-call overhead
     if abs(n - 1.0) > 1e-3:
         raise InvalidCommand(f"{name}: quaternion {q.tolist()} is not unit length (norm {n:.6f})")
@@ -80,10 +83,39 @@ def _norm3(x: float, y: float, z: float) -> float:
 
 
 def _meta(part: str, stamp: Optional[float], source: str) -> Tuple[float, str]:
+    return _stamp(part, stamp, source), source
+
+
+def _stamp(part: str, stamp: Optional[float], source: str) -> float:
+    """The sample's stamp (now when None), checked, and its device name checked."""
     if not isinstance(source, str) or not source:
         raise InvalidCommand(f"{part}.source: a device name is required, got {source!r}")
-    t = now() if stamp is None else _scalar(f"{part}.stamp", stamp, 0.0)
-    return t, source
+    if stamp is None:
+        return _clock.now()
+    if stamp.__class__ is float and 0.0 <= stamp < math.inf:
+        return stamp  # what _scalar returns for a finite float >= 0, without building the field name
+    return _scalar(f"{part}.stamp", stamp, 0.0)
+
+
+_C = TypeVar("_C")
+
+
+def _sample(cls: Type[_C]) -> Type[_C]:
+    """A frozen dataclass whose __init__ fills the instance __dict__ directly. The generated one calls
+    object.__setattr__ once per field: about half of a per-tick sample's construction time. Same
+    signature and defaults; __post_init__ (the validation) runs as before; fields stay read-only."""
+    cls = dataclass(frozen=True)(cls)
+    fields = dataclasses.fields(cls)
+    defaults = {f"_d_{f.name}": f.default for f in fields if f.default is not dataclasses.MISSING}
+    params = ", ".join(f.name if f"_d_{f.name}" not in defaults else f"{f.name}=_d_{f.name}" for f in fields)
+    body = "\n".join(f"    d[{f.name!r}] = {f.name}" for f in fields)
+    src = f"def __init__(self, {params}):\n    d = self.__dict__\n{body}\n    self.__post_init__()\n"
+    ns: Dict[str, object] = {}
+    exec(src, dict(defaults), ns)  # code from our own field names, as dataclasses itself makes it
+    init = ns["__init__"]
+    init.__qualname__ = f"{cls.__qualname__}.__init__"  # type: ignore[attr-defined]
+    cls.__init__ = init  # type: ignore[misc]
+    return cls
 
 
 # Sanity bounds on a single command: far beyond any legal motion, they catch unit and parsing errors
@@ -93,7 +125,7 @@ MAX_DELTA_RAD = math.pi
 MAX_TWIST = 5.0
 
 
-@dataclass(frozen=True)
+@_sample
 class ArmCommand:
     """One arm's end-effector motion. Exactly one of delta / pose / joints is set.
 
@@ -113,21 +145,24 @@ class ArmCommand:
     stamp: Optional[float] = None
 
     def __post_init__(self) -> None:
+        # Fields are set through __dict__: what object.__setattr__ does on a frozen dataclass, cheaper.
+        fields = self.__dict__
         if self.side not in SIDES:
             raise InvalidCommand(f"arm side: unknown side {self.side!r}; expected one of {SIDES}")
-        part = f"{self.side}_arm"
-        t, _ = _meta(part, self.stamp, self.source)
-        object.__setattr__(self, "stamp", t)
-        if (self.delta is not None) + (self.pose is not None) + (self.joints is not None) != 1:
+        part = _ARM_PARTS[self.side]
+        fields["stamp"] = _stamp(part, self.stamp, self.source)
+        delta = self.delta
+        if (delta is not None) + (self.pose is not None) + (self.joints is not None) != 1:
             given = [n for n in ("delta", "pose", "joints") if getattr(self, n) is not None]
             raise InvalidCommand(f"{part}: exactly one of delta, pose, joints must be set (got {given})")
-        if self.delta is not None:
-            d, v = _checked(f"{part}.delta", self.delta, 6)
-            if _norm3(*v[:3]) > MAX_DELTA_M:
+        if delta is not None:
+            d, v = _checked(part + ".delta", delta, 6)
+            x, y, z, rx, ry, rz = v
+            if math.sqrt(x * x + y * y + z * z) > MAX_DELTA_M:
                 raise InvalidCommand(f"{part}.delta: translation {v[:3]} m exceeds {MAX_DELTA_M} m")
-            if _norm3(*v[3:]) > MAX_DELTA_RAD:
+            if math.sqrt(rx * rx + ry * ry + rz * rz) > MAX_DELTA_RAD:
                 raise InvalidCommand(f"{part}.delta: rotation {v[3:]} rad exceeds pi")
-            object.__setattr__(self, "delta", d)
+            fields["delta"] = d
         if self.pose is not None:
             p = _vector(f"{part}.pose", self.pose, 7, limit=10.0)
             q = _quat(f"{part}.pose.orientation", p[3:])
@@ -137,16 +172,17 @@ class ArmCommand:
         if self.joints is not None:
             j = np.array(self.joints, dtype=np.float64).ravel()
             object.__setattr__(self, "joints", _vector(f"{part}.joints", j, j.size, limit=10.0))
-        if not isinstance(self.engaged, (bool, np.bool_)):
-            raise InvalidCommand(f"{part}.engaged: expected a bool, got {self.engaged!r}")
-        object.__setattr__(self, "engaged", bool(self.engaged))
+        if self.engaged.__class__ is not bool:
+            if not isinstance(self.engaged, (bool, np.bool_)):
+                raise InvalidCommand(f"{part}.engaged: expected a bool, got {self.engaged!r}")
+            fields["engaged"] = bool(self.engaged)
 
     @property
     def part(self) -> str:
-        return f"{self.side}_arm"
+        return _ARM_PARTS[self.side]
 
 
-@dataclass(frozen=True)
+@_sample
 class GripperCommand:
     """Gripper opening in [0, 1] (1 = fully open)."""
 
@@ -168,7 +204,7 @@ class GripperCommand:
         return f"{self.side}_gripper"
 
 
-@dataclass(frozen=True)
+@_sample
 class BaseCommand:
     """Base twist (vx, vy, wz) in m/s and rad/s in base_footprint.
 
@@ -182,14 +218,14 @@ class BaseCommand:
     part = "base"
 
     def __post_init__(self) -> None:
-        t, _ = _meta("base", self.stamp, self.source)
-        object.__setattr__(self, "stamp", t)
-        object.__setattr__(self, "twist", _vector("base.twist", self.twist, 3, limit=MAX_TWIST))
-        if not isinstance(self.stop, bool) or (self.stop and np.any(self.twist != 0)):
+        fields = self.__dict__
+        fields["stamp"] = _stamp("base", self.stamp, self.source)
+        fields["twist"] = _checked("base.twist", self.twist, 3, limit=MAX_TWIST)[0]
+        if self.stop.__class__ is not bool or (self.stop and np.any(self.twist != 0)):
             raise InvalidCommand(f"base.stop: expected true or false, with a zero twist when true, got {self.stop!r}")
 
 
-@dataclass(frozen=True)
+@_sample
 class TorsoCommand:
     """Torso height change in m since the device's previous sample (or an absolute height)."""
 
@@ -200,17 +236,17 @@ class TorsoCommand:
     part = "torso"
 
     def __post_init__(self) -> None:
-        t, _ = _meta("torso", self.stamp, self.source)
-        object.__setattr__(self, "stamp", t)
+        fields = self.__dict__
+        fields["stamp"] = _stamp("torso", self.stamp, self.source)
         if (self.delta is None) == (self.height is None):
             raise InvalidCommand("torso: exactly one of delta, height must be set")
         if self.delta is not None:
-            object.__setattr__(self, "delta", _scalar("torso.delta", self.delta, -MAX_DELTA_M, MAX_DELTA_M))
+            fields["delta"] = _scalar("torso.delta", self.delta, -MAX_DELTA_M, MAX_DELTA_M)
         if self.height is not None:
-            object.__setattr__(self, "height", _scalar("torso.height", self.height, -2.0, 2.0))
+            fields["height"] = _scalar("torso.height", self.height, -2.0, 2.0)
 
 
-@dataclass(frozen=True)
+@_sample
 class HeadCommand:
     """Head pan/tilt in rad: a change since the previous sample (relative) or absolute angles."""
 
@@ -228,7 +264,7 @@ class HeadCommand:
         object.__setattr__(self, "tilt", _scalar("head.tilt", self.tilt, -2 * math.pi, 2 * math.pi))
 
 
-@dataclass(frozen=True)
+@_sample
 class SafetySignal:
     """Emergency stop and deadman signals from any device (key, button, CAN box, pedal)."""
 
@@ -311,7 +347,7 @@ class ArmState:
     frame: str = ""
 
     def __post_init__(self) -> None:
-        self.position = _vector("arm_state.position", self.position, 3)
+        self.position = _checked("arm_state.position", self.position, 3)[0]
         self.orientation = _quat("arm_state.orientation", self.orientation)
         self.gripper = _scalar("arm_state.gripper", self.gripper, -0.05, 1.05)
 

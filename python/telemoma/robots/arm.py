@@ -21,13 +21,22 @@ along the obstacle), "limit" (joint or speed limits, reach) or "" (it followed).
 
 import logging
 import math
+import operator
 from dataclasses import dataclass
 from typing import Any, Callable, Dict, Optional
 
 import numpy as np
 
 from ..channel.schema import ArmAction
-from ..frames import apply_delta, quat_conjugate, quat_from_rotvec, quat_from_yaw, quat_multiply, rotvec_from_quat
+from ..frames import (
+    apply_delta,
+    apply_delta6,
+    quat_conjugate,
+    quat_from_rotvec,
+    quat_from_yaw,
+    quat_multiply,
+    rotvec_from_quat,
+)
 
 log = logging.getLogger("telemoma.robot.arm")
 
@@ -115,16 +124,21 @@ class ArmTracker:
         assert self.q_ref is not None and self.target_pos is not None and self.target_quat is not None
         if mode == "delta":
             d = np.asarray(action.delta, dtype=float)
-            if not all(map(math.isfinite, d.tolist())):
+            dl = d.tolist()
+            if not all(map(math.isfinite, dl)):
                 # The channel validates samples; this guards the robot against any other caller.
                 self._warn_once("nan", "%s arm: non-finite delta %s ignored", self.side, d)
                 return None
-            self.target_pos, self.target_quat = apply_delta(self.target_pos, self.target_quat, d[:3], d[3:])
+            if d.shape == (6,):
+                self.target_pos, self.target_quat = apply_delta6(self.target_pos, self.target_quat, dl)
+            else:
+                self.target_pos, self.target_quat = apply_delta(self.target_pos, self.target_quat, d[:3], d[3:])
         elif mode == "pose" and action.pose is not None:
             self.target_pos, self.target_quat = action.pose[:3].copy(), action.pose[3:].copy()
         elif mode == "joints" and action.joints is not None:
             return self._joints(action.joints)
-        if max(map(abs, (self.q_ref - q_meas).tolist())) > self.s.resync_rad:
+        # (on Python floats: the same differences as numpy's, without a ufunc call per tick)
+        if max(map(abs, map(operator.sub, self.q_ref.tolist(), q_meas.tolist()))) > self.s.resync_rad:
             # The controller is not following (blocked, stopped, preempted): do not run away from it.
             self.resyncs += 1
             self._warn_once("resync", "%s arm: the controller is not following the commands; restarting "
@@ -137,12 +151,14 @@ class ArmTracker:
         res = self._ik_step(q_in, dt)
         q_new = np.array(res.q, dtype=float)  # a writable copy (the result's array is read-only)
         self._note_clamp(res)
-        if res.pos_error > self.s.max_lead_m or res.rot_error > self.s.max_lead_rad:
+        s = self.s
+        pos_error, rot_error = res.pos_error, res.rot_error
+        if pos_error > s.max_lead_m or rot_error > s.max_lead_rad:
             self._pull_back(q_new)
         if self.virtual:
             self._move_base(q_new, dt)
         self.q_ref = q_new
-        if mode == "hold" and res.pos_error < self.s.settle_m and res.rot_error < self.s.settle_rad:
+        if mode == "hold" and pos_error < s.settle_m and rot_error < s.settle_rad:
             self.active = False
         return q_new
 
@@ -155,12 +171,13 @@ class ArmTracker:
                 env = self.environment()
                 if env:
                     self.collision.set_positions(env)
-        if self._res is None:
+        res = self._res
+        if res is None:
             from ..kinematics import TrackingResult
 
-            self._res = TrackingResult()
+            res = self._res = TrackingResult()
         try:
-            return self.ik.step(q_in, self.target_pos, self.target_quat, dt, out=self._res)
+            return self.ik.step(q_in, self.target_pos, self.target_quat, dt, res)  # `out` (positional: cheaper)
         except TypeError:  # an IK without `out=` (tests, other solvers)
             return self.ik.step(q_in, self.target_pos, self.target_quat, dt)
 

@@ -48,16 +48,20 @@ class TrajectoryCodec:
         self.suffix = whole[len(whole) - tail + 4:]  # after the (empty) positions
         self.n = len(joint_names)
         self._count = struct.pack("<I", self.n)
+        self._head = self.prefix + self._count  # everything before the positions
 
     def encode(self, positions: np.ndarray) -> bytearray:
         """Serialised message (seq 0 at offset 0: the publisher sets it) with these positions."""
         if positions.shape != (self.n,):
             raise ValueError(f"expected {self.n} positions, got shape {positions.shape}")
-        out = bytearray(self.prefix)
-        out += self._count
-        out += np.ascontiguousarray(positions, dtype="<f8").tobytes()
+        out = bytearray(self._head)
+        # tobytes() of a 1-D array is its values in order, contiguous or not; only the dtype can differ
+        out += positions.tobytes() if positions.dtype is _F8 else np.ascontiguousarray(positions, dtype="<f8").tobytes()
         out += self.suffix
         return out
+
+
+_F8 = np.dtype("<f8")
 
 
 def twist_to(msg, v: np.ndarray) -> None:
@@ -83,7 +87,13 @@ def odometry_to_arrays(msg) -> Tuple[np.ndarray, np.ndarray]:
 
 def relative_pose(origin: np.ndarray, pose: np.ndarray) -> np.ndarray:
     """(x, y, yaw) of `pose` in the frame of `origin` (both (x, y, yaw) in the same odom frame)."""
-    c, s = math.cos(origin[2]), math.sin(origin[2])
-    dx, dy = pose[0] - origin[0], pose[1] - origin[1]
-    dyaw = (pose[2] - origin[2] + math.pi) % (2 * math.pi) - math.pi
+    (ox, oy, oyaw), (x, y, yaw) = _floats3(origin), _floats3(pose)  # floats: numpy scalars are slower
+    c, s = math.cos(oyaw), math.sin(oyaw)
+    dx, dy = x - ox, y - oy
+    dyaw = (yaw - oyaw + math.pi) % (2 * math.pi) - math.pi
     return np.array([c * dx + s * dy, -s * dx + c * dy, dyaw])
+
+
+def _floats3(v: Sequence[float]) -> Tuple[float, float, float]:
+    x, y, z = v.tolist() if isinstance(v, np.ndarray) else v
+    return float(x), float(y), float(z)

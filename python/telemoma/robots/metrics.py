@@ -30,8 +30,9 @@ class CommandMetrics:
         err = self.ee_errors.get(side)
         if err is None:
             err = self.ee_errors[side] = deque(maxlen=self.keep)
-        d = (target_pos - pos).tolist()
-        err.append(math.sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]))
+        (tx, ty, tz), (px, py, pz) = target_pos.tolist(), pos.tolist()  # floats: no ufunc per tick
+        dx, dy, dz = tx - px, ty - py, tz - pz
+        err.append(math.sqrt(dx * dx + dy * dy + dz * dz))
 
     def on_base_pose(self, pose: np.ndarray) -> None:
         last = self._last_pose

@@ -34,8 +34,10 @@ class JointStateReader:
         self._now = self.transport.clock.now
         self._msg = None
         self._arr: Optional[np.ndarray] = None
-        self._received = 0.0
-        self._maps: Dict[Tuple[str, ...], Optional[np.ndarray]] = {}  # names -> indices in _layout (None: absent)
+        self.received = 0.0  # clock time of the newest accepted message (0 = none yet)
+        # names -> where they are in _layout: a slice when they are consecutive (a view, no fancy indexing),
+        # else an index array; None: absent
+        self._maps: Dict[Tuple[str, ...], Any] = {}
         self._layout: Sequence[str] = []  # the name order the maps were made for (a received name list)
         self._layout_of: Any = None  # the message whose names were last compared with it
         self._lock = threading.Lock()
@@ -58,12 +60,7 @@ class JointStateReader:
             return
         self._msg = msg
         self._arr = None  # the positions as an array: made once per message, on first use
-        self._received = self._now()
-
-    @property
-    def received(self) -> float:
-        """Clock time of the newest accepted message (0 = none yet)."""
-        return self._received
+        self.received = self._now()
 
     def positions(self, names: Tuple[str, ...]) -> Optional[np.ndarray]:
         """Positions of `names` from the newest message (read-only); None if any is absent or non-finite."""
@@ -77,13 +74,19 @@ class JointStateReader:
         idx = self._maps.get(names, False)
         if idx is False:
             index = {n: i for i, n in enumerate(self._layout)}
-            found = np.array([index.get(n, -1) for n in names], dtype=int)
-            idx = self._maps[names] = None if (found < 0).any() else found
+            found = [index.get(n, -1) for n in names]
+            if min(found, default=0) < 0:
+                idx = None
+            elif found and found == list(range(found[0], found[0] + len(found))):
+                idx = slice(found[0], found[0] + len(found))
+            else:
+                idx = np.array(found, dtype=int)
+            self._maps[names] = idx
         if idx is None:
             return None
         arr = self._arr
         if arr is None or self._arr_of is not msg:
-            arr = np.asarray(msg.position, dtype=float)
+            arr = np.array(msg.position, dtype=float)  # a copy: results may be views into it
             # finiteness once per message (Python floats: cheaper than a numpy reduction per lookup)
             self._arr, self._arr_of, self._all_finite = arr, msg, all(map(math.isfinite, msg.position))
         q = arr[idx]

@@ -24,7 +24,7 @@ from .base import RobotError, RobotInterface
 from .description import build_chain, load_description
 from .graph import Requirement
 from .options import Spec, resolve
-from .parts import PartController, Tick
+from .parts import NO_BASE_MOTION, PartController, Tick
 from .parts.arm import ArmController
 from .parts.base import BaseController
 from .parts.gripper import GripperController
@@ -84,10 +84,12 @@ class RosRobot(RobotInterface):
         self._closers: List[Any] = []
         self._throttled: List[Throttled] = []
         self._order: List[PartController] = []
+        self._observing: List[PartController] = []
         self._warned: set = set()
         self._state_stale = Condition(log, f"%s for more than {self.opt['state_timeout_s']:.2f} s: arms hold",
                                       "%s: joint states back after %.1f s; arms follow again", clock=self.clock.now)
         self._last_t: Optional[float] = None
+        self._tick = Tick(None, 0.0, 0.01)  # one per robot, refilled each tick (the parts keep nothing of it)
         self._obs: Optional[Observation] = None
         self._obs_joints_t = -1.0
         self._started = False
@@ -180,6 +182,9 @@ class RosRobot(RobotInterface):
         self.joints = self._writer(JointStateReader(self.opt["joint_states"], self.transport))
         self._build(self.urdf)
         self._order = self._parts_in_order()
+        # the parts that add to a new observation (the base adds its odometry every tick; grippers add nothing)
+        self._observing = [p for p in self._order
+                           if p is not self.base and type(p).observe is not PartController.observe]
         timeout = self.opt["connect_timeout_s"]
         try:
             self.transport.wait_for(self.requirements(), timeout, self.profile.name)
@@ -283,16 +288,16 @@ class RosRobot(RobotInterface):
     def observe(self) -> Optional[Observation]:
         if not self._started or self.joints is None:
             return None
+        t = self._now()
         jt = self.joints.received
-        if jt != self._obs_joints_t or self._obs is None:
-            self._obs_joints_t = jt
-            obs = Observation(stamp=self.clock.now(), arms={})
-            for p in self._order:
-                if p is not self.base:
-                    p.observe(obs)
-            self._obs = obs
         obs = self._obs
-        obs.stamp = self.clock.now()
+        if jt != self._obs_joints_t or obs is None:
+            self._obs_joints_t = jt
+            obs = Observation(stamp=t, arms={})
+            for p in self._observing:
+                p.observe(obs)
+            self._obs = obs
+        obs.stamp = t
         if self.base is not None:
             self.base.observe(obs)
         return obs
@@ -322,7 +327,8 @@ class RosRobot(RobotInterface):
         dt = 0.01 if self._last_t is None else min(0.05, max(0.002, t - self._last_t))
         self._last_t = t
         self._warn_absent(action)
-        tick = Tick(action, t, dt)
+        tick = self._tick
+        tick.action, tick.t, tick.dt, tick.base_extra = action, t, dt, NO_BASE_MOTION
         for p in self._order:
             p.apply(tick)
         for w in self._throttled:

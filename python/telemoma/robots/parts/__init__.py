@@ -13,6 +13,9 @@ from typing import Any, Sequence
 
 import numpy as np
 
+NO_BASE_MOTION = np.zeros(3)
+NO_BASE_MOTION.setflags(write=False)  # a tick's base_extra until a whole-body arm adds to it (shared)
+
 
 @dataclass
 class Tick:
@@ -21,7 +24,8 @@ class Tick:
     action: Any
     t: float
     dt: float
-    base_extra: np.ndarray = field(default_factory=lambda: np.zeros(3))  # base motion asked by whole-body arms
+    # base motion asked by whole-body arms; replaced (tick.base_extra = tick.base_extra + v), never written
+    base_extra: np.ndarray = field(default_factory=lambda: NO_BASE_MOTION)
 
 
 class PartController:

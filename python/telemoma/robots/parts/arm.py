@@ -30,6 +30,7 @@ class ArmController(PartController):
         self.torso_index = names.index(torso_joint) if torso_joint in names else None
         self.torso_scale = torso_scale  # chain joint change per metre of torso command
         self.tracker: Optional[ArmTracker] = None
+        self.frame = chain.base  # the observation's frame (a str made once, not per tick)
         self.last_stamp = 0.0  # stamp of the newest device sample seen
         self.pending_stamp = 0.0  # stamp of the oldest sample not yet sent (throttled writers)
 
@@ -63,7 +64,7 @@ class ArmController(PartController):
             return  # nothing new: send nothing, and no state lookup on the hot path
         q = tr.step(act, self.host.arm_q(self), tick.dt)
         if self.virtual:
-            tick.base_extra += tr.base_twist
+            tick.base_extra = tick.base_extra + tr.base_twist
         if q is None:
             return
         if act.mode != "hold" and act.stamp != self.last_stamp:
@@ -84,7 +85,7 @@ class ArmController(PartController):
         g = self.host.grippers.get(self.side)
         opening = 1.0 if g is None else g.opening(self.host.joints.positions(g.state_joints))
         pos = np.asarray(pos)
-        obs.arms[self.side] = ArmState(pos, np.asarray(quat), opening, frame=self.chain.base)
+        obs.arms[self.side] = ArmState(pos, np.asarray(quat), opening, frame=self.frame)
         tr = self.tracker
         if tr is not None and tr.clamped:
             obs.clamped[self.name] = tr.clamped

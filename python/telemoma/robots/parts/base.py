@@ -8,10 +8,9 @@ from typing import Any, Optional, Sequence
 import numpy as np
 
 from ..conversion import relative_pose
-from . import PartController, Tick
+from . import NO_BASE_MOTION, PartController, Tick
 
-_ZERO3 = np.zeros(3)
-_ZERO3.setflags(write=False)
+_ZERO3 = NO_BASE_MOTION
 
 
 class BaseController(PartController):
@@ -24,6 +23,7 @@ class BaseController(PartController):
         self.reader = reader  # odometry (None: no base state)
         self.origin: Optional[np.ndarray] = None
         self.zeros_left = 0
+        self._rel: Any = (None, None, None)  # (origin, odometry pose, the pose relative to origin)
         self._vmax = np.asarray(host.profile.limits.base_max_vel)
 
     def writers(self) -> Sequence[Any]:
@@ -38,11 +38,14 @@ class BaseController(PartController):
 
     def apply(self, tick: Tick) -> None:
         action, extra = tick.action, tick.base_extra
-        live = "base" in action.sources and not action.estopped
-        if action.estopped or max(map(abs, extra.tolist())) < 1e-4:
+        estopped = action.estopped
+        live = not estopped and "base" in action.sources
+        if extra is not _ZERO3 and (estopped or max(map(abs, extra.tolist())) < 1e-4):
             extra = _ZERO3  # IK rounding noise must not keep the base "moving"
         if live:
-            cmd = np.asarray(self.mapper.step(action.base + extra, tick.dt))
+            # without a whole-body arm's extra, the twist itself (base + zeros differs only in the sign
+            # of a zero, which the mapper's output does not carry: it starts from +0 and adds)
+            cmd = np.asarray(self.mapper.step(action.base if extra is _ZERO3 else action.base + extra, tick.dt))
             if self.mapper.lateral_refused:
                 self.host.warn_once("lateral", "%s: diff-drive base cannot move sideways; lateral velocity "
                                     "refused", self.host.profile.name)
@@ -59,13 +62,18 @@ class BaseController(PartController):
             cmd = np.clip(extra, -self._vmax, self._vmax)
         self.writer.send(cmd)
         self.host.count("base")
-        self.zeros_left = self.host.opt["stop_repeats"] if cmd.any() else max(0, self.zeros_left - 1)
+        self.zeros_left = self.host.opt["stop_repeats"] if any(cmd.tolist()) else max(0, self.zeros_left - 1)
 
     def observe(self, obs: Any) -> None:
         r = self.reader
         if r is None or r.pose is None or self.origin is None:
             return
+        pose = r.pose
         for m in self.host.observers:
-            m.on_base_pose(r.pose)
-        obs.base_pose = relative_pose(self.origin, r.pose)
+            m.on_base_pose(pose)
+        origin, last, rel = self._rel
+        if last is not pose or origin is not self.origin:  # odometry is slower than the ticks: computed once
+            rel = relative_pose(self.origin, pose)
+            self._rel = (self.origin, pose, rel)
+        obs.base_pose = rel
         obs.base_velocity = r.velocity

@@ -33,7 +33,8 @@ class GripperController(PartController):
     def opening(self, state: Optional[np.ndarray]) -> float:
         if state is None:
             return 1.0 if self.last is None else self.last
-        v = float(state.sum()) * self.state_scale
+        # the same sum as numpy's for these one or two joints (up to the sign of a zero, clamped below)
+        v = sum(state.tolist()) * self.state_scale
         return min(1.0, max(0.0, (v - self.closed) / (self.opened - self.closed)))
 
     def apply(self, tick: Tick) -> None:
