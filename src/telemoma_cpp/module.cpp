@@ -296,6 +296,19 @@ class PySelfCollision {
     impl_->update();
   }
   void set_positions_at(const std::vector<int>& idx, const py::object& values) {
+    // A list of floats (what the per-tick environment passes) is read in place: no numpy array made
+    // from it, no heap copy. Anything else goes through vec_arg (same checks and messages).
+    PyObject* list = values.ptr();
+    if (PyList_CheckExact(list) && PyList_GET_SIZE(list) == static_cast<Py_ssize_t>(idx.size())) {
+      bool floats = true;
+      for (Py_ssize_t i = 0; i < PyList_GET_SIZE(list) && floats; ++i) floats = PyFloat_CheckExact(PyList_GET_ITEM(list, i));
+      if (floats) {
+        for (size_t i = 0; i < idx.size(); ++i)
+          impl_->set_position(idx[i], PyFloat_AS_DOUBLE(PyList_GET_ITEM(list, static_cast<Py_ssize_t>(i))));
+        impl_->update();
+        return;
+      }
+    }
     const Eigen::VectorXd v = vec_arg(values, "values");
     require_size(v, static_cast<long>(idx.size()), "values");
     for (size_t i = 0; i < idx.size(); ++i) impl_->set_position(idx[i], v[static_cast<long>(i)]);

@@ -73,7 +73,8 @@ def _quat(name: str, value: Sequence[float]) -> np.ndarray:
     n = math.sqrt(float(q.dot(q)))  # what np.linalg.norm computes, without its per-call overhead
     if abs(n - 1.0) > 1e-3:
         raise InvalidCommand(f"{name}: quaternion {q.tolist()} is not unit length (norm {n:.6f})")
-    out = q / n
+    x, y, z, w = q.tolist()
+    out = np.array((x / n, y / n, z / n, w / n))  # what q / n gives, without a ufunc call
     out.setflags(write=False)
     return out
 

@@ -8,6 +8,8 @@ from typing import Any, Callable, Dict, List, Mapping, Optional, Tuple
 
 import numpy as np
 
+from .readers import index_or_slice
+
 log = logging.getLogger("telemoma.robot.collision")
 
 Environment = Callable[[], Optional[Dict[str, float]]]
@@ -51,12 +53,6 @@ def arm_collisions(robot: str, arms: Mapping[str, Any], urdf: str,
     return out
 
 
-def _index_or_slice(idx: List[int]) -> Any:
-    if idx and idx == list(range(idx[0], idx[0] + len(idx))):
-        return slice(idx[0], idx[0] + len(idx))
-    return np.array(idx, dtype=int)
-
-
 class ArmEnvironment:
     """The positions of the joints outside one arm's chain, for its SelfCollision: the measured ones
     in the newest joint state, overridden by the other arms' last commanded joints.
@@ -69,7 +65,7 @@ class ArmEnvironment:
         self.names = names
         # (other arm part, its joints outside this chain, their indices in its chain vector: a slice when
         # consecutive, as an arm's joints are, so a tick reads a view instead of fancy indexing)
-        self.others = [(part, tuple(jn), _index_or_slice([list(part.chain.joint_names).index(n) for n in jn]))
+        self.others = [(part, tuple(jn), index_or_slice([list(part.chain.joint_names).index(n) for n in jn]))
                        for part, jn in others]
         self._index: Dict[Tuple[str, ...], List[int]] = {}  # names -> SelfCollision tree joint indices
         self._applied: Optional[Tuple[List[int], List[float]]] = None

@@ -15,6 +15,14 @@ from .graph import Requirement
 log = logging.getLogger("telemoma.robot.ros")
 
 
+def index_or_slice(idx: List[int]) -> Any:
+    """Indices into a vector as a slice when they are consecutive (indexing gives a view: no fancy
+    indexing on the per-tick path), else as an index array."""
+    if idx and idx == list(range(idx[0], idx[0] + len(idx))):
+        return slice(idx[0], idx[0] + len(idx))
+    return np.array(idx, dtype=int)
+
+
 def _transport(transport: Any) -> Any:
     if transport is None:
         from .transport import RosTransport
@@ -75,13 +83,7 @@ class JointStateReader:
         if idx is False:
             index = {n: i for i, n in enumerate(self._layout)}
             found = [index.get(n, -1) for n in names]
-            if min(found, default=0) < 0:
-                idx = None
-            elif found and found == list(range(found[0], found[0] + len(found))):
-                idx = slice(found[0], found[0] + len(found))
-            else:
-                idx = np.array(found, dtype=int)
-            self._maps[names] = idx
+            idx = self._maps[names] = None if min(found, default=0) < 0 else index_or_slice(found)
         if idx is None:
             return None
         arr = self._arr

@@ -7,10 +7,10 @@ import numpy as np
 
 from ...channel.schema import ArmAction, ArmState
 from ..arm import ArmSettings, ArmTracker
+from ..readers import index_or_slice
 from . import PartController, Tick
 
 _HOLD = ArmAction()
-
 
 class ArmController(PartController):
     def __init__(self, host: Any, side: str, chain: Any, outputs: Sequence[Tuple[Any, Sequence[str]]],
@@ -24,8 +24,10 @@ class ArmController(PartController):
         names = list(chain.joint_names)
         self.virtual = bool(getattr(chain, "virtual_planar_base", False))
         self.state_names: Tuple[str, ...] = tuple(names[3:] if self.virtual else names)
-        self.outputs: List[Tuple[Any, np.ndarray]] = [
-            (w, np.array([names.index(j) for j in joints], dtype=int)) for w, joints in outputs]
+        # writer -> where its joints are in the chain vector: a slice when consecutive (an arm's own
+        # joints), so a tick copies a view instead of fancy indexing
+        self.outputs: List[Tuple[Any, Any]] = [(w, index_or_slice([names.index(j) for j in joints]))
+                                               for w, joints in outputs]
         self.weights = default_weights(chain)
         self.torso_index = names.index(torso_joint) if torso_joint in names else None
         self.torso_scale = torso_scale  # chain joint change per metre of torso command
@@ -72,7 +74,9 @@ class ArmController(PartController):
             self.pending_stamp = self.pending_stamp or act.stamp
         sent = False
         for writer, idx in self.outputs:
-            sent = writer.send(q[idx]) is not False or sent  # False: a throttled writer held it
+            # a copy either way: a throttled writer keeps it, and the tracker's q_ref may change in place
+            part = q[idx].copy() if idx.__class__ is slice else q[idx]
+            sent = writer.send(part) is not False or sent  # False: a throttled writer held it
         if sent:
             self.host.count(self.name, self.pending_stamp)
             self.pending_stamp = 0.0
