@@ -579,7 +579,8 @@ PYBIND11_MODULE(_kinematics, m) {
            py::arg("kind"), py::arg("max_vel"), py::arg("max_acc"), py::arg("lateral") = "refuse",
            py::arg("lateral_gain") = 1.0, py::arg("max_reverse") = py::none())
       .def("step", [](BaseMapper& b, const py::object& twist, double dt) {
-             return Eigen::Vector3d(b.step(vec3_arg(vec_arg(twist, "twist_xyw"), "twist_xyw"), dt));
+             // a float64 array is read in place (vec_arg made a heap copy every tick); same checks
+             return Eigen::Vector3d(b.step(fixed_arg<3>(twist, "twist_xyw"), dt));
            }, py::arg("twist_xyw"), py::arg("dt"))
       .def("reset", &BaseMapper::reset)
       .def_property_readonly("last_command", [](const BaseMapper& b) { return Eigen::Vector3d(b.last_command()); })

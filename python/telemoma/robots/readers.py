@@ -148,7 +148,7 @@ class OdometryReader:
 
     def _on_msg(self, msg) -> None:
         pose, vel = odometry_to_arrays(msg)
-        if not (np.all(np.isfinite(pose)) and np.all(np.isfinite(vel))):
+        if not all(map(math.isfinite, pose.tolist() + vel.tolist())):  # floats: no numpy reductions
             return
         self.pose, self.velocity = pose, vel
         self._received = self._now()
