@@ -92,7 +92,7 @@ def _stamp(part: str, stamp: Optional[float], source: str) -> float:
     if not isinstance(source, str) or not source:
         raise InvalidCommand(f"{part}.source: a device name is required, got {source!r}")
     if stamp is None:
-        return _clock.now()
+        return now()
     if stamp.__class__ is float and 0.0 <= stamp < math.inf:
         return stamp  # what _scalar returns for a finite float >= 0, without building the field name
     return _scalar(f"{part}.stamp", stamp, 0.0)
