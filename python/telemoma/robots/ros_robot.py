@@ -24,7 +24,7 @@ from .base import RobotError, RobotInterface
 from .description import build_chain, load_description
 from .graph import Requirement
 from .options import Spec, resolve
-from .parts import NO_BASE_MOTION, PartController, Tick
+from .parts import PartController, Tick
 from .parts.arm import ArmController
 from .parts.base import BaseController
 from .parts.gripper import GripperController
@@ -89,7 +89,6 @@ class RosRobot(RobotInterface):
         self._state_stale = Condition(log, f"%s for more than {self.opt['state_timeout_s']:.2f} s: arms hold",
                                       "%s: joint states back after %.1f s; arms follow again", clock=self.clock.now)
         self._last_t: Optional[float] = None
-        self._tick = Tick(None, 0.0, 0.01)  # one per robot, refilled each tick (the parts keep nothing of it)
         self._obs: Optional[Observation] = None
         self._obs_joints_t = -1.0
         self._started = False
@@ -327,8 +326,7 @@ class RosRobot(RobotInterface):
         dt = 0.01 if self._last_t is None else min(0.05, max(0.002, t - self._last_t))
         self._last_t = t
         self._warn_absent(action)
-        tick = self._tick
-        tick.action, tick.t, tick.dt, tick.base_extra = action, t, dt, NO_BASE_MOTION
+        tick = Tick(action, t, dt)  # one per call: apply() may be called from two threads (a stop, a test)
         for p in self._order:
             p.apply(tick)
         for w in self._throttled:
