@@ -30,6 +30,8 @@ from typing import Any, Dict, List, Tuple
 
 import numpy as np
 
+from .. import realtime
+
 log = logging.getLogger("telemoma.bench.record")
 
 
@@ -56,6 +58,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                         "for the robot's computer: with batch, a command it receives, a frame or a state message "
                         "it sends never preempts the control thread mid-tick, which a real robot's controllers "
                         "and camera drivers cannot either; normal shows the co-located mock's interference too")
+    realtime.add_argument(p, "the control thread (the loop measured here)")
     p.add_argument("--json", action="store_true", help="print only the JSON figures")
     p.description = __doc__
     p.formatter_class = argparse.RawDescriptionHelpFormatter
@@ -64,10 +67,12 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def _phase(robot: Any, profile: Any, rate: float, duration: float, record_dir: str = "",
-           idle_dir: str = "") -> Dict[str, Any]:
+           idle_dir: str = "", rt_priority: int = 0) -> Dict[str, Any]:
     from ..record.session import RecordingSession, RecordSettings
+    from ..robots.bench import driven_loop
 
-    channel, loop, probe = _probed_loop(robot, profile, rate)
+    probe = _Probe()
+    channel, loop, _ = driven_loop(robot, profile, rate, probe=probe)
     rec = None
     if record_dir:
         session = SimpleNamespace(devices={}, rate_hz=rate, loop=loop, channel=channel, robot=robot)
@@ -86,7 +91,12 @@ def _phase(robot: Any, profile: Any, rate: float, duration: float, record_dir: s
     robot.observers[:] = [metrics]
     child0 = _proc_cpu(getattr(rec.writer, "pid", 0)) if rec is not None else 0.0
     w0, c0 = time.monotonic(), time.process_time()
-    stats = loop.run(duration=duration)
+    rt = realtime.apply(rt_priority, "control loop")
+    try:
+        stats = loop.run(duration=duration)
+    finally:
+        if rt:
+            realtime.normal()
     wall, cpu = time.monotonic() - w0, time.process_time() - c0
     out: Dict[str, Any] = {"latency_ms": list(metrics.latency_ms), "rate_hz": stats.rate_hz, "ticks": stats.ticks,
                            "overruns": stats.overruns, "cpu_percent": 100.0 * cpu / wall, "wall_s": wall,
@@ -124,33 +134,17 @@ class _Probe:
         self._t0 = (time.monotonic(), time.thread_time(), self._runq())
 
     def end(self) -> None:
-        w, c, q = time.monotonic(), time.thread_time(), self._runq()
-        self.samples.append((w - self._t0[0], c - self._t0[1], q - self._t0[2]))
+        # CPU and run queue first, wall last: the wall interval then contains the other two (read in the
+        # opposite order they overhung it by a clock call, and a tick that was all CPU came out with
+        # cpu > wall: soak, 0.783 vs 0.782 ms). The two clocks may still disagree by NTP slew (ppm): clamp.
+        c, q = time.thread_time(), self._runq()
+        w = time.monotonic()
+        wall = w - self._t0[0]
+        self.samples.append((wall, min(c - self._t0[1], wall), q - self._t0[2]))
 
     def rows(self) -> List[Tuple[float, float, float]]:
         os.close(self.fd)
         return self.samples
-
-
-def _probed_loop(robot: Any, profile: Any, rate: float) -> Tuple[Any, Any, "_Probe"]:
-    """bench loop's tick-aligned loop (robots/bench.py) with a _Probe around each driver sample + tick."""
-    from ..channel.consolidate import Channel
-    from ..channel.loop import ControlLoop
-    from ..robots.bench import Driver
-
-    channel = Channel(profile, None, rate)
-    driver = Driver(channel, profile, rate)
-    probe = _Probe()
-
-    class ProbedLoop(ControlLoop):
-        def tick(self):  # type: ignore[no-untyped-def]
-            probe.begin()
-            driver.submit()
-            action = super().tick()
-            probe.end()
-            return action
-
-    return channel, ProbedLoop(channel, robot, rate), probe
 
 
 def _breakdown(phases: List[Dict[str, Any]]) -> Dict[str, float]:
@@ -198,7 +192,7 @@ def run(args: argparse.Namespace) -> int:
                 d = os.path.join(tmp, f"phase{i}")
                 idle = d if mode == "off" and args.streams_in_off else ""
                 phases[mode].append(_phase(robot, profile, args.rate, args.duration, d if mode == "on" else "",
-                                           idle))
+                                           idle, args.rt_priority))
                 phases["all"].append(phases[mode][-1])
     except RobotError as exc:
         log.error("%s", exc)
@@ -214,6 +208,7 @@ def run(args: argparse.Namespace) -> int:
         "streams_in_off": bool(args.streams_in_off),
         "camera_sched": args.camera_sched,
         "sim_sched": args.sim_sched,
+        "rt_priority": args.rt_priority,
         "dropped_frames": int(sum(p["dropped"] for p in on)),
         "cpu_percent": round(float(np.mean([p["cpu_percent"] + p["recorder_cpu_percent"] for p in on])), 1),
         "cpu_percent_control_process": round(float(np.mean([p["cpu_percent"] for p in on])), 1),
