@@ -8,6 +8,8 @@ from typing import Any, Callable, Dict, List, Mapping, Optional, Tuple
 
 import numpy as np
 
+from .readers import index_or_slice
+
 log = logging.getLogger("telemoma.robot.collision")
 
 Environment = Callable[[], Optional[Dict[str, float]]]
@@ -61,8 +63,9 @@ class ArmEnvironment:
     def __init__(self, joint_states: Any, names: Tuple[str, ...], others: Any) -> None:
         self.joint_states = joint_states
         self.names = names
-        # (other arm part, its joints outside this chain, their indices in its chain vector)
-        self.others = [(part, tuple(jn), np.array([list(part.chain.joint_names).index(n) for n in jn], dtype=int))
+        # (other arm part, its joints outside this chain, their indices in its chain vector: a slice when
+        # consecutive, as an arm's joints are, so a tick reads a view instead of fancy indexing)
+        self.others = [(part, tuple(jn), index_or_slice([list(part.chain.joint_names).index(n) for n in jn]))
                        for part, jn in others]
         self._index: Dict[Tuple[str, ...], List[int]] = {}  # names -> SelfCollision tree joint indices
         self._applied: Optional[Tuple[List[int], List[float]]] = None

@@ -15,6 +15,14 @@ from .graph import Requirement
 log = logging.getLogger("telemoma.robot.ros")
 
 
+def index_or_slice(idx: List[int]) -> Any:
+    """Indices into a vector as a slice when they are consecutive (indexing gives a view: no fancy
+    indexing on the per-tick path), else as an index array."""
+    if idx and idx == list(range(idx[0], idx[0] + len(idx))):
+        return slice(idx[0], idx[0] + len(idx))
+    return np.array(idx, dtype=int)
+
+
 def _transport(transport: Any) -> Any:
     if transport is None:
         from .transport import RosTransport
@@ -34,8 +42,10 @@ class JointStateReader:
         self._now = self.transport.clock.now
         self._msg = None
         self._arr: Optional[np.ndarray] = None
-        self._received = 0.0
-        self._maps: Dict[Tuple[str, ...], Optional[np.ndarray]] = {}  # names -> indices in _layout (None: absent)
+        self.received = 0.0  # clock time of the newest accepted message (0 = none yet)
+        # names -> where they are in _layout: a slice when they are consecutive (a view, no fancy indexing),
+        # else an index array; None: absent
+        self._maps: Dict[Tuple[str, ...], Any] = {}
         self._layout: Sequence[str] = []  # the name order the maps were made for (a received name list)
         self._layout_of: Any = None  # the message whose names were last compared with it
         self._lock = threading.Lock()
@@ -58,12 +68,7 @@ class JointStateReader:
             return
         self._msg = msg
         self._arr = None  # the positions as an array: made once per message, on first use
-        self._received = self._now()
-
-    @property
-    def received(self) -> float:
-        """Clock time of the newest accepted message (0 = none yet)."""
-        return self._received
+        self.received = self._now()
 
     def positions(self, names: Tuple[str, ...]) -> Optional[np.ndarray]:
         """Positions of `names` from the newest message (read-only); None if any is absent or non-finite."""
@@ -77,13 +82,13 @@ class JointStateReader:
         idx = self._maps.get(names, False)
         if idx is False:
             index = {n: i for i, n in enumerate(self._layout)}
-            found = np.array([index.get(n, -1) for n in names], dtype=int)
-            idx = self._maps[names] = None if (found < 0).any() else found
+            found = [index.get(n, -1) for n in names]
+            idx = self._maps[names] = None if min(found, default=0) < 0 else index_or_slice(found)
         if idx is None:
             return None
         arr = self._arr
         if arr is None or self._arr_of is not msg:
-            arr = np.asarray(msg.position, dtype=float)
+            arr = np.array(msg.position, dtype=float)  # a copy: results may be views into it
             # finiteness once per message (Python floats: cheaper than a numpy reduction per lookup)
             self._arr, self._arr_of, self._all_finite = arr, msg, all(map(math.isfinite, msg.position))
         q = arr[idx]
@@ -143,7 +148,7 @@ class OdometryReader:
 
     def _on_msg(self, msg) -> None:
         pose, vel = odometry_to_arrays(msg)
-        if not (np.all(np.isfinite(pose)) and np.all(np.isfinite(vel))):
+        if not all(map(math.isfinite, pose.tolist() + vel.tolist())):  # floats: no numpy reductions
             return
         self.pose, self.velocity = pose, vel
         self._received = self._now()

@@ -84,6 +84,7 @@ class RosRobot(RobotInterface):
         self._closers: List[Any] = []
         self._throttled: List[Throttled] = []
         self._order: List[PartController] = []
+        self._observing: List[PartController] = []
         self._warned: set = set()
         self._state_stale = Condition(log, f"%s for more than {self.opt['state_timeout_s']:.2f} s: arms hold",
                                       "%s: joint states back after %.1f s; arms follow again", clock=self.clock.now)
@@ -180,6 +181,9 @@ class RosRobot(RobotInterface):
         self.joints = self._writer(JointStateReader(self.opt["joint_states"], self.transport))
         self._build(self.urdf)
         self._order = self._parts_in_order()
+        # the parts that add to a new observation (the base adds its odometry every tick; grippers add nothing)
+        self._observing = [p for p in self._order
+                           if p is not self.base and type(p).observe is not PartController.observe]
         timeout = self.opt["connect_timeout_s"]
         try:
             self.transport.wait_for(self.requirements(), timeout, self.profile.name)
@@ -283,16 +287,16 @@ class RosRobot(RobotInterface):
     def observe(self) -> Optional[Observation]:
         if not self._started or self.joints is None:
             return None
+        t = self._now()
         jt = self.joints.received
-        if jt != self._obs_joints_t or self._obs is None:
-            self._obs_joints_t = jt
-            obs = Observation(stamp=self.clock.now(), arms={})
-            for p in self._order:
-                if p is not self.base:
-                    p.observe(obs)
-            self._obs = obs
         obs = self._obs
-        obs.stamp = self.clock.now()
+        if jt != self._obs_joints_t or obs is None:
+            self._obs_joints_t = jt
+            obs = Observation(stamp=t, arms={})
+            for p in self._observing:
+                p.observe(obs)
+            self._obs = obs
+        obs.stamp = t
         if self.base is not None:
             self.base.observe(obs)
         return obs
@@ -322,7 +326,7 @@ class RosRobot(RobotInterface):
         dt = 0.01 if self._last_t is None else min(0.05, max(0.002, t - self._last_t))
         self._last_t = t
         self._warn_absent(action)
-        tick = Tick(action, t, dt)
+        tick = Tick(action, t, dt)  # one per call: apply() may be called from two threads (a stop, a test)
         for p in self._order:
             p.apply(tick)
         for w in self._throttled:

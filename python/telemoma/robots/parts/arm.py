@@ -7,10 +7,10 @@ import numpy as np
 
 from ...channel.schema import ArmAction, ArmState
 from ..arm import ArmSettings, ArmTracker
+from ..readers import index_or_slice
 from . import PartController, Tick
 
 _HOLD = ArmAction()
-
 
 class ArmController(PartController):
     def __init__(self, host: Any, side: str, chain: Any, outputs: Sequence[Tuple[Any, Sequence[str]]],
@@ -24,12 +24,15 @@ class ArmController(PartController):
         names = list(chain.joint_names)
         self.virtual = bool(getattr(chain, "virtual_planar_base", False))
         self.state_names: Tuple[str, ...] = tuple(names[3:] if self.virtual else names)
-        self.outputs: List[Tuple[Any, np.ndarray]] = [
-            (w, np.array([names.index(j) for j in joints], dtype=int)) for w, joints in outputs]
+        # writer -> where its joints are in the chain vector: a slice when consecutive (an arm's own
+        # joints), so a tick copies a view instead of fancy indexing
+        self.outputs: List[Tuple[Any, Any]] = [(w, index_or_slice([names.index(j) for j in joints]))
+                                               for w, joints in outputs]
         self.weights = default_weights(chain)
         self.torso_index = names.index(torso_joint) if torso_joint in names else None
         self.torso_scale = torso_scale  # chain joint change per metre of torso command
         self.tracker: Optional[ArmTracker] = None
+        self.frame = chain.base  # the observation's frame (a str made once, not per tick)
         self.last_stamp = 0.0  # stamp of the newest device sample seen
         self.pending_stamp = 0.0  # stamp of the oldest sample not yet sent (throttled writers)
 
@@ -63,7 +66,7 @@ class ArmController(PartController):
             return  # nothing new: send nothing, and no state lookup on the hot path
         q = tr.step(act, self.host.arm_q(self), tick.dt)
         if self.virtual:
-            tick.base_extra += tr.base_twist
+            tick.base_extra = tick.base_extra + tr.base_twist
         if q is None:
             return
         if act.mode != "hold" and act.stamp != self.last_stamp:
@@ -71,7 +74,9 @@ class ArmController(PartController):
             self.pending_stamp = self.pending_stamp or act.stamp
         sent = False
         for writer, idx in self.outputs:
-            sent = writer.send(q[idx]) is not False or sent  # False: a throttled writer held it
+            # a copy either way: a throttled writer keeps it, and the tracker's q_ref may change in place
+            part = q[idx].copy() if idx.__class__ is slice else q[idx]
+            sent = writer.send(part) is not False or sent  # False: a throttled writer held it
         if sent:
             self.host.count(self.name, self.pending_stamp)
             self.pending_stamp = 0.0
@@ -84,7 +89,7 @@ class ArmController(PartController):
         g = self.host.grippers.get(self.side)
         opening = 1.0 if g is None else g.opening(self.host.joints.positions(g.state_joints))
         pos = np.asarray(pos)
-        obs.arms[self.side] = ArmState(pos, np.asarray(quat), opening, frame=self.chain.base)
+        obs.arms[self.side] = ArmState(pos, np.asarray(quat), opening, frame=self.frame)
         tr = self.tracker
         if tr is not None and tr.clamped:
             obs.clamped[self.name] = tr.clamped
