@@ -79,14 +79,6 @@ def _quat(name: str, value: Sequence[float]) -> np.ndarray:
     return out
 
 
-def _norm3(x: float, y: float, z: float) -> float:
-    return math.sqrt(x * x + y * y + z * z)
-
-
-def _meta(part: str, stamp: Optional[float], source: str) -> Tuple[float, str]:
-    return _stamp(part, stamp, source), source
-
-
 def _stamp(part: str, stamp: Optional[float], source: str) -> float:
     """The sample's stamp (now when None), checked, and its device name checked."""
     if not isinstance(source, str) or not source:
@@ -196,7 +188,7 @@ class GripperCommand:
         if self.side not in SIDES:
             raise InvalidCommand(f"gripper side: unknown side {self.side!r}; expected one of {SIDES}")
         part = f"{self.side}_gripper"
-        t, _ = _meta(part, self.stamp, self.source)
+        t = _stamp(part, self.stamp, self.source)
         object.__setattr__(self, "stamp", t)
         object.__setattr__(self, "opening", _scalar(f"{part}.opening", self.opening, 0.0, 1.0))
 
@@ -259,7 +251,7 @@ class HeadCommand:
     part = "head"
 
     def __post_init__(self) -> None:
-        t, _ = _meta("head", self.stamp, self.source)
+        t = _stamp("head", self.stamp, self.source)
         object.__setattr__(self, "stamp", t)
         object.__setattr__(self, "pan", _scalar("head.pan", self.pan, -2 * math.pi, 2 * math.pi))
         object.__setattr__(self, "tilt", _scalar("head.tilt", self.tilt, -2 * math.pi, 2 * math.pi))
@@ -280,7 +272,7 @@ class SafetySignal:
     part = "safety"
 
     def __post_init__(self) -> None:
-        t, _ = _meta("safety", self.stamp, self.source)
+        t = _stamp("safety", self.stamp, self.source)
         object.__setattr__(self, "stamp", t)
         for name in ("arms_enabled", "gated_arms"):
             v = getattr(self, name)

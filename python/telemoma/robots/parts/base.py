@@ -10,8 +10,6 @@ import numpy as np
 from ..conversion import relative_pose
 from . import NO_BASE_MOTION, PartController, Tick
 
-_ZERO3 = NO_BASE_MOTION
-
 
 class BaseController(PartController):
     name = "base"
@@ -40,12 +38,12 @@ class BaseController(PartController):
         action, extra = tick.action, tick.base_extra
         estopped = action.estopped
         live = not estopped and "base" in action.sources
-        if extra is not _ZERO3 and (estopped or max(map(abs, extra.tolist())) < 1e-4):
-            extra = _ZERO3  # IK rounding noise must not keep the base "moving"
+        if extra is not NO_BASE_MOTION and (estopped or max(map(abs, extra.tolist())) < 1e-4):
+            extra = NO_BASE_MOTION  # IK rounding noise must not keep the base "moving"
         if live:
             # without a whole-body arm's extra, the twist itself (base + zeros differs only in the sign
             # of a zero, which the mapper's output does not carry: it starts from +0 and adds)
-            cmd = np.asarray(self.mapper.step(action.base if extra is _ZERO3 else action.base + extra, tick.dt))
+            cmd = np.asarray(self.mapper.step(action.base if extra is NO_BASE_MOTION else action.base + extra, tick.dt))
             if self.mapper.lateral_refused:
                 self.host.warn_once("lateral", "%s: diff-drive base cannot move sideways; lateral velocity "
                                     "refused", self.host.profile.name)
