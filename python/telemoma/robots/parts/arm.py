@@ -12,6 +12,7 @@ from . import PartController, Tick
 
 _HOLD = ArmAction()
 
+
 class ArmController(PartController):
     def __init__(self, host: Any, side: str, chain: Any, outputs: Sequence[Tuple[Any, Sequence[str]]],
                  torso_joint: Optional[str] = None, torso_scale: float = 1.0) -> None:
