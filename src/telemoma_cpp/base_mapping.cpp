@@ -74,9 +74,8 @@ TorsoMapper::TorsoMapper(double lower, double upper, double max_vel)
 }
 
 double TorsoMapper::step(double current, double delta, double dt) const {
-  // (messages made only on failure: require() would build two std::strings every tick)
-  if (!std::isfinite(current)) throw std::invalid_argument("torso current position must be finite");
-  if (!std::isfinite(delta)) throw std::invalid_argument("torso delta must be finite");
+  require(std::isfinite(current), "torso current position must be finite");
+  require(std::isfinite(delta), "torso delta must be finite");
   require_positive_dt(dt);
   const double dmax = max_vel_ * dt;
   const double d = std::min(dmax, std::max(-dmax, delta));

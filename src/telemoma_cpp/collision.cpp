@@ -104,10 +104,8 @@ SelfCollision::SelfCollision(TreePtr tree, ModelPtr chain, const CollisionSpec& 
 }
 
 void SelfCollision::set_position(int tree_joint, double value) {
-  // (messages made only on failure: require() would build two std::strings per joint per tick)
-  if (tree_joint < 0 || tree_joint >= static_cast<int>(q_tree_.size()))
-    throw std::invalid_argument("tree joint index out of range");
-  if (!std::isfinite(value)) throw std::invalid_argument("joint position must be finite");
+  require(tree_joint >= 0 && tree_joint < static_cast<int>(q_tree_.size()), "tree joint index out of range");
+  require(std::isfinite(value), "joint position must be finite");
   q_tree_[tree_joint] = value;
 }
 

@@ -12,6 +12,11 @@ inline void require(bool cond, const std::string& msg) {
   if (!cond) throw std::invalid_argument(msg);
 }
 
+// For literal messages: no std::string is built unless the check fails (checks run per joint per tick).
+inline void require(bool cond, const char* msg) {
+  if (!cond) throw std::invalid_argument(msg);
+}
+
 template <typename Derived>
 inline void require_finite(const Eigen::MatrixBase<Derived>& v, const std::string& what) {
   if (!v.allFinite()) throw std::invalid_argument(what + " contains a non-finite value (NaN or inf)");
