@@ -368,20 +368,22 @@ class Channel:
         """Consume up to one tick's step from the accumulated delta; keep a bounded backlog.
 
         Plain float arithmetic: on 3-vectors it is several times faster than numpy calls."""
-        acc = list(slot.acc)
-        out = [0.0] * 6
-        clamped = False
-        for k, limit in ((0, max_m), (3, max_rad)):
-            x, y, z = acc[k], acc[k + 1], acc[k + 2]
-            n = math.sqrt(x * x + y * y + z * z)
-            scale = 1.0 if n <= limit else limit / n
-            clamped = clamped or scale < 1.0
-            out[k], out[k + 1], out[k + 2] = x * scale, y * scale, z * scale
-            # what is left over stays for the next tick, but an operator far ahead of the robot
-            # must not leave a long tail of motion behind
-            rest = n - n * scale
-            cap = MAX_BACKLOG_TICKS * limit
-            keep = 0.0 if n == 0 else (1.0 - scale) * (1.0 if rest <= cap else cap / rest)
-            acc[k], acc[k + 1], acc[k + 2] = x * keep, y * keep, z * keep
-        slot.acc = tuple(acc)
-        return np.array(out), clamped
+        x, y, z, rx, ry, rz = slot.acc
+        n = math.sqrt(x * x + y * y + z * z)
+        a = math.sqrt(rx * rx + ry * ry + rz * rz)
+        if n <= max_m and a <= max_rad:  # within one step (every tick of a device slower than the limit)
+            slot.acc = (x * 0.0, y * 0.0, z * 0.0, rx * 0.0, ry * 0.0, rz * 0.0)  # signed zeros, as below
+            return np.array((x, y, z, rx, ry, rz)), False
+        s, keep = _step_scale(n, max_m)
+        r, rkeep = _step_scale(a, max_rad)
+        slot.acc = (x * keep, y * keep, z * keep, rx * rkeep, ry * rkeep, rz * rkeep)
+        return np.array((x * s, y * s, z * s, rx * r, ry * r, rz * r)), s < 1.0 or r < 1.0
+
+
+def _step_scale(n: float, limit: float) -> Tuple[float, float]:
+    """(the share of a 3-vector of norm n taken this tick, the share kept for the next ones): what is
+    left over stays, but an operator far ahead of the robot must not leave a long tail of motion."""
+    scale = 1.0 if n <= limit else limit / n
+    rest = n - n * scale
+    cap = MAX_BACKLOG_TICKS * limit
+    return scale, 0.0 if n == 0 else (1.0 - scale) * (1.0 if rest <= cap else cap / rest)

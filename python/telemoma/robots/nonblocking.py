@@ -18,13 +18,14 @@ import logging
 import socket
 import struct
 from io import BytesIO
-from typing import Any, Dict, List
+from typing import Any, Dict, List, Tuple
 
 from .. import clock as _clock
 
 log = logging.getLogger("telemoma.robot.publish")
 
 SNDBUF = 32 * 1024
+_U32 = struct.Struct("<I")
 
 
 class _Conn:
@@ -48,6 +49,10 @@ class NonBlockingPublisher:
         self.report_after_s = report_after_s
         self._buf = BytesIO()
         self._conns: Dict[int, _Conn] = {}
+        # rospy replaces the topic's connection list on every change (copy on write): the sockets and
+        # states are looked up again only when the list object changes, not per message
+        self._list: Any = None
+        self._live: List[Tuple[Any, Any, _Conn]] = []
         self.skipped = 0  # messages not offered to a stalled connection
         self.stalls = 0  # stall episodes reported
 
@@ -79,30 +84,41 @@ class NonBlockingPublisher:
             return
         impl.seq += 1
         if header:
-            struct.pack_into("<I", payload, 0, impl.seq)
-        self._send(struct.pack("<I", len(payload)) + payload)
+            _U32.pack_into(payload, 0, impl.seq)
+        self._send(_U32.pack(len(payload)) + payload)
 
     def _send(self, data: bytes) -> None:
         conns = self._impl.connections
+        if conns is not self._list:
+            self._sync(conns)
         dead: List[Any] = []
+        for c, sock, st in self._live:
+            if not self._offer(c, sock, st, data):
+                dead.append(c)
+        if dead:
+            self._forget(dead)
+
+    def _sync(self, conns: List[Any]) -> None:
+        """Sockets and states for a new connection list; a new connection gets the bounded buffer."""
+        live = []
         for c in conns:
             st = self._conns.get(id(c))
+            sock = getattr(c, "socket", None)
             if st is None:
                 st = self._conns[id(c)] = _Conn()
-                sock = getattr(c, "socket", None)
                 if sock is not None:
                     try:
                         sock.setsockopt(socket.SOL_SOCKET, socket.SO_SNDBUF, SNDBUF)
                     except OSError:
                         pass
-            if not self._offer(c, st, data):
-                dead.append(c)
-        if dead or len(self._conns) > len(conns):
-            self._forget(conns, dead)
+            live.append((c, sock, st))
+        ids = {id(c) for c in conns}
+        for k in [k for k in self._conns if k not in ids]:
+            del self._conns[k]
+        self._list, self._live = conns, live
 
-    def _offer(self, c: Any, st: _Conn, data: bytes) -> bool:
+    def _offer(self, c: Any, sock: Any, st: _Conn, data: bytes) -> bool:
         """Send `data` to `c` without blocking; False if the connection is gone."""
-        sock = getattr(c, "socket", None)
         if sock is None or getattr(c, "done", False):
             return False
         try:
@@ -143,7 +159,7 @@ class NonBlockingPublisher:
             log.info("%s: subscriber %s reads again after %d skipped messages", self.name, _peer(c), st.skipped)
         st.skipped, st.reported = 0, False
 
-    def _forget(self, conns: List[Any], dead: List[Any]) -> None:
+    def _forget(self, dead: List[Any]) -> None:
         for c in dead:
             try:
                 c.close()
@@ -153,9 +169,9 @@ class NonBlockingPublisher:
                 self._impl.remove_connection(c)
             except Exception:
                 log.debug("removing %s failed", _peer(c), exc_info=True)
-        live = {id(c) for c in conns if c not in dead}
-        for k in [k for k in self._conns if k not in live]:
-            del self._conns[k]
+        # remove_connection gave the topic a new list (synced at the next send); until then the dead
+        # ones are not offered anything
+        self._live = [e for e in self._live if e[0] not in dead]
 
 
 def _peer(c: Any) -> str:
