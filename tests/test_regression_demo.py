@@ -2,8 +2,9 @@
 through the VR parser, the channel and each robot interface's command computation, on virtual time
 (`telemoma replay --offline`), gives exactly the committed reference commands, byte for byte
 (tests/data/demo_commands_{tiago,hsr,fetch}.bag, made by tests/data/make_demo_commands.py), also
-with a CPU hog busy on every core. Live: the same session replayed on the wall clock into the
-simulator delivers commands over ROS; only transport-level facts are checked there."""
+with a CPU hog busy on every core, and with other BLAS and SIMD code than this CPU's (libm's is pinned:
+make_demo_commands.PINNED_ENV). Live: the same session replayed on the wall clock into the simulator
+delivers commands over ROS; only transport-level facts are checked there."""
 
 import importlib.util
 import os
@@ -38,8 +39,8 @@ def _read(path):
     return read_bag(path)
 
 
-def _replay(robot, out):
-    env = dict(os.environ, PYTHONHASHSEED="random")  # set iteration order must not matter either
+def _replay(robot, out, **extra_env):
+    env = MAKER.environment(dict(os.environ, PYTHONHASHSEED="random", **extra_env))  # set order must not matter
     p = subprocess.run(MAKER.command(robot, str(out)), cwd=ROOT, env=env, capture_output=True, text=True,
                        timeout=600)
     assert p.returncode == 0, p.stdout[-2000:] + p.stderr[-2000:]
@@ -85,6 +86,18 @@ def test_offline_replay_is_identical_with_a_cpu_hog_on_every_core(tmp_path):
             h.wait(10)
     assert all(b > 0.5 for b in busy), busy  # the hogs really competed for the CPU during the replay
     _assert_identical(_read(MAKER.reference("tiago")), new, "tiago under load")
+
+
+def test_offline_replay_does_not_depend_on_the_cpu_specific_blas_and_simd_code(tmp_path):
+    """A reference made on another CPU must hold here: numpy's BLAS kernels and SIMD loops are chosen
+    per CPU and differ in the last bit (the references once failed on an AMD machine for that). Here
+    the replay runs with OpenBLAS's generic SSE3 kernels and numpy's dispatched SIMD code switched off,
+    and must still give the reference's bytes."""
+    from numpy.core._multiarray_umath import __cpu_dispatch__, __cpu_features__
+
+    simd = " ".join(f for f in __cpu_dispatch__ if __cpu_features__.get(f))
+    new = _replay("tiago", tmp_path / "generic.bag", OPENBLAS_CORETYPE="Prescott", NPY_DISABLE_CPU_FEATURES=simd)
+    _assert_identical(_read(MAKER.reference("tiago")), new, "tiago with generic BLAS and no SIMD dispatch")
 
 
 # ------------------------------------------------------------------------------------------ live

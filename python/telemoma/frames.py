@@ -1,4 +1,9 @@
-"""Rotations and rigid transforms (numpy). Quaternions are (x, y, z, w), as in ROS messages."""
+"""Rotations and rigid transforms (numpy). Quaternions are (x, y, z, w), as in ROS messages.
+
+What feeds robot commands is computed on Python floats with the math module, in a fixed order: numpy's
+matmul, dot and norm go through BLAS, and its sin/cos/arctan2 through SIMD code, both chosen per CPU
+and different in the last bit, so an offline replay would not give the same commands on every machine.
+"""
 
 import math
 from typing import Sequence, Tuple
@@ -53,8 +58,9 @@ def _q_from_rv(x: float, y: float, z: float) -> Quat:
     if not math.isfinite(angle):
         return math.nan, math.nan, math.nan, math.nan  # as numpy's sin/cos give it; callers reject them
     if angle < _EPS:
-        # second-order accurate for tiny rotations
-        return _qnorm(x / 2, y / 2, z / 2, 1.0)
+        # second-order accurate for tiny rotations; already unit: with |v| < 1e-12 the norm of
+        # (v / 2, 1) rounds to exactly 1.0, so this is what normalising it would give, bit for bit
+        return x / 2, y / 2, z / 2, 1.0
     s = math.sin(angle / 2)
     return x / angle * s, y / angle * s, z / angle * s, math.cos(angle / 2)
 
@@ -115,27 +121,28 @@ def quat_from_matrix(m: np.ndarray) -> np.ndarray:
     m = np.asarray(m, dtype=np.float64)
     tr = m[0, 0] + m[1, 1] + m[2, 2]
     if tr > 0:
-        s = np.sqrt(tr + 1.0) * 2
+        s = math.sqrt(tr + 1.0) * 2
         q = [(m[2, 1] - m[1, 2]) / s, (m[0, 2] - m[2, 0]) / s, (m[1, 0] - m[0, 1]) / s, 0.25 * s]
     elif m[0, 0] > m[1, 1] and m[0, 0] > m[2, 2]:
-        s = np.sqrt(1.0 + m[0, 0] - m[1, 1] - m[2, 2]) * 2
+        s = math.sqrt(1.0 + m[0, 0] - m[1, 1] - m[2, 2]) * 2
         q = [0.25 * s, (m[0, 1] + m[1, 0]) / s, (m[0, 2] + m[2, 0]) / s, (m[2, 1] - m[1, 2]) / s]
     elif m[1, 1] > m[2, 2]:
-        s = np.sqrt(1.0 + m[1, 1] - m[0, 0] - m[2, 2]) * 2
+        s = math.sqrt(1.0 + m[1, 1] - m[0, 0] - m[2, 2]) * 2
         q = [(m[0, 1] + m[1, 0]) / s, 0.25 * s, (m[1, 2] + m[2, 1]) / s, (m[0, 2] - m[2, 0]) / s]
     else:
-        s = np.sqrt(1.0 + m[2, 2] - m[0, 0] - m[1, 1]) * 2
+        s = math.sqrt(1.0 + m[2, 2] - m[0, 0] - m[1, 1]) * 2
         q = [(m[0, 2] + m[2, 0]) / s, (m[1, 2] + m[2, 1]) / s, 0.25 * s, (m[1, 0] - m[0, 1]) / s]
     return quat_normalize(q)
 
 
 def quat_from_yaw(yaw: float) -> np.ndarray:
-    return np.array([0.0, 0.0, np.sin(yaw / 2), np.cos(yaw / 2)])
+    h = float(yaw) / 2
+    return np.array([0.0, 0.0, math.sin(h), math.cos(h)])
 
 
 def yaw_from_quat(q: Sequence[float]) -> float:
-    x, y, z, w = q
-    return float(np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z)))
+    x, y, z, w = (float(v) for v in q)
+    return math.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
 
 
 def wrap_angle(a: float) -> float:
@@ -144,8 +151,22 @@ def wrap_angle(a: float) -> float:
 
 def rotation_angle_between(a: np.ndarray, b: np.ndarray) -> float:
     """Angle (rad) of the rotation taking quaternion a to b."""
-    d = abs(float(np.dot(quat_normalize(a), quat_normalize(b))))
-    return float(2.0 * np.arccos(min(1.0, d)))
+    ax, ay, az, aw = _qnorm(*_floats(a))
+    bx, by, bz, bw = _qnorm(*_floats(b))
+    return 2.0 * math.acos(min(1.0, abs(ax * bx + ay * by + az * bz + aw * bw)))
+
+
+def norm3(v: Sequence[float]) -> float:
+    """Length of a 3-vector (fixed-order floats: the same bits on every CPU, unlike np.linalg.norm)."""
+    x, y, z = _floats(v)
+    return math.sqrt(x * x + y * y + z * z)
+
+
+def rotate(m: np.ndarray, v: Sequence[float]) -> np.ndarray:
+    """The 3x3 matrix `m` times the 3-vector `v` (fixed-order floats, not BLAS: see the module note)."""
+    (a, b, c), (d, e, f), (g, h, i) = m.tolist()
+    x, y, z = _floats(v)
+    return np.array((a * x + b * y + c * z, d * x + e * y + f * z, g * x + h * y + i * z))
 
 
 def apply_delta(

@@ -69,11 +69,10 @@ def _scalar(name: str, value: float, lo: float = -math.inf, hi: float = math.inf
 
 
 def _quat(name: str, value: Sequence[float]) -> np.ndarray:
-    q = _checked(name, value, 4)[0]
-    n = math.sqrt(float(q.dot(q)))  # what np.linalg.norm computes, without its per-call overhead
+    q, (x, y, z, w) = _checked(name, value, 4)
+    n = math.sqrt(x * x + y * y + z * z + w * w)  # floats: the same bits on every CPU (BLAS's dot is not)
     if abs(n - 1.0) > 1e-3:
-        raise InvalidCommand(f"{name}: quaternion {q.tolist()} is not unit length (norm {n:.6f})")
-    x, y, z, w = q.tolist()
+        raise InvalidCommand(f"{name}: quaternion {[x, y, z, w]} is not unit length (norm {n:.6f})")
     out = np.array((x / n, y / n, z / n, w / n))  # what q / n gives, without a ufunc call
     out.setflags(write=False)
     return out

@@ -13,7 +13,7 @@ from typing import Optional, Sequence, Tuple
 import numpy as np
 
 from ..channel.schema import MAX_DELTA_M, ArmCommand
-from ..frames import matrix_from_quat, quat_conjugate, quat_multiply, rotvec_from_quat
+from ..frames import matrix_from_quat, norm3, quat_conjugate, quat_multiply, rotate, rotvec_from_quat
 from .vr_params import ArmMappingParams
 
 # Robot arm base frame (x forward, y left, z up) from the VR tracking space (x right, y up, -z forward).
@@ -48,7 +48,8 @@ class AxisAlignment:
     def reset(self, yaw: float) -> None:
         self.yaw = float(math.atan2(math.sin(yaw), math.cos(yaw)))
         # v_robot = VR_TO_ROBOT @ Ry(yaw)^T @ v_vr: the heading direction becomes robot +x.
-        self.to_robot = VR_TO_ROBOT @ _rot_y(self.yaw).T
+        # (column by column with frames.rotate: fixed-order floats, the same bits on every CPU)
+        self.to_robot = np.column_stack([rotate(VR_TO_ROBOT, row) for row in _rot_y(self.yaw)])
 
 
 def finite_pose(pos: Sequence[float], quat: Sequence[float]) -> Optional[Pose]:
@@ -57,7 +58,8 @@ def finite_pose(pos: Sequence[float], quat: Sequence[float]) -> Optional[Pose]:
     q = np.asarray(quat, dtype=np.float64)
     if p.shape != (3,) or q.shape != (4,) or not (np.all(np.isfinite(p)) and np.all(np.isfinite(q))):
         return None
-    n = float(np.linalg.norm(q))
+    qx, qy, qz, qw = q.tolist()
+    n = math.sqrt(qx * qx + qy * qy + qz * qz + qw * qw)  # floats, not BLAS: the same on every CPU
     if n < 0.5 or n > 1.5 or float(np.max(np.abs(p))) > 100.0:
         return None
     return p, q / n
@@ -113,15 +115,15 @@ class HandTracker:
         dp_vr = (pos - ppos) if translate else np.zeros(3)
         dq = quat_multiply(quat, quat_conjugate(pquat))
         dr_vr = rotvec_from_quat(dq)
-        dp = self.p.gain * (align.to_robot @ dp_vr)
-        dr = self.p.rot_gain * (align.to_robot @ dr_vr)
+        dp = self.p.gain * rotate(align.to_robot, dp_vr)
+        dr = self.p.rot_gain * rotate(align.to_robot, dr_vr)
         self.prev = (pos, quat)
-        if (np.linalg.norm(dp_vr) > self.p.max_jump_m or np.linalg.norm(dr_vr) > self.p.max_jump_rad
-                or np.linalg.norm(dp) > _DELTA_SAFETY_M or np.linalg.norm(dr) > math.pi):
+        if (norm3(dp_vr) > self.p.max_jump_m or norm3(dr_vr) > self.p.max_jump_rad
+                or norm3(dp) > _DELTA_SAFETY_M or norm3(dr) > math.pi):
             self.glitches += 1
             if self.glitches == 1 or self.glitches % 100 == 0:
                 self.log.warning("%s tracker jumped %.3f m / %.2f rad in one frame (tracking glitch, %d so "
                                  "far): re-anchored, the arm does not follow the jump", self.side,
-                                 float(np.linalg.norm(dp_vr)), float(np.linalg.norm(dr_vr)), self.glitches)
+                                 norm3(dp_vr), norm3(dr_vr), self.glitches)
             return self._cmd(True, None, stamp)
         return self._cmd(True, np.concatenate([dp, dr]), stamp)

@@ -191,10 +191,7 @@ def resolve_shapes(tree: Any, shapes: Sequence[ShapeSpec]) -> List[Tuple[str, Ve
             raise ValueError(f"collision shape of {s.link!r}: the origin of {s.to!r} moves relative to it")
         if poses is None:
             poses = tree.link_poses({})
-        import numpy as np
-
-        T = np.linalg.solve(poses[s.link], poses[s.to])
-        b = tuple(float(v) for v in T[:3, 3])
+        b = _origin_in(poses[s.link], poses[s.to])
         out.append((s.link, (0.0, 0.0, 0.0), b, s.radius))
     return out
 
@@ -211,3 +208,11 @@ def collision_for(robot: str, chain: Any, urdf: Optional[str] = None,
     shapes = resolve_shapes(tree, cfg.shapes)
     return SelfCollision(tree, chain, shapes, list(cfg.pairs), margin=cfg.margin if margin is None else margin,
                          influence=cfg.influence)
+
+
+def _origin_in(frame: Any, pose: Any) -> Vec3:
+    """The origin of `pose` in `frame` (both rigid 4x4): R^T (p - o) on floats in a fixed order, the
+    same bits on every CPU (LAPACK's solve does not give that: its BLAS kernels are chosen per CPU)."""
+    m, p = frame.tolist(), pose.tolist()
+    d = [p[k][3] - m[k][3] for k in range(3)]
+    return tuple(m[0][c] * d[0] + m[1][c] * d[1] + m[2][c] * d[2] for c in range(3))  # type: ignore[return-value]

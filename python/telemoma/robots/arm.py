@@ -31,6 +31,7 @@ from ..channel.schema import ArmAction
 from ..frames import (
     apply_delta,
     apply_delta6,
+    norm3,
     quat_conjugate,
     quat_from_rotvec,
     quat_from_yaw,
@@ -209,13 +210,13 @@ class ArmTracker:
         """Keep the target within max_lead of the pose the IK actually reached."""
         pos, quat = (np.asarray(v, dtype=float) for v in self.chain.fk(q_new))
         err = self.target_pos - pos
-        n = float(np.linalg.norm(err))
+        n = norm3(err)
         pulled = False
         if n > self.s.max_lead_m:
             self.target_pos = pos + err * (self.s.max_lead_m / n)
             pulled = True
         rv = rotvec_from_quat(quat_multiply(self.target_quat, quat_conjugate(quat)))
-        a = float(np.linalg.norm(rv))
+        a = norm3(rv)
         if a > self.s.max_lead_rad:
             self.target_quat = quat_multiply(quat_from_rotvec(rv * (self.s.max_lead_rad / a)), quat)
             pulled = True
@@ -238,4 +239,4 @@ class ArmTracker:
         if self.target_pos is None:
             return None
         pos, _ = self.chain.fk(q_meas)
-        return float(np.linalg.norm(self.target_pos - np.asarray(pos)))
+        return norm3(self.target_pos - np.asarray(pos))

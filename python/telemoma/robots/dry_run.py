@@ -2,6 +2,7 @@
 end to end (observations that follow the commands) before any robot or simulator exists."""
 
 import logging
+import math
 from typing import Dict, List, Optional
 
 import numpy as np
@@ -58,7 +59,7 @@ class DryRunRobot(RobotInterface):
         for side, g in action.grippers.items():
             if g is not None:
                 self.grip[side] = g
-        c, s = np.cos(self.base_pose[2]), np.sin(self.base_pose[2])
+        c, s = math.cos(self.base_pose[2]), math.sin(self.base_pose[2])
         vx, vy, wz = action.base
         self.base_pose += dt * np.array([c * vx - s * vy, s * vx + c * vy, wz])
         self.base_vel = action.base.copy()

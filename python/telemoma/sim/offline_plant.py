@@ -5,6 +5,7 @@ gripper goals move the gripper's joints the same way; base twists are integrated
 with the simulator's timeout and limits). Joints, initial pose, topics and rates come from the
 simulator's robot file (sim/robots/*.yaml), so an offline run starts where `telemoma sim` does."""
 
+import math
 from typing import Any, Dict, List
 
 import numpy as np
@@ -82,7 +83,7 @@ class KinematicPlant:
         self.bus.deliver(self.cfg.joint_states_topic, js)
         odom = Odometry()
         odom.pose.pose.position.x, odom.pose.pose.position.y = o.x, o.y
-        odom.pose.pose.orientation.z, odom.pose.pose.orientation.w = np.sin(o.yaw / 2), np.cos(o.yaw / 2)
+        odom.pose.pose.orientation.z, odom.pose.pose.orientation.w = math.sin(o.yaw / 2), math.cos(o.yaw / 2)
         odom.twist.twist.linear.x, odom.twist.twist.linear.y, odom.twist.twist.angular.z = o.vx, o.vy, o.wz
         self.bus.deliver(self.cfg.base.odom, odom)
         self.clock.call_at(t + self.period, self._tick)

@@ -11,7 +11,7 @@ from typing import Any, Optional, Sequence, Tuple
 
 import numpy as np
 
-from ...frames import apply_delta, matrix_from_quat, relative_delta
+from ...frames import apply_delta, matrix_from_quat, norm3, relative_delta, rotate
 from . import Tick
 from .arm import ArmController
 
@@ -63,7 +63,7 @@ class CartesianArmController(ArmController):
             self._target = (pos, quat)
         tp, tq = apply_delta(self._target[0], self._target[1], delta[:3], delta[3:])
         ep, er = relative_delta(pos, quat, tp, tq)
-        if np.linalg.norm(ep) > MAX_ERROR_M or np.linalg.norm(er) > MAX_ERROR_RAD:
+        if norm3(ep) > MAX_ERROR_M or norm3(er) > MAX_ERROR_RAD:
             # blocked, or pushed away: do not store up a jump, follow from where the arm is
             tp, tq = apply_delta(pos, quat, delta[:3], delta[3:])
             ep, er = delta[:3], delta[3:]
@@ -74,7 +74,7 @@ class CartesianArmController(ArmController):
 
     def _wrist_twist(self, v: np.ndarray, quat: np.ndarray) -> np.ndarray:
         """Commanded-link twist -> the controller tip's twist, in the root frame."""
-        r = matrix_from_quat(quat) @ np.array([self.tip_offset_m, 0.0, 0.0])  # tip -> commanded link
+        r = rotate(matrix_from_quat(quat), (self.tip_offset_m, 0.0, 0.0))  # tip -> commanded link
         out = v.copy()
         out[:3] = v[:3] - np.cross(v[3:], r)
         return out
