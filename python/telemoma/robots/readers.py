@@ -78,7 +78,8 @@ class JointStateReader:
         hit = self._last.get(names)
         if hit is not None and hit[0] is msg:
             return hit[1]  # the same message asked again this tick: the same (read-only) array
-        self._sync_layout(msg)
+        if self._layout_of is not msg:  # (checked here too: most lookups are not the message's first)
+            self._sync_layout(msg)
         idx = self._maps.get(names, False)
         if idx is False:
             index = {n: i for i, n in enumerate(self._layout)}
@@ -108,7 +109,8 @@ class JointStateReader:
         msg = self._msg
         if msg is None:
             return ()
-        self._sync_layout(msg)
+        if self._layout_of is not msg:
+            self._sync_layout(msg)
         hit = self._present.get(names)
         if hit is None:
             have = set(self._layout)
