@@ -162,6 +162,22 @@ def norm3(v: Sequence[float]) -> float:
     return math.sqrt(x * x + y * y + z * z)
 
 
+def dot3(a: Sequence[float], b: Sequence[float]) -> float:
+    """a . b for 3-vectors (fixed-order floats)."""
+    ax, ay, az = _floats(a)
+    bx, by, bz = _floats(b)
+    return ax * bx + ay * by + az * bz
+
+
+def rotate_rows(points: np.ndarray, m: np.ndarray) -> np.ndarray:
+    """`points @ m.T` for an (..., 3) array, as element-wise products and sums (exactly rounded per
+    element, so the same on every CPU, unlike matmul's BLAS kernels)."""
+    p = np.asarray(points, dtype=np.float64)
+    (a, b, c), (d, e, f), (g, h, i) = m.tolist()
+    x, y, z = p[..., 0], p[..., 1], p[..., 2]
+    return np.stack([a * x + b * y + c * z, d * x + e * y + f * z, g * x + h * y + i * z], axis=-1)
+
+
 def rotate(m: np.ndarray, v: Sequence[float]) -> np.ndarray:
     """The 3x3 matrix `m` times the 3-vector `v` (fixed-order floats, not BLAS: see the module note)."""
     (a, b, c), (d, e, f), (g, h, i) = m.tolist()

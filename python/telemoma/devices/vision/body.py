@@ -13,7 +13,7 @@ from typing import Dict, Optional
 
 import numpy as np
 
-from ...frames import quat_from_matrix
+from ...frames import dot3, norm3, quat_from_matrix, rotate, rotate_rows
 from .landmarks import HAND, PALM, Keypoints
 
 # Rows: operator x (= -camera z), y (= camera x), z (= -camera y).
@@ -45,7 +45,7 @@ class BodyState:
 
 
 def _unit(v: np.ndarray) -> Optional[np.ndarray]:
-    n = float(np.linalg.norm(v))
+    n = norm3(v)
     return v / n if n > 1e-6 and math.isfinite(n) else None
 
 
@@ -55,7 +55,7 @@ def palm_frame(pts_op: np.ndarray) -> Optional[np.ndarray]:
     a = pts_op[HAND["index_finger_mcp"]] - pts_op[HAND["pinky_mcp"]]
     if x is None:
         return None
-    y = _unit(a - float(np.dot(a, x)) * x)
+    y = _unit(a - dot3(a, x) * x)
     if y is None:
         return None
     return np.column_stack([x, y, np.cross(x, y)])
@@ -64,14 +64,14 @@ def palm_frame(pts_op: np.ndarray) -> Optional[np.ndarray]:
 def hand_state(xyz_cam: Optional[np.ndarray]) -> HandState:
     if xyz_cam is None or not np.all(np.isfinite(xyz_cam)):
         return HandState()
-    pts = xyz_cam @ R_OP_CAM.T
-    palm_len = float(np.linalg.norm(pts[HAND["middle_finger_mcp"]] - pts[HAND["wrist"]]))
+    pts = rotate_rows(xyz_cam, R_OP_CAM)  # (not BLAS: the same bits on every CPU, see frames)
+    palm_len = norm3(pts[HAND["middle_finger_mcp"]] - pts[HAND["wrist"]])
     if not MIN_PALM_M <= palm_len <= MAX_PALM_M:
         return HandState()
     rot = palm_frame(pts)
     if rot is None:
         return HandState()
-    pinch = float(np.linalg.norm(pts[HAND["thumb_tip"]] - pts[HAND["index_finger_tip"]]))
+    pinch = norm3(pts[HAND["thumb_tip"]] - pts[HAND["index_finger_tip"]])
     return HandState(True, pts[list(PALM)].mean(axis=0), quat_from_matrix(rot), pinch, pinch / palm_len)
 
 
@@ -81,14 +81,14 @@ def body_state(kp: Keypoints, min_visibility: float = 0.5) -> BodyState:
     lh, rh = kp.point("left_hip", min_visibility), kp.point("right_hip", min_visibility)
     if lh is not None and rh is not None:
         b.hip_center_cam = (lh + rh) / 2.0
-        b.hip_center = R_OP_CAM @ b.hip_center_cam
-        v = R_OP_CAM @ (lh - rh)  # right hip -> left hip: +y when facing the camera
+        b.hip_center = rotate(R_OP_CAM, b.hip_center_cam)
+        v = rotate(R_OP_CAM, lh - rh)  # right hip -> left hip: +y when facing the camera
         if math.hypot(v[0], v[1]) > 0.05:  # hips closer than 5 cm in the ground plane: yaw is undefined
             b.hip_yaw = math.atan2(-v[0], v[1])
         ankles = [p for p in (kp.point("left_ankle", min_visibility), kp.point("right_ankle", min_visibility))
                   if p is not None]
         if ankles:
-            b.hip_ankle = float(np.linalg.norm(b.hip_center_cam - np.mean(ankles, axis=0)))
+            b.hip_ankle = norm3(b.hip_center_cam - np.mean(ankles, axis=0))
     for side in ("left", "right"):
         hand = kp.hands.get(side)
         b.hands[side] = hand_state(None if hand is None else hand.xyz)

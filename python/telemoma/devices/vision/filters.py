@@ -46,7 +46,8 @@ class OneEuroFilter:
         dx = (x - self._x) / dt
         a_d = _alpha(self.d_cutoff, dt)
         self._dx = a_d * dx + (1 - a_d) * self._dx
-        cutoff = self.min_cutoff + self.beta * float(np.linalg.norm(self._dx))
+        # (fsum: correctly rounded, so the same on every CPU, unlike BLAS's norm)
+        cutoff = self.min_cutoff + self.beta * math.sqrt(math.fsum(v * v for v in self._dx.tolist()))
         a = _alpha(cutoff, dt)
         self._x = a * x + (1 - a) * self._x
         return self._x.copy()

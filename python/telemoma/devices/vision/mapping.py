@@ -23,7 +23,7 @@ from typing import Dict, List, Optional, Tuple
 import numpy as np
 
 from ...channel.schema import ArmCommand, BaseCommand, GripperCommand, InvalidCommand, Sample, TorsoCommand
-from ...frames import quat_conjugate, quat_from_yaw, quat_multiply, rotvec_from_quat
+from ...frames import norm3, quat_conjugate, quat_from_yaw, quat_multiply, rotate, rotvec_from_quat
 from .body import BodyState, HandState
 from .filters import OneEuroFilter, QuaternionFilter
 from .landmarks import Keypoints
@@ -177,7 +177,7 @@ class BodyMapper:
         if ref is None or f.hip_center is None:
             return np.zeros(3)
         p = self.p
-        off = rot_z(-ref.hip_yaw) @ (f.hip_center - ref.hip_center)  # in the reference's operator frame
+        off = rotate(rot_z(-ref.hip_yaw), f.hip_center - ref.hip_center)  # in the reference's operator frame
         vx = dead_zone(float(off[0]), p.base_dead_zone_m, p.base_gain, p.base_max_vel)
         vy = dead_zone(float(off[1]), p.base_dead_zone_m, p.base_gain, p.base_max_vel) if p.lateral else 0.0
         wz = 0.0
@@ -221,7 +221,7 @@ class BodyMapper:
             return [ArmCommand(side=side, source=self.name, delta=np.zeros(6), engaged=False, stamp=stamp)]
         assert h.position is not None and h.orientation is not None and self._arm_frame is not None
         yaw = float(self._arm_frame[3])
-        pos = rot_z(-yaw) @ (h.position - self._arm_frame[:3])
+        pos = rotate(rot_z(-yaw), h.position - self._arm_frame[:3])
         quat = quat_multiply(quat_from_yaw(-yaw), h.orientation)
         p = self.p
         delta = np.zeros(6)
@@ -229,9 +229,9 @@ class BodyMapper:
         if track.prev is not None:
             dp = pos - track.prev[0]
             dr = rotvec_from_quat(quat_multiply(quat, quat_conjugate(track.prev[1])))
-            if np.linalg.norm(dp) > p.max_hand_step_m or np.linalg.norm(dr) > p.max_hand_step_rad:
+            if norm3(dp) > p.max_hand_step_m or norm3(dr) > p.max_hand_step_rad:
                 log.warning("%s: %s hand jumped %.2f m / %.2f rad in one frame: treated as a tracking glitch",
-                            self.name, side, float(np.linalg.norm(dp)), float(np.linalg.norm(dr)))
+                            self.name, side, norm3(dp), norm3(dr))
                 track.lose()
                 engaged = False
             else:

@@ -12,6 +12,7 @@ from typing import List, Optional
 
 import numpy as np
 
+from ...frames import norm3
 from .body import BodyState
 from .landmarks import POSE, Keypoints
 
@@ -91,9 +92,11 @@ class ReferenceCapture:
         if self.remaining > 0:
             return None
         centres = np.array([s.hip_center for s in self._samples])
-        yaws = np.array([s.hip_yaw for s in self._samples])
+        yaws = [float(s.hip_yaw) for s in self._samples]  # type: ignore[arg-type]
         ha = [s.hip_ankle for s in self._samples if s.hip_ankle is not None]
-        self.reference = Reference(centres.mean(axis=0), float(np.arctan2(np.sin(yaws).mean(), np.cos(yaws).mean())),
+        # mean heading on math floats (numpy's sin/cos/arctan2 are CPU-specific SIMD code)
+        yaw = math.atan2(math.fsum(map(math.sin, yaws)) / len(yaws), math.fsum(map(math.cos, yaws)) / len(yaws))
+        self.reference = Reference(centres.mean(axis=0), yaw,
                                    float(np.mean(ha)) if ha else None, t)
         self.state = READY
         self.captures += 1
@@ -106,6 +109,6 @@ class ReferenceCapture:
         first = self._samples[0] if self._samples else None
         if first is None or first.hip_center is None or first.hip_yaw is None:
             return False
-        d = float(np.linalg.norm(body.hip_center - first.hip_center))  # type: ignore[operator]
+        d = norm3(body.hip_center - first.hip_center)  # type: ignore[operator]
         dyaw = abs(math.remainder(body.hip_yaw - first.hip_yaw, 2 * math.pi))  # type: ignore[operator]
         return d > self.still_m or dyaw > self.still_rad
