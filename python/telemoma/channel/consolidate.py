@@ -297,8 +297,8 @@ class Channel:
                         # submit() already dropped the delta that came with the engaging sample:
                         # the motion before engaging is not the robot's to follow.
                         delta, clamped = self._take_step(slot, lim.ee_step_m, lim.ee_step_rad)
-                        act = ArmAction("delta", delta, engaged=True, reanchor=reanchor, clamped=clamped,
-                                        source=source, stamp=last.stamp)
+                        # (positional: no keyword matching in the per-tick constructor)
+                        act = ArmAction("delta", delta, None, None, True, reanchor, clamped, source, last.stamp)
                 else:
                     slot.acc = _NO_MOTION
                     act = ArmAction()

@@ -334,12 +334,14 @@ class RosRobot(RobotInterface):
 
     def _warn_absent(self, action: Action) -> None:
         name = self.profile.name
-        for side in action.arms:
-            if side not in self.arms:
-                self.warn_once(f"arm:{side}", "%s has no %s arm slot; ignoring its commands", name, side)
-        for side, opening in action.grippers.items():
-            if opening is not None and side not in self.grippers:
-                self.warn_once(f"grip:{side}", "%s has no %s gripper; ignoring it", name, side)
+        if not action.arms.keys() <= self.arms.keys():  # (one set comparison per tick when all is there)
+            for side in action.arms:
+                if side not in self.arms:
+                    self.warn_once(f"arm:{side}", "%s has no %s arm slot; ignoring its commands", name, side)
+        if not action.grippers.keys() <= self.grippers.keys():
+            for side, opening in action.grippers.items():
+                if opening is not None and side not in self.grippers:
+                    self.warn_once(f"grip:{side}", "%s has no %s gripper; ignoring it", name, side)
         if self.torso is None and (action.torso_delta or action.torso_height is not None):
             self.warn_once("torso", "%s has no torso; ignoring torso commands", name)
         if self.head is None and action.head is not None:
