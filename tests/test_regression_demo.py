@@ -90,14 +90,57 @@ def test_offline_replay_is_identical_with_a_cpu_hog_on_every_core(tmp_path):
 
 def test_offline_replay_does_not_depend_on_the_cpu_specific_blas_and_simd_code(tmp_path):
     """A reference made on another CPU must hold here: numpy's BLAS kernels and SIMD loops are chosen
-    per CPU and differ in the last bit (the references once failed on an AMD machine for that). Here
-    the replay runs with OpenBLAS's generic SSE3 kernels and numpy's dispatched SIMD code switched off,
-    and must still give the reference's bytes."""
+    per CPU and differ in the last bit (references made on earlier machines failed on this AMD one).
+    Here the replay runs with OpenBLAS's generic SSE3 kernels and numpy's dispatched SIMD code switched
+    off, and must still give the reference's bytes."""
     from numpy.core._multiarray_umath import __cpu_dispatch__, __cpu_features__
 
     simd = " ".join(f for f in __cpu_dispatch__ if __cpu_features__.get(f))
     new = _replay("tiago", tmp_path / "generic.bag", OPENBLAS_CORETYPE="Prescott", NPY_DISABLE_CPU_FEATURES=simd)
     _assert_identical(_read(MAKER.reference("tiago")), new, "tiago with generic BLAS and no SIMD dispatch")
+
+
+# The modules a recorded session's commands are computed in (devices' parsers, channel, robot parts,
+# kinematics wrapper, offline plant): none may call numpy's BLAS (matmul, dot, linalg) or its SIMD
+# transcendental loops, whose results differ per CPU; the replay above cannot show it on a CPU whose
+# variants happen to agree (this one has no AVX-512, whose sin/cos/arctan2 loops differ from libm's).
+COMMAND_PATH = ("frames.py", "offline_replay.py", "channel/*.py", "robots/*.py", "robots/parts/*.py",
+                "devices/*.py", "devices/keyboard/*.py", "devices/web/*.py", "kinematics/__init__.py",
+                "kinematics/collision.py", "sim/offline_plant.py", "sim/base_model.py", "sim/joints.py",
+                "devices/vision/body.py", "devices/vision/mapping.py", "devices/vision/filters.py",
+                "devices/vision/reference.py", "devices/vision/landmarks.py", "devices/vision/device.py")
+CPU_SPECIFIC = ("linalg", "dot", "matmul", "einsum", "inner", "outer", "vdot", "tensordot", "sin", "cos", "tan",
+                "arcsin", "arccos", "arctan", "arctan2", "exp", "expm1", "log", "log1p", "power", "hypot",
+                "sinh", "cosh", "tanh", "cbrt")
+
+
+def _cpu_specific_calls(path):
+    """(line, what) for each use of a CPU-specific numpy routine in the code (not comments or strings)."""
+    import tokenize
+
+    with open(path, "rb") as f:
+        toks = [t for t in tokenize.tokenize(f.readline) if t.type not in (tokenize.COMMENT, tokenize.NL)]
+    found = []
+    for i, t in enumerate(toks):
+        prev = toks[i - 1] if i else None
+        if t.type == tokenize.OP and t.string in ("@", "@=") and prev is not None and prev.type not in (
+                tokenize.NEWLINE, tokenize.INDENT, tokenize.DEDENT, tokenize.ENCODING):
+            found.append((t.start[0], "matmul operator"))  # (a decorator's @ starts a statement)
+        elif t.type == tokenize.NAME and t.string in CPU_SPECIFIC and prev is not None and prev.string == ".":
+            owner = toks[i - 2].string if i >= 2 else ""
+            if owner == "np" or (t.string == "dot" and toks[i + 1].string == "("):
+                found.append((t.start[0], f"{owner}.{t.string}"))
+    return found
+
+
+def test_the_command_path_calls_no_cpu_specific_numpy_code():
+    import glob
+
+    base = os.path.join(ROOT, "python", "telemoma")
+    files = sorted({f for pattern in COMMAND_PATH for f in glob.glob(os.path.join(base, pattern))})
+    assert len(files) > 60, files  # the patterns still match the tree
+    bad = [f"{os.path.relpath(f, base)}:{line}: {what}" for f in files for line, what in _cpu_specific_calls(f)]
+    assert not bad, "CPU-specific numpy code on the command path (use frames.norm3/rotate/dot3, math):\n" + "\n".join(bad)
 
 
 # ------------------------------------------------------------------------------------------ live

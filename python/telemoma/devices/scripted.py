@@ -9,6 +9,7 @@
       gripper_period: 4       # s for one open/close cycle (0 = keep open)
 """
 
+import math
 import time
 from typing import Any
 
@@ -69,7 +70,7 @@ class ScriptedDevice(Device):
             delta = np.zeros(6) if first else self.arm_vel * dt
             self.emit(ArmCommand(side=side, source=self.name, delta=delta, engaged=True, stamp=stamp))
             if self.gripper_period > 0:
-                opening = 0.5 + 0.5 * np.cos(2 * np.pi * t / self.gripper_period)
+                opening = 0.5 + 0.5 * math.cos(2 * math.pi * t / self.gripper_period)
                 self.emit(GripperCommand(side=side, opening=float(np.clip(opening, 0, 1)), source=self.name,
                                          stamp=stamp))
         self.emit(BaseCommand(twist=self.base_twist, source=self.name, stamp=stamp))

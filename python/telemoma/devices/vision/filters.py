@@ -66,7 +66,7 @@ class QuaternionFilter:
 
     def __call__(self, q: np.ndarray, t: float) -> np.ndarray:
         q = quat_normalize(q)
-        if self._last is not None and float(np.dot(q, self._last)) < 0:
+        if self._last is not None and sum(a * b for a, b in zip(q.tolist(), self._last.tolist())) < 0:
             q = -q
         out = quat_normalize(self._f(q, t))
         self._last = out

@@ -15,6 +15,7 @@ from typing import Any, Dict, List, Optional, Tuple, Union
 import numpy as np
 
 from telemoma.errors import TelemomaError
+from telemoma.frames import norm3
 
 VERSION = 1
 MAX_MESSAGE_BYTES = 8192
@@ -128,7 +129,7 @@ def _pose(v: Any, where: str) -> XRPose:
     d = _obj(v, where, ("p", "q"))
     p = _vec(d["p"], f"{where}.p", 3, MAX_POSITION_M)
     q = _vec(d["q"], f"{where}.q", 4, 1.5)
-    n = float(np.linalg.norm(q))
+    n = math.sqrt(sum(v * v for v in q.tolist()))  # floats, not BLAS: the same on every CPU
     if abs(n - 1.0) > QUAT_TOLERANCE:
         raise ProtocolError(f"{where}.q: not a unit quaternion (norm {n:.4f})")
     return XRPose(p, q / n)
@@ -255,7 +256,7 @@ def reply(kind: str, **fields: Any) -> str:
 
 def hand_pinch(hand: XRHand, finger: str, closed_m: float = 0.015, open_m: float = 0.06) -> float:
     """How pinched thumb and `finger` are: 1 touching, 0 apart (for hand tracking without a gamepad)."""
-    d = float(np.linalg.norm(hand.tips["thumb"] - hand.tips[finger]))
+    d = norm3(hand.tips["thumb"] - hand.tips[finger])
     return float(min(1.0, max(0.0, (open_m - d) / (open_m - closed_m))))
 
 
