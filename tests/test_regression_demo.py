@@ -140,7 +140,8 @@ def test_the_command_path_calls_no_cpu_specific_numpy_code():
     files = sorted({f for pattern in COMMAND_PATH for f in glob.glob(os.path.join(base, pattern))})
     assert len(files) > 60, files  # the patterns still match the tree
     bad = [f"{os.path.relpath(f, base)}:{line}: {what}" for f in files for line, what in _cpu_specific_calls(f)]
-    assert not bad, "CPU-specific numpy code on the command path (use frames.norm3/rotate/dot3, math):\n" + "\n".join(bad)
+    assert not bad, "CPU-specific numpy code on the command path (frames.norm3/rotate/dot3 or math instead):\n" \
+        + "\n".join(bad)
 
 
 # ------------------------------------------------------------------------------------------ live
