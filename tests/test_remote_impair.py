@@ -2,6 +2,7 @@
 with root, a real TCP echo across three namespaces sees the configured delay and loss. Runs the
 userspace link even where the kernel has netem, so CI covers it either way."""
 
+import contextlib
 import math
 import socket
 import subprocess
@@ -70,7 +71,9 @@ def link():
                 except OSError:
                     return
                 c.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
-                with c:
+                # a client that goes away (or a timeout some other code set as the default) ends this
+                # connection, not the thread with an unhandled exception pytest reports in a later test
+                with c, contextlib.suppress(OSError):
                     while True:
                         d = c.recv(65536)
                         if not d:
