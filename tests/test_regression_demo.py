@@ -103,7 +103,7 @@ def test_offline_replay_does_not_depend_on_the_cpu_specific_blas_and_simd_code(t
 # The modules a recorded session's commands are computed in (devices' parsers, channel, robot parts,
 # kinematics wrapper, offline plant): none may call numpy's BLAS (matmul, dot, linalg) or its SIMD
 # transcendental loops, whose results differ per CPU; the replay above cannot show it on a CPU whose
-# variants happen to agree (this one has no AVX-512, whose sin/cos/arctan2 loops differ from libm's).
+# variants happen to agree (this one has no AVX-512, for which numpy has its own sin/cos/arctan2 loops).
 COMMAND_PATH = ("frames.py", "offline_replay.py", "channel/*.py", "robots/*.py", "robots/parts/*.py",
                 "devices/*.py", "devices/keyboard/*.py", "devices/web/*.py", "kinematics/__init__.py",
                 "kinematics/collision.py", "sim/offline_plant.py", "sim/base_model.py", "sim/joints.py",

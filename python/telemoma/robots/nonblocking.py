@@ -48,7 +48,9 @@ class NonBlockingPublisher:
         self.clock = _clock.resolve(clock)
         self.report_after_s = report_after_s
         self._buf = BytesIO()
-        self._conns: Dict[int, _Conn] = {}
+        # keyed by the connection itself, not id(): a closed connection's id may be reused by a new one,
+        # which must not inherit its unsent bytes
+        self._conns: Dict[Any, _Conn] = {}
         # rospy replaces the topic's connection list on every change (copy on write): the sockets and
         # states are looked up again only when the list object changes, not per message
         self._list: Any = None
@@ -102,18 +104,18 @@ class NonBlockingPublisher:
         """Sockets and states for a new connection list; a new connection gets the bounded buffer."""
         live = []
         for c in conns:
-            st = self._conns.get(id(c))
+            st = self._conns.get(c)
             sock = getattr(c, "socket", None)
             if st is None:
-                st = self._conns[id(c)] = _Conn()
+                st = self._conns[c] = _Conn()
                 if sock is not None:
                     try:
                         sock.setsockopt(socket.SOL_SOCKET, socket.SO_SNDBUF, SNDBUF)
                     except OSError:
                         pass
             live.append((c, sock, st))
-        ids = {id(c) for c in conns}
-        for k in [k for k in self._conns if k not in ids]:
+        current = set(conns)
+        for k in [k for k in self._conns if k not in current]:
             del self._conns[k]
         self._list, self._live = conns, live
 
@@ -169,6 +171,7 @@ class NonBlockingPublisher:
                 self._impl.remove_connection(c)
             except Exception:
                 log.debug("removing %s failed", _peer(c), exc_info=True)
+            self._conns.pop(c, None)
         # remove_connection gave the topic a new list (synced at the next send); until then the dead
         # ones are not offered anything
         self._live = [e for e in self._live if e[0] not in dead]
